@@ -1,0 +1,217 @@
+//! Trajectory logs in the dataset format (SPEC §6): one row per vessel per frame at 10 Hz, CSV with
+//! a header. Floats are written in Rust's shortest round-trip form, so reading a log back gives the
+//! same bits.
+
+use crate::error::WorldError;
+use crate::sim::{AgentId, Observer, Outcome, World};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// One vessel at one instant.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectoryRecord {
+    /// Time, s; unique across experiments in a dataset (each experiment gets its own offset).
+    pub timestamp: f64,
+    /// Vessel id; unique across experiments in a dataset.
+    pub vessel_id: AgentId,
+    /// East position, m.
+    pub x: f64,
+    /// North position, m.
+    pub y: f64,
+    /// East velocity (world frame), m/s.
+    pub vx: f64,
+    /// North velocity (world frame), m/s.
+    pub vy: f64,
+    /// Map name.
+    pub map: String,
+    pub experiment_id: u64,
+    /// Heading, rad, counter-clockwise from east.
+    pub heading: f64,
+    /// Yaw rate, rad/s, counter-clockwise positive.
+    pub yaw_rate: f64,
+    pub goal_x: f64,
+    pub goal_y: f64,
+}
+
+/// The column names, in order.
+pub const COLUMNS: [&str; 12] = [
+    "timestamp",
+    "vessel_id",
+    "x",
+    "y",
+    "vx",
+    "vy",
+    "map",
+    "experiment_id",
+    "heading",
+    "yaw_rate",
+    "goal_x",
+    "goal_y",
+];
+
+/// Writes records as CSV with a header.
+pub fn write_csv(path: &Path, records: &[TrajectoryRecord]) -> Result<(), WorldError> {
+    let mut w = csv::Writer::from_path(path).map_err(|e| csv_err(path, e))?;
+    for r in records {
+        w.serialize(r).map_err(|e| csv_err(path, e))?;
+    }
+    w.flush().map_err(|e| WorldError::io(path, e))
+}
+
+/// Reads a CSV log; a malformed row is an error naming the file and line.
+pub fn read_csv(path: &Path) -> Result<Vec<TrajectoryRecord>, WorldError> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| csv_err(path, e))?;
+    let headers = r.headers().map_err(|e| csv_err(path, e))?.clone();
+    let missing: Vec<&str> = COLUMNS
+        .iter()
+        .copied()
+        .filter(|c| !headers.iter().any(|h| h == *c))
+        .collect();
+    if !missing.is_empty() {
+        return Err(WorldError::Parse {
+            origin: format!("{}: line 1", path.display()),
+            message: format!("missing column(s): {}", missing.join(", ")),
+        });
+    }
+    let mut out = Vec::new();
+    for row in r.deserialize::<TrajectoryRecord>() {
+        let rec = row.map_err(|e| csv_err(path, e))?;
+        let finite = [
+            rec.timestamp,
+            rec.x,
+            rec.y,
+            rec.vx,
+            rec.vy,
+            rec.heading,
+            rec.yaw_rate,
+            rec.goal_x,
+            rec.goal_y,
+        ];
+        if finite.iter().any(|v| !v.is_finite()) {
+            return Err(WorldError::Parse {
+                origin: format!("{}: line {}", path.display(), out.len() + 2),
+                message: "non-finite number".into(),
+            });
+        }
+        out.push(rec);
+    }
+    Ok(out)
+}
+
+fn csv_err(path: &Path, e: csv::Error) -> WorldError {
+    let line = e
+        .position()
+        .map(|p| format!(": line {}", p.line()))
+        .unwrap_or_default();
+    WorldError::Parse {
+        origin: format!("{}{line}", path.display()),
+        message: e.to_string(),
+    }
+}
+
+/// An [`Observer`] that records every active vessel at every frame (including the initial one).
+#[derive(Clone, Debug, Default)]
+pub struct TrajectoryRecorder {
+    pub experiment_id: u64,
+    /// Added to the simulation time, s (to make timestamps unique across experiments).
+    pub time_offset_s: f64,
+    /// Added to the vessel ids.
+    pub id_offset: AgentId,
+    pub records: Vec<TrajectoryRecord>,
+}
+
+impl TrajectoryRecorder {
+    pub fn new(experiment_id: u64, time_offset_s: f64, id_offset: AgentId) -> Self {
+        Self {
+            experiment_id,
+            time_offset_s,
+            id_offset,
+            records: Vec::new(),
+        }
+    }
+
+    fn record(&mut self, world: &World) {
+        for v in world.vessels.iter().filter(|v| v.is_active()) {
+            self.records.push(TrajectoryRecord {
+                timestamp: self.time_offset_s + world.time_s,
+                vessel_id: self.id_offset + v.id,
+                x: v.state.x,
+                y: v.state.y,
+                vx: v.state.vx,
+                vy: v.state.vy,
+                map: world.map.name.clone(),
+                experiment_id: self.experiment_id,
+                heading: v.state.heading,
+                yaw_rate: v.state.yaw_rate,
+                goal_x: v.goal.x,
+                goal_y: v.goal.y,
+            });
+        }
+    }
+}
+
+impl Observer for TrajectoryRecorder {
+    fn on_start(&mut self, world: &World) {
+        self.record(world);
+    }
+    fn on_step(&mut self, world: &World) {
+        self.record(world);
+    }
+    fn on_end(&mut self, _world: &World, _outcome: &Outcome) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_is_lossless() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("log.csv");
+        let recs: Vec<TrajectoryRecord> = (0..50)
+            .map(|i| {
+                let f = i as f64;
+                TrajectoryRecord {
+                    timestamp: f * 0.1 + 1e-13,
+                    vessel_id: i % 3,
+                    x: (f * 1.234_567_891_234).sin() * 100.0,
+                    y: 1.0 / (f + 3.0),
+                    vx: -f * 1e-7,
+                    vy: std::f64::consts::PI * f,
+                    map: "prinsengracht".into(),
+                    experiment_id: 7,
+                    heading: -2.999_999_999_999,
+                    yaw_rate: 1e-300,
+                    goal_x: 12.5,
+                    goal_y: f64::MIN_POSITIVE,
+                }
+            })
+            .collect();
+        write_csv(&p, &recs).unwrap();
+        let back = read_csv(&p).unwrap();
+        assert_eq!(back, recs);
+        let text = std::fs::read_to_string(&p).unwrap();
+        assert!(text.starts_with(&COLUMNS.join(",")));
+    }
+
+    #[test]
+    fn malformed_row_names_file_and_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("bad.csv");
+        let header = COLUMNS.join(",");
+        std::fs::write(
+            &p,
+            format!("{header}\n0.0,1,0,0,0,0,m,0,0,0,1,1\n0.1,1,zero,0,0,0,m,0,0,0,1,1\n"),
+        )
+        .unwrap();
+        let e = read_csv(&p).unwrap_err().to_string();
+        assert!(e.contains("bad.csv") && e.contains("line 3"), "{e}");
+        std::fs::write(&p, "timestamp,x\n0.0,1\n").unwrap();
+        let e = read_csv(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("missing column") && e.contains("vessel_id"),
+            "{e}"
+        );
+    }
+}
