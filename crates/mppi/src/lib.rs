@@ -1,0 +1,1 @@
+//! IA-MPPI (to be written).

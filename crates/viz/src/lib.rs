@@ -1,0 +1,1 @@
+//! Pictures of maps and runs (to be written).
