@@ -141,6 +141,11 @@ impl RouteFollower {
         self.route.point_at(s + radius_m)
     }
 
+    /// The point `radius_m` ahead of the current progress, without updating it.
+    pub fn goal_ahead(&self, radius_m: f64) -> Vec2 {
+        self.route.point_at(self.progress_m + radius_m)
+    }
+
     /// Route length still to go, m.
     pub fn remaining_m(&self) -> f64 {
         (self.route.length() - self.progress_m).max(0.0)

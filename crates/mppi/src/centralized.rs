@@ -1,0 +1,46 @@
+//! Centralized mode: one planner for every active vessel with its true local goal (r_pg ahead along
+//! its own route); each vessel applies its own first input. Used to generate the dataset and as the
+//! main job of `gracht run`.
+
+use crate::optimizer::{Plan, Planner};
+use crate::system::PlanAgent;
+use gracht_world::{Thrust, World};
+
+/// Plans all active vessels of a world jointly.
+#[derive(Debug)]
+pub struct CentralizedController {
+    pub planner: Planner,
+}
+
+impl CentralizedController {
+    pub fn new(planner: Planner) -> Self {
+        Self { planner }
+    }
+
+    /// The system handed to the planner: every active vessel with its local goal.
+    pub fn agents(world: &World) -> Vec<PlanAgent> {
+        world
+            .vessels
+            .iter()
+            .zip(&world.followers)
+            .filter(|(v, _)| v.is_active())
+            .map(|(v, f)| PlanAgent {
+                id: v.id,
+                state: v.state,
+                goal: f.goal_ahead(v.params.local_goal_radius_m),
+            })
+            .collect()
+    }
+
+    /// Inputs for every vessel of `world` (zeros for those that are done) and the plan.
+    pub fn control(&mut self, world: &World) -> (Vec<Thrust>, Plan) {
+        let agents = Self::agents(world);
+        let plan = self.planner.plan(&agents);
+        let inputs = world
+            .vessels
+            .iter()
+            .map(|v| plan.command_for(v.id).unwrap_or([0.0; 4]))
+            .collect();
+        (inputs, plan)
+    }
+}

@@ -1,0 +1,247 @@
+//! Planner settings (`[planner]`) and cost weights (`[cost]`), as written in TOML. Every field has a
+//! documented default; [`PlannerConfig::validate`] rejects what would make the planner wrong.
+
+use crate::error::PlanError;
+use serde::{Deserialize, Serialize};
+
+/// IA-MPPI sampling settings. Defaults are the paper's K and T with λ, ν, Σ tuned for `roboat-full`
+/// (see ARCHITECTURE.md, "Tuning").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    /// K, sampled input sequences per iteration, the unperturbed prior included (default: 4500).
+    pub n_samples: usize,
+    /// T, horizon steps (default: 100).
+    pub n_steps: usize,
+    /// Step of the horizon, s (default: 0.1).
+    pub dt_s: f64,
+    /// λ, the temperature of the sample weights `exp(−(S_k − S_min)/λ)` (default: 0.3).
+    pub lambda: f64,
+    /// ν, scales the sampling covariance (default: 1.0).
+    pub nu: f64,
+    /// √Σ per thruster [u1, u2, u3, u4], N (default: [70, 70, 70, 70] — about a third of the
+    /// 225 N limit of `roboat-full`).
+    pub sigma_n: [f64; 4],
+    /// Noise is drawn every this many steps and interpolated linearly in between (1 = i.i.d. per
+    /// step, as in the paper). Fewer draws keep the noise from dominating the iteration time, and
+    /// smoother input sequences suit thrusters (default: 5).
+    pub noise_knot_interval: usize,
+    /// Vessels within this distance of the ego are planned with it, m (default: 60).
+    pub sensing_radius_m: f64,
+    /// Worker threads for the rollouts; 0 = rayon's global pool (default: 0). Results do not depend
+    /// on it.
+    pub n_threads: usize,
+    /// Seed of the sampling noise; every iteration derives its own stream from it (default: 0).
+    pub seed: u64,
+    /// Samples per rayon task (default: 64).
+    pub block_size: usize,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            n_samples: 4500,
+            n_steps: 100,
+            dt_s: 0.1,
+            lambda: 0.3,
+            nu: 1.0,
+            sigma_n: [70.0; 4],
+            noise_knot_interval: 5,
+            sensing_radius_m: 60.0,
+            n_threads: 0,
+            seed: 0,
+            block_size: 64,
+        }
+    }
+}
+
+fn bad(key: &str, msg: String) -> PlanError {
+    PlanError::Config {
+        key: key.to_string(),
+        message: msg,
+    }
+}
+
+impl PlannerConfig {
+    pub fn validate(&self) -> Result<(), PlanError> {
+        if self.n_samples < 2 || self.n_samples > 1_000_000 {
+            return Err(bad(
+                "planner.n_samples",
+                format!("must be in [2, 1000000], got {}", self.n_samples),
+            ));
+        }
+        if self.n_steps < 2 || self.n_steps > 10_000 {
+            return Err(bad(
+                "planner.n_steps",
+                format!("must be in [2, 10000], got {}", self.n_steps),
+            ));
+        }
+        for (k, v) in [
+            ("planner.dt_s", self.dt_s),
+            ("planner.lambda", self.lambda),
+            ("planner.nu", self.nu),
+            ("planner.sensing_radius_m", self.sensing_radius_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(k, format!("must be a positive number, got {v}")));
+            }
+        }
+        if self.sigma_n.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
+            return Err(bad(
+                "planner.sigma_n",
+                "must be four non-negative numbers".into(),
+            ));
+        }
+        if self.noise_knot_interval == 0 || self.noise_knot_interval > self.n_steps {
+            return Err(bad(
+                "planner.noise_knot_interval",
+                format!("must be in [1, n_steps], got {}", self.noise_knot_interval),
+            ));
+        }
+        if self.block_size == 0 || self.block_size > 4096 {
+            return Err(bad(
+                "planner.block_size",
+                format!("must be in [1, 4096], got {}", self.block_size),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Number of noise knots over the horizon.
+    pub fn n_knots(&self) -> usize {
+        (self.n_steps - 1) / self.noise_knot_interval + 2
+    }
+}
+
+/// Weights and parameters of every cost term; costs are summed over the horizon's steps and over
+/// the planned vessels (agent terms) or pairs (system terms).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CostConfig {
+    /// k_tracking of paper eq. 5: `k · ‖p_g − p_t‖ / ‖p_g − p_t0‖` per step (default: 1.0).
+    pub tracking: f64,
+    /// Weight of `max(0, |v| − v_ref)²` per step, per (m/s)² (default: 20).
+    pub speed: f64,
+    /// Allowed speed above v_ref before `speed` applies, m/s (default: 0.1).
+    pub speed_margin_mps: f64,
+    /// Weight of `max(0, −surge)²` (sailing backwards), per (m/s)² (default: 10).
+    pub reversing: f64,
+    /// Weight of the squared sway speed, per (m/s)² (default: 2).
+    pub lateral: f64,
+    /// Weight of the squared yaw rate, per (rad/s)² (default: 2).
+    pub yaw_rate: f64,
+    /// Weight of `1 − cos(angle between heading and the direction to the goal)` (default: 0.3).
+    pub heading: f64,
+    /// `heading` applies only farther than this from the goal, m (default: 3).
+    pub heading_min_distance_m: f64,
+    /// Cost per step of a hull footprint touching a static obstacle (default: 1000).
+    pub static_collision: f64,
+    /// Clearance below which the static-obstacle cost grows, m (default: 1.5).
+    pub static_margin_m: f64,
+    /// Weight of the graded static cost `(1 − d/margin)²` (default: 20).
+    pub static_graded: f64,
+    /// Cost per step of two footprints closer than `collision_margin_m` (default: 1000).
+    pub collision: f64,
+    /// Safety margin between two footprints, m (default: 0.5).
+    pub collision_margin_m: f64,
+    /// Weight of the graded proximity cost `(1 − d/proximity)²` between two footprints (default: 10).
+    pub proximity: f64,
+    /// Distance between footprints below which `proximity` applies, m (default: 4).
+    pub proximity_m: f64,
+    /// Cost per step of an oncoming vessel close on one's own starboard side (default: 20).
+    pub head_on: f64,
+    /// Range of the head-on rule, m (default: 15).
+    pub head_on_radius_m: f64,
+    /// Headings at least this far from parallel count as oncoming, deg (default: 135).
+    pub head_on_angle_deg: f64,
+    /// Cost per step of a give-way vessel ahead of the stand-on vessel's constant-velocity position
+    /// (default: 20).
+    pub crossing: f64,
+    /// Range of the crossing rule around the stand-on vessel's predicted position, m (default: 15).
+    pub crossing_radius_m: f64,
+    /// Weight of the stand-on vessel's course change `2·(1 − cos Δψ)` ≈ Δψ² per step (default: 5).
+    pub stand_on: f64,
+    /// Vessels slower than this have no course for the rules, m/s (default: 0.2).
+    pub rule_min_speed_mps: f64,
+}
+
+impl Default for CostConfig {
+    fn default() -> Self {
+        Self {
+            tracking: 1.0,
+            speed: 20.0,
+            speed_margin_mps: 0.1,
+            reversing: 10.0,
+            lateral: 2.0,
+            yaw_rate: 2.0,
+            heading: 0.3,
+            heading_min_distance_m: 3.0,
+            static_collision: 1000.0,
+            static_margin_m: 1.5,
+            static_graded: 20.0,
+            collision: 1000.0,
+            collision_margin_m: 0.5,
+            proximity: 10.0,
+            proximity_m: 4.0,
+            head_on: 20.0,
+            head_on_radius_m: 15.0,
+            head_on_angle_deg: 135.0,
+            crossing: 20.0,
+            crossing_radius_m: 15.0,
+            stand_on: 5.0,
+            rule_min_speed_mps: 0.2,
+        }
+    }
+}
+
+impl CostConfig {
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let fields = [
+            ("tracking", self.tracking),
+            ("speed", self.speed),
+            ("speed_margin_mps", self.speed_margin_mps),
+            ("reversing", self.reversing),
+            ("lateral", self.lateral),
+            ("yaw_rate", self.yaw_rate),
+            ("heading", self.heading),
+            ("heading_min_distance_m", self.heading_min_distance_m),
+            ("static_collision", self.static_collision),
+            ("static_graded", self.static_graded),
+            ("collision", self.collision),
+            ("collision_margin_m", self.collision_margin_m),
+            ("proximity", self.proximity),
+            ("head_on", self.head_on),
+            ("crossing", self.crossing),
+            ("stand_on", self.stand_on),
+            ("rule_min_speed_mps", self.rule_min_speed_mps),
+        ];
+        for (k, v) in fields {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(
+                    &format!("cost.{k}"),
+                    format!("must be a non-negative number, got {v}"),
+                ));
+            }
+        }
+        for (k, v) in [
+            ("static_margin_m", self.static_margin_m),
+            ("proximity_m", self.proximity_m),
+            ("head_on_radius_m", self.head_on_radius_m),
+            ("crossing_radius_m", self.crossing_radius_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(bad(
+                    &format!("cost.{k}"),
+                    format!("must be a positive number, got {v}"),
+                ));
+            }
+        }
+        if !(90.0..=180.0).contains(&self.head_on_angle_deg) {
+            return Err(bad(
+                "cost.head_on_angle_deg",
+                format!("must be in [90, 180], got {}", self.head_on_angle_deg),
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,68 @@
+//! Vessel–vessel collision, for every unordered pair: `collision` per step when the two footprints
+//! are closer than `collision_margin_m` (hull shape, not centre distance), plus a graded
+//! `proximity · (1 − gap/proximity_m)²` when closer than `proximity_m`, which keeps a safe berth.
+
+use super::{CostTerm, StepContext};
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CollisionCost;
+
+impl CostTerm for CollisionCost {
+    fn name(&self) -> &'static str {
+        "collision"
+    }
+    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        let margin = ctx.config.collision_margin_m as f32;
+        let hit = ctx.config.collision as f32;
+        let w = ctx.config.proximity as f32;
+        let reach = ctx.config.proximity_m as f32;
+        for p in 0..ctx.system.pairs.len() {
+            let gap = &ctx.pairs.gap[ctx.pair(p)];
+            for l in 0..cost.len() {
+                let g = gap[l];
+                if g < margin {
+                    cost[l] += hit;
+                }
+                if g < reach {
+                    let z = 1.0 - g.max(0.0) / reach;
+                    cost[l] += w * z * z;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costs::test_support::{Fixture, moving};
+
+    #[test]
+    fn hand_computed() {
+        // Side by side, both heading east, centres 5 m apart across: footprint gap 5 − 2·1.2019.
+        let f = Fixture::new(
+            &[moving(0.0, 0.0, 0.0, 1.0), moving(0.0, 5.0, 0.0, 1.0)],
+            &[[9.0, 0.0], [9.0, 5.0]],
+        );
+        let gap = 5.0 - 2.0 * f.system.footprint.radius;
+        assert!((f.pairs.gap[0] - gap).abs() < 1e-5);
+        let z = 1.0 - gap / 4.0;
+        assert!((f.eval(&CollisionCost, 0) - 10.0 * z * z).abs() < 1e-4);
+        // Bow to bow, 4.5 m between centres on one axis: gap 4.5 − 2·(4/3) − 2·1.2019 < 0.5.
+        let f = Fixture::new(
+            &[
+                moving(0.0, 0.0, 0.0, 1.0),
+                moving(4.5, 0.0, std::f64::consts::PI, 1.0),
+            ],
+            &[[9.0, 0.0], [0.0, 0.0]],
+        );
+        assert!(f.pairs.gap[0] < 0.5);
+        assert!(f.eval(&CollisionCost, 0) > 1000.0);
+        // Far apart: nothing.
+        let f = Fixture::new(
+            &[moving(0.0, 0.0, 0.0, 1.0), moving(40.0, 0.0, 0.0, 1.0)],
+            &[[9.0, 0.0], [50.0, 0.0]],
+        );
+        assert_eq!(f.eval(&CollisionCost, 0), 0.0);
+    }
+}

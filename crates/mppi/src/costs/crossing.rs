@@ -1,0 +1,68 @@
+//! Crossing rule, give-way side: in a crossing decided at the start of the horizon
+//! (see [`crate::rules::find_crossings`]), the give-way vessel i must not pass ahead of the
+//! stand-on vessel j. At horizon time τ, j's constant-velocity position is
+//! `c = p_j(0) + v_j(0)·τ`; i pays `crossing · (1 − ‖p_i(τ) − c‖/radius)` when it is within
+//! `crossing_radius_m` of c and ahead of it along j's initial heading (`ĥ_j(0)·(p_i(τ) − c) > 0`).
+//! Position and prediction are taken at the same τ as the scored state.
+
+use super::{CostTerm, StepContext};
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct CrossingCost;
+
+impl CostTerm for CrossingCost {
+    fn name(&self) -> &'static str {
+        "crossing"
+    }
+    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        let w = ctx.config.crossing as f32;
+        let radius = ctx.config.crossing_radius_m as f32;
+        let tau = ctx.time_s;
+        for c in &ctx.system.crossings {
+            let j = &ctx.system.agents[c.stand_on];
+            let cx = j.start[0] + j.start_velocity[0] * tau;
+            let cy = j.start[1] + j.start_velocity[1] * tau;
+            let [hx, hy] = j.start_heading;
+            let r = ctx.agent(c.give_way);
+            let (x, y) = (&ctx.state.x[r.clone()], &ctx.state.y[r]);
+            for l in 0..cost.len() {
+                let (ex, ey) = (x[l] - cx, y[l] - cy);
+                let d = (ex * ex + ey * ey).sqrt();
+                if d < radius && hx * ex + hy * ey > 0.0 {
+                    cost[l] += w * (1.0 - d / radius);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costs::test_support::{Fixture, moving};
+    use crate::system::Crossing;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn ahead_of_stand_on_costs_behind_does_not() {
+        // Stand-on 1 heads west from (10, 0) at 1 m/s; give-way 0 heads north from (0, −10).
+        let mut f = Fixture::new(
+            &[
+                moving(0.0, -10.0, PI / 2.0, 1.0),
+                moving(10.0, 0.0, PI, 1.0),
+            ],
+            &[[0.0, 20.0], [-20.0, 0.0]],
+        );
+        f.system.crossings = vec![Crossing {
+            give_way: 0,
+            stand_on: 1,
+        }];
+        // At t index 49 (τ = 5 s) j's CV position is (5, 0). Put i at (2, 0): 3 m ahead of it.
+        f.state.x[0] = 2.0;
+        f.state.y[0] = 0.0;
+        assert!((f.eval(&CrossingCost, 49) - 20.0 * (1.0 - 3.0 / 15.0)).abs() < 1e-4);
+        // Behind it, at (8, 0): no cost.
+        f.state.x[0] = 8.0;
+        assert_eq!(f.eval(&CrossingCost, 49), 0.0);
+    }
+}

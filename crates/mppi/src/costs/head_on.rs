@@ -1,0 +1,114 @@
+//! Head-on rule: oncoming vessels pass port to port. For every ordered pair (i, j) — both moving
+//! faster than `rule_min_speed_mps`, headings at least `head_on_angle_deg` apart, j ahead of i
+//! (`ĥ_i · (p_j − p_i) > 0`) and within `head_on_radius_m` — vessel i pays
+//! `head_on · (1 − d/radius)` when j is on its starboard side (`ĥ_i × (p_j − p_i) < 0`).
+//! Vector algebra only: no angles, nothing to wrap.
+
+use super::{CostTerm, StepContext};
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct HeadOnCost;
+
+impl CostTerm for HeadOnCost {
+    fn name(&self) -> &'static str {
+        "head_on"
+    }
+    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        let w = ctx.config.head_on as f32;
+        let radius = ctx.config.head_on_radius_m as f32;
+        let cos_max = (ctx.config.head_on_angle_deg as f32).to_radians().cos();
+        let vmin2 = (ctx.config.rule_min_speed_mps as f32).powi(2);
+        let st = ctx.state;
+        for (p, &(i, j)) in ctx.system.pairs.iter().enumerate() {
+            let (ri, rj, rp) = (ctx.agent(i), ctx.agent(j), ctx.pair(p));
+            let (ci, si, cj, sj) = (
+                &st.cos[ri.clone()],
+                &st.sin[ri.clone()],
+                &st.cos[rj.clone()],
+                &st.sin[rj.clone()],
+            );
+            let (vxi, vyi, vxj, vyj) = (
+                &st.vx[ri.clone()],
+                &st.vy[ri],
+                &st.vx[rj.clone()],
+                &st.vy[rj],
+            );
+            let (dx, dy, d) = (
+                &ctx.pairs.dx[rp.clone()],
+                &ctx.pairs.dy[rp.clone()],
+                &ctx.pairs.dist[rp],
+            );
+            for l in 0..cost.len() {
+                if d[l] >= radius || ci[l] * cj[l] + si[l] * sj[l] > cos_max {
+                    continue;
+                }
+                if vxi[l] * vxi[l] + vyi[l] * vyi[l] < vmin2
+                    || vxj[l] * vxj[l] + vyj[l] * vyj[l] < vmin2
+                {
+                    continue;
+                }
+                let g = w * (1.0 - d[l] / radius);
+                // i's view of j: relative position (dx, dy).
+                if ci[l] * dx[l] + si[l] * dy[l] > 0.0 && ci[l] * dy[l] - si[l] * dx[l] < 0.0 {
+                    cost[l] += g;
+                }
+                // j's view of i: relative position (−dx, −dy).
+                if -(cj[l] * dx[l] + sj[l] * dy[l]) > 0.0 && -(cj[l] * dy[l] - sj[l] * dx[l]) < 0.0
+                {
+                    cost[l] += g;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costs::test_support::{Fixture, moving};
+    use std::f64::consts::PI;
+
+    #[test]
+    fn starboard_to_starboard_costs_port_to_port_does_not() {
+        // 0 heads east at the origin; 1 heads west 10 m ahead, 2 m to the SOUTH (0's starboard):
+        // a starboard-to-starboard pass. Both see the other on starboard: 2 · 20 · (1 − d/15).
+        let f = Fixture::new(
+            &[moving(0.0, 0.0, 0.0, 1.0), moving(10.0, -2.0, PI, 1.0)],
+            &[[30.0, 0.0], [-20.0, -2.0]],
+        );
+        let d = (100.0f32 + 4.0).sqrt();
+        assert!((f.eval(&HeadOnCost, 0) - 2.0 * 20.0 * (1.0 - d / 15.0)).abs() < 1e-4);
+        // Mirror: 1 is 2 m to the NORTH (port side): port to port, no cost.
+        let f = Fixture::new(
+            &[moving(0.0, 0.0, 0.0, 1.0), moving(10.0, 2.0, PI, 1.0)],
+            &[[30.0, 0.0], [-20.0, 2.0]],
+        );
+        assert_eq!(f.eval(&HeadOnCost, 0), 0.0);
+        // Crossing at 90°: not head-on.
+        let f = Fixture::new(
+            &[
+                moving(0.0, 0.0, 0.0, 1.0),
+                moving(10.0, -2.0, PI / 2.0, 1.0),
+            ],
+            &[[30.0, 0.0], [10.0, 20.0]],
+        );
+        assert_eq!(f.eval(&HeadOnCost, 0), 0.0);
+        // Already passed (j behind i): no cost. Heading west-ish works too (no angle wrapping).
+        let f = Fixture::new(
+            &[
+                moving(0.0, 0.0, PI - 0.01, 1.0),
+                moving(-10.0, 2.0, -0.01, 1.0),
+            ],
+            &[[-30.0, 0.0], [20.0, 2.0]],
+        );
+        assert!(
+            f.eval(&HeadOnCost, 0) > 0.0,
+            "west-heading i sees j on starboard"
+        );
+        let f = Fixture::new(
+            &[moving(0.0, 0.0, 0.0, 1.0), moving(-10.0, -2.0, PI, 1.0)],
+            &[[30.0, 0.0], [-20.0, -2.0]],
+        );
+        assert_eq!(f.eval(&HeadOnCost, 0), 0.0);
+    }
+}

@@ -1,0 +1,54 @@
+//! Heading towards the goal: `w · (1 − ĥ · (p_g − p)/‖p_g − p‖)`, zero when aligned, 2w when facing
+//! away; only farther than `heading_min_distance_m` from the goal (where the direction is defined).
+
+use super::{CostTerm, StepContext};
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct HeadingCost;
+
+impl CostTerm for HeadingCost {
+    fn name(&self) -> &'static str {
+        "heading"
+    }
+    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        let w = ctx.config.heading as f32;
+        let dmin = ctx.config.heading_min_distance_m as f32;
+        for (a, info) in ctx.system.agents.iter().enumerate() {
+            let r = ctx.agent(a);
+            let (x, y, c, s) = (
+                &ctx.state.x[r.clone()],
+                &ctx.state.y[r.clone()],
+                &ctx.state.cos[r.clone()],
+                &ctx.state.sin[r],
+            );
+            for l in 0..cost.len() {
+                let dx = info.goal[0] - x[l];
+                let dy = info.goal[1] - y[l];
+                let d = (dx * dx + dy * dy).sqrt();
+                if d > dmin {
+                    cost[l] += w * (1.0 - (c[l] * dx + s[l] * dy) / d);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costs::test_support::{Fixture, moving};
+
+    #[test]
+    fn hand_computed() {
+        // Goal due north, heading east: 1 − 0 = 1 → 0.3. Facing it: 0. Within 3 m: 0.
+        let f = Fixture::new(&[moving(0.0, 0.0, 0.0, 1.0)], &[[0.0, 10.0]]);
+        assert!((f.eval(&HeadingCost, 0) - 0.3).abs() < 1e-6);
+        let f = Fixture::new(
+            &[moving(0.0, 0.0, std::f64::consts::FRAC_PI_2, 1.0)],
+            &[[0.0, 10.0]],
+        );
+        assert!(f.eval(&HeadingCost, 0).abs() < 1e-6);
+        let f = Fixture::new(&[moving(0.0, 0.0, 3.0, 1.0)], &[[0.0, 2.0]]);
+        assert_eq!(f.eval(&HeadingCost, 0), 0.0);
+    }
+}

@@ -1,0 +1,227 @@
+//! Cost terms ("critics"). Each term lives in its own file behind [`CostTerm`]: at every horizon
+//! step it *adds* its cost for every sample of a block into a shared per-sample vector, reading
+//! only the read-only [`StepContext`]. One dynamic call per term per block and step, never per
+//! sample; inner loops run over contiguous lanes.
+//!
+//! Agent-centric terms apply to every planned vessel with its own local goal; system-wide terms to
+//! every pair (collision) or ordered pair (navigation rules).
+
+use crate::config::CostConfig;
+use crate::system::{Lanes, PairLanes, PlannerField, SystemInfo};
+
+mod collision;
+mod crossing;
+mod head_on;
+mod heading;
+mod lateral;
+mod reversing;
+mod speed;
+mod stand_on;
+mod static_obstacle;
+mod tracking;
+mod yaw_rate;
+
+pub use collision::CollisionCost;
+pub use crossing::CrossingCost;
+pub use head_on::HeadOnCost;
+pub use heading::HeadingCost;
+pub use lateral::LateralCost;
+pub use reversing::ReversingCost;
+pub use speed::SpeedCost;
+pub use stand_on::StandOnCost;
+pub use static_obstacle::StaticObstacleCost;
+pub use tracking::TrackingCost;
+pub use yaw_rate::YawRateCost;
+
+/// Everything a term may read at one horizon step.
+#[derive(Clone, Copy, Debug)]
+pub struct StepContext<'a> {
+    /// Step index: the states are those after `t + 1` model steps.
+    pub t: usize,
+    /// Time of these states from the start of the horizon, s: `(t + 1)·dt`.
+    pub time_s: f32,
+    pub state: &'a Lanes,
+    pub pairs: &'a PairLanes,
+    pub system: &'a SystemInfo,
+    pub field: &'a PlannerField,
+    pub config: &'a CostConfig,
+}
+
+impl StepContext<'_> {
+    pub fn lanes(&self) -> usize {
+        self.state.lanes
+    }
+    /// Lane range of agent `a` in the state vectors.
+    pub fn agent(&self, a: usize) -> std::ops::Range<usize> {
+        a * self.state.lanes..(a + 1) * self.state.lanes
+    }
+    /// Lane range of pair `p` in the pair vectors.
+    pub fn pair(&self, p: usize) -> std::ops::Range<usize> {
+        p * self.state.lanes..(p + 1) * self.state.lanes
+    }
+}
+
+/// One cost term.
+pub trait CostTerm: Send + Sync + std::fmt::Debug {
+    /// Short name used in cost breakdowns (`tracking`, `head_on`, …).
+    fn name(&self) -> &'static str;
+    /// Adds this term's cost at step `ctx.t` for every lane into `cost` (`cost.len() == lanes`).
+    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]);
+}
+
+/// All terms, in breakdown order. Terms whose weight is 0 are left out.
+pub fn all_terms(config: &CostConfig) -> Vec<Box<dyn CostTerm>> {
+    let mut v: Vec<Box<dyn CostTerm>> = Vec::new();
+    let mut push = |w: f64, t: Box<dyn CostTerm>| {
+        if w > 0.0 {
+            v.push(t);
+        }
+    };
+    push(config.tracking, Box::new(TrackingCost));
+    push(config.speed, Box::new(SpeedCost));
+    push(config.reversing, Box::new(ReversingCost));
+    push(config.lateral, Box::new(LateralCost));
+    push(config.yaw_rate, Box::new(YawRateCost));
+    push(config.heading, Box::new(HeadingCost));
+    push(
+        config.static_collision.max(config.static_graded),
+        Box::new(StaticObstacleCost),
+    );
+    push(
+        config.collision.max(config.proximity),
+        Box::new(CollisionCost),
+    );
+    push(config.head_on, Box::new(HeadOnCost));
+    push(config.crossing, Box::new(CrossingCost));
+    push(config.stand_on, Box::new(StandOnCost));
+    v
+}
+
+/// Fills the pair intermediates for the current state.
+pub fn compute_pairs(system: &SystemInfo, st: &Lanes, out: &mut PairLanes) {
+    let n = st.lanes;
+    let fp = system.footprint;
+    let reach2 = 2.0 * fp.reach();
+    for (p, &(i, j)) in system.pairs.iter().enumerate() {
+        for l in 0..n {
+            let (ki, kj, kp) = (i * n + l, j * n + l, p * n + l);
+            let dx = st.x[kj] - st.x[ki];
+            let dy = st.y[kj] - st.y[ki];
+            let d = (dx * dx + dy * dy).sqrt();
+            out.dx[kp] = dx;
+            out.dy[kp] = dy;
+            out.dist[kp] = d;
+            out.gap[kp] = d - reach2;
+        }
+        // Exact footprint gap only where the bounding circles come close (rare).
+        for l in 0..n {
+            let kp = p * n + l;
+            if out.gap[kp] < 2.0 * fp.offset {
+                let (ki, kj) = (i * n + l, j * n + l);
+                let mut best = f32::INFINITY;
+                for a in [-1.0f32, 0.0, 1.0] {
+                    let ax = st.x[ki] + a * fp.offset * st.cos[ki];
+                    let ay = st.y[ki] + a * fp.offset * st.sin[ki];
+                    for b in [-1.0f32, 0.0, 1.0] {
+                        let bx = st.x[kj] + b * fp.offset * st.cos[kj];
+                        let by = st.y[kj] + b * fp.offset * st.sin[kj];
+                        best = best.min((bx - ax) * (bx - ax) + (by - ay) * (by - ay));
+                    }
+                }
+                out.gap[kp] = best.sqrt() - 2.0 * fp.radius;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    //! A hand-made two-vessel system for the unit tests of the terms.
+    use super::*;
+    use crate::system::{AgentInfo, Footprint};
+    use gracht_world::{VesselParams, VesselState};
+
+    pub struct Fixture {
+        pub system: SystemInfo,
+        pub state: Lanes,
+        pub pairs: PairLanes,
+        pub field: PlannerField,
+        pub config: CostConfig,
+    }
+
+    impl Fixture {
+        /// Agents at the given states (one lane each), goals as given, open water 200 × 200 m.
+        pub fn new(states: &[VesselState], goals: &[[f32; 2]]) -> Self {
+            let p = VesselParams::preset("roboat-full").unwrap();
+            let agents = states
+                .iter()
+                .zip(goals)
+                .enumerate()
+                .map(|(i, (q, g))| AgentInfo {
+                    id: i as u32,
+                    goal: *g,
+                    start: [q.x as f32, q.y as f32],
+                    start_heading: [q.heading.cos() as f32, q.heading.sin() as f32],
+                    start_velocity: [q.vx as f32, q.vy as f32],
+                    goal_distance0: ((g[0] - q.x as f32).hypot(g[1] - q.y as f32)).max(1.0),
+                })
+                .collect();
+            let n = states.len();
+            let pairs: Vec<(usize, usize)> = (0..n)
+                .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
+                .collect();
+            let system = SystemInfo {
+                agents,
+                pairs: pairs.clone(),
+                crossings: Vec::new(),
+                footprint: Footprint::new(&p),
+                v_ref: 1.5,
+                dt: 0.1,
+            };
+            let mut state = Lanes::new(n, 1);
+            state.reset(states);
+            let mut pl = PairLanes::new(pairs.len(), 1);
+            compute_pairs(&system, &state, &mut pl);
+            let field = PlannerField {
+                origin: [-100.0, -100.0],
+                inv_res: 1.0,
+                width: 200,
+                height: 200,
+                values: vec![50.0; 200 * 200],
+            };
+            Self {
+                system,
+                state,
+                pairs: pl,
+                field,
+                config: CostConfig::default(),
+            }
+        }
+
+        pub fn eval(&self, term: &dyn CostTerm, t: usize) -> f32 {
+            let ctx = StepContext {
+                t,
+                time_s: (t + 1) as f32 * 0.1,
+                state: &self.state,
+                pairs: &self.pairs,
+                system: &self.system,
+                field: &self.field,
+                config: &self.config,
+            };
+            let mut c = [0.0f32];
+            term.add(&ctx, &mut c);
+            c[0]
+        }
+    }
+
+    pub fn moving(x: f64, y: f64, heading: f64, speed: f64) -> VesselState {
+        VesselState {
+            x,
+            y,
+            heading,
+            vx: speed * heading.cos(),
+            vy: speed * heading.sin(),
+            yaw_rate: 0.0,
+        }
+    }
+}

@@ -1,0 +1,37 @@
+//! Sailing backwards: `w · max(0, −surge)²`.
+
+use super::{CostTerm, StepContext};
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ReversingCost;
+
+impl CostTerm for ReversingCost {
+    fn name(&self) -> &'static str {
+        "reversing"
+    }
+    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        let w = ctx.config.reversing as f32;
+        for a in 0..ctx.system.n_agents() {
+            let su = &ctx.state.surge[ctx.agent(a)];
+            for l in 0..cost.len() {
+                let back = (-su[l]).max(0.0);
+                cost[l] += w * back * back;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costs::test_support::{Fixture, moving};
+
+    #[test]
+    fn hand_computed() {
+        // Heading east, moving west at 0.5 m/s: 10 · 0.25 = 2.5. Forward: 0.
+        let f = Fixture::new(&[moving(0.0, 0.0, 0.0, -0.5)], &[[9.0, 9.0]]);
+        assert!((f.eval(&ReversingCost, 0) - 2.5).abs() < 1e-5);
+        let f = Fixture::new(&[moving(0.0, 0.0, 0.0, 0.5)], &[[9.0, 9.0]]);
+        assert_eq!(f.eval(&ReversingCost, 0), 0.0);
+    }
+}

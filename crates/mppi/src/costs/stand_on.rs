@@ -1,0 +1,67 @@
+//! Crossing rule, stand-on side: the stand-on vessel of a crossing keeps its course. Its heading
+//! change from the start of the horizon costs `stand_on · 2·(1 − ĥ(τ)·ĥ(0))` (≈ Δψ² for small
+//! changes, computed without angles).
+
+use super::{CostTerm, StepContext};
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StandOnCost;
+
+impl CostTerm for StandOnCost {
+    fn name(&self) -> &'static str {
+        "stand_on"
+    }
+    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        let w = 2.0 * ctx.config.stand_on as f32;
+        // A vessel standing on in several crossings keeps its course once.
+        let mut seen = [usize::MAX; 16];
+        for (n, c) in ctx.system.crossings.iter().enumerate() {
+            if seen[..n.min(16)].contains(&c.stand_on) {
+                continue;
+            }
+            if n < 16 {
+                seen[n] = c.stand_on;
+            }
+            let [hx, hy] = ctx.system.agents[c.stand_on].start_heading;
+            let r = ctx.agent(c.stand_on);
+            let (cs, sn) = (&ctx.state.cos[r.clone()], &ctx.state.sin[r]);
+            for l in 0..cost.len() {
+                cost[l] += w * (1.0 - (cs[l] * hx + sn[l] * hy));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costs::test_support::{Fixture, moving};
+    use crate::system::Crossing;
+    use std::f64::consts::PI;
+
+    #[test]
+    fn hand_computed() {
+        let mut f = Fixture::new(
+            &[
+                moving(0.0, -10.0, PI / 2.0, 1.0),
+                moving(10.0, 0.0, PI, 1.0),
+            ],
+            &[[0.0, 20.0], [-20.0, 0.0]],
+        );
+        f.system.crossings = vec![Crossing {
+            give_way: 0,
+            stand_on: 1,
+        }];
+        assert!(f.eval(&StandOnCost, 0).abs() < 1e-6);
+        // Stand-on turned 0.2 rad: 5 · 2 · (1 − cos 0.2) = 0.19933.
+        f.state.cos[1] = (PI as f32 + 0.2).cos();
+        f.state.sin[1] = (PI as f32 + 0.2).sin();
+        assert!((f.eval(&StandOnCost, 0) - 0.199_334).abs() < 1e-4);
+        // The give-way vessel may turn freely.
+        f.state.cos[1] = -1.0;
+        f.state.sin[1] = 0.0;
+        f.state.cos[0] = 1.0;
+        f.state.sin[0] = 0.0;
+        assert!(f.eval(&StandOnCost, 0).abs() < 1e-6);
+    }
+}

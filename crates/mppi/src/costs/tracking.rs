@@ -1,0 +1,45 @@
+//! Tracking (paper eq. 5): `k_tracking · ‖p_g − p_t‖ / ‖p_g − p_t0‖` for every planned vessel.
+
+use super::{CostTerm, StepContext};
+
+#[derive(Debug, Clone, Copy, Default)]
+pub struct TrackingCost;
+
+impl CostTerm for TrackingCost {
+    fn name(&self) -> &'static str {
+        "tracking"
+    }
+    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        let k = ctx.config.tracking as f32;
+        for (a, info) in ctx.system.agents.iter().enumerate() {
+            let r = ctx.agent(a);
+            let w = k / info.goal_distance0;
+            let (x, y) = (&ctx.state.x[r.clone()], &ctx.state.y[r]);
+            for l in 0..cost.len() {
+                let dx = info.goal[0] - x[l];
+                let dy = info.goal[1] - y[l];
+                cost[l] += w * (dx * dx + dy * dy).sqrt();
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::costs::test_support::{Fixture, moving};
+
+    #[test]
+    fn hand_computed() {
+        // Started 10 m from its goal (the fixture's start = current state), now at (3, 4):
+        // goal (10, 0) → 10 m from the start (0, 0)... move it after building.
+        let mut f = Fixture::new(&[moving(0.0, 0.0, 0.0, 1.0)], &[[10.0, 0.0]]);
+        assert!((f.eval(&TrackingCost, 0) - 1.0).abs() < 1e-6);
+        f.state.x[0] = 4.0;
+        f.state.y[0] = 3.0;
+        // ‖(10,0) − (4,3)‖ = √45 = 6.708; / 10.
+        assert!((f.eval(&TrackingCost, 0) - 0.670_82).abs() < 1e-5);
+        f.config.tracking = 2.0;
+        assert!((f.eval(&TrackingCost, 0) - 1.341_64).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,636 @@
+//! The IA-MPPI iteration: sample K input sequences for the whole planned system around the
+//! warm-started prior U, roll them out for T steps, score them, weight them with
+//! `w_k = exp(−(S_k − S_min)/λ)/η`, average `U* = Σ w_k Ũ_k`, and shift U* by one step as the
+//! next prior.
+//!
+//! Layout: samples are processed in blocks of `block_size` lanes (one rayon task per block). In a
+//! block every quantity is a contiguous run of lanes per agent, so the inner loops vectorise. The
+//! noise of sample k comes from its own RNG stream (seeded from the iteration and k), blocks reduce
+//! their partial sums in a fixed order: the result is bit-identical for any number of threads.
+//! Noise is drawn on knots every `noise_knot_interval` steps and interpolated linearly.
+
+use crate::config::{CostConfig, PlannerConfig};
+use crate::costs::{CostTerm, StepContext, all_terms, compute_pairs};
+use crate::dynamics::{InputLanes, step_lanes};
+use crate::error::PlanError;
+use crate::rules::find_crossings;
+use crate::system::{
+    AgentInfo, Footprint, Lanes, ModelF32, PairLanes, PlanAgent, PlannerField, SystemInfo,
+};
+use gracht_world::{AgentId, Map, Thrust, Vec2, VesselParams, VesselState};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// One planned vessel's part of a plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgentPlan {
+    pub id: AgentId,
+    /// The local goal it was planned towards.
+    pub goal: Vec2,
+    /// The optimal input sequence U* (T inputs), N.
+    pub inputs: Vec<Thrust>,
+    /// The trajectory U* produces: T + 1 states starting with the current one.
+    pub trajectory: Vec<VesselState>,
+}
+
+/// The cost of one term for the optimal input sequence, summed over the horizon.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TermCost {
+    pub name: &'static str,
+    pub value: f64,
+}
+
+/// Where the time of one iteration went, ms.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlanTimings {
+    pub noise_ms: f64,
+    pub rollout_ms: f64,
+    pub update_ms: f64,
+    pub total_ms: f64,
+}
+
+/// The result of one planning call.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The input to apply now to the first agent of the call (the ego), N.
+    pub command: Thrust,
+    /// Every planned vessel, in the order given (ego first).
+    pub agents: Vec<AgentPlan>,
+    /// Cost per term of the optimal sequence.
+    pub costs: Vec<TermCost>,
+    pub total_cost: f64,
+    /// Lowest sampled cost S_min.
+    pub min_sample_cost: f64,
+    /// Effective sample size `1 / Σ w_k²`.
+    pub effective_samples: f64,
+    pub timings: PlanTimings,
+    /// Set when planning failed; `command` is then the safe fallback (all thrusters off).
+    pub failure: Option<PlanError>,
+}
+
+impl Plan {
+    /// The first input of the optimal sequence of vessel `id`, if it was planned.
+    pub fn command_for(&self, id: AgentId) -> Option<Thrust> {
+        if self.failure.is_some() {
+            return self.agents.iter().any(|a| a.id == id).then_some([0.0; 4]);
+        }
+        self.agents
+            .iter()
+            .find(|a| a.id == id)
+            .and_then(|a| a.inputs.first().copied())
+    }
+}
+
+#[derive(Debug)]
+struct BlockScratch {
+    lanes: Lanes,
+    pairs: PairLanes,
+    inputs: InputLanes,
+}
+
+impl BlockScratch {
+    fn new(n_agents: usize, n_pairs: usize, lanes: usize) -> Self {
+        Self {
+            lanes: Lanes::new(n_agents, lanes),
+            pairs: PairLanes::new(n_pairs, lanes),
+            inputs: std::array::from_fn(|_| vec![0.0; n_agents * lanes]),
+        }
+    }
+}
+
+/// An IA-MPPI planner for one ego (or, centralized, for everyone). Keeps the warm-start prior of
+/// each planned vessel between calls.
+#[derive(Debug)]
+pub struct Planner {
+    config: PlannerConfig,
+    cost_config: CostConfig,
+    model: ModelF32,
+    footprint: Footprint,
+    v_ref: f32,
+    terms: Vec<Box<dyn CostTerm>>,
+    field: Arc<PlannerField>,
+    pool: Option<rayon::ThreadPool>,
+    /// Warm-start prior per vessel: T inputs, already shifted for the next call.
+    priors: Vec<(AgentId, Vec<[f32; 4]>)>,
+    iteration: u64,
+    // Buffers, sized for `n_agents` and reused across calls.
+    n_agents: usize,
+    noise: Vec<f32>,
+    costs: Vec<f32>,
+    weights: Vec<f64>,
+    partial: Vec<f64>,
+    prior_flat: Vec<f32>,
+    scratch: Vec<BlockScratch>,
+    single: BlockScratch,
+}
+
+impl Planner {
+    /// A planner for vessels with parameters `params` on `field` (see [`PlannerField::from_map`]).
+    pub fn new(
+        config: PlannerConfig,
+        cost_config: CostConfig,
+        params: &VesselParams,
+        field: Arc<PlannerField>,
+    ) -> Result<Self, PlanError> {
+        config.validate()?;
+        cost_config.validate()?;
+        let pool = if config.n_threads > 0 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(config.n_threads)
+                    .build()
+                    .map_err(|e| PlanError::Config {
+                        key: "planner.n_threads".into(),
+                        message: e.to_string(),
+                    })?,
+            )
+        } else {
+            None
+        };
+        Ok(Self {
+            terms: all_terms(&cost_config),
+            model: ModelF32::new(params),
+            footprint: Footprint::new(params),
+            v_ref: params.v_ref_mps as f32,
+            config,
+            cost_config,
+            field,
+            pool,
+            priors: Vec::new(),
+            iteration: 0,
+            n_agents: 0,
+            noise: Vec::new(),
+            costs: Vec::new(),
+            weights: Vec::new(),
+            partial: Vec::new(),
+            prior_flat: Vec::new(),
+            scratch: Vec::new(),
+            single: BlockScratch::new(0, 0, 1),
+        })
+    }
+
+    /// Convenience: a planner on `map`.
+    pub fn for_map(
+        config: PlannerConfig,
+        cost_config: CostConfig,
+        params: &VesselParams,
+        map: &Map,
+    ) -> Result<Self, PlanError> {
+        Self::new(
+            config,
+            cost_config,
+            params,
+            Arc::new(PlannerField::from_map(map)),
+        )
+    }
+
+    pub fn config(&self) -> &PlannerConfig {
+        &self.config
+    }
+
+    pub fn cost_config(&self) -> &CostConfig {
+        &self.cost_config
+    }
+
+    /// Names of the active cost terms, in breakdown order.
+    pub fn term_names(&self) -> Vec<&'static str> {
+        self.terms.iter().map(|t| t.name()).collect()
+    }
+
+    /// Forgets all warm starts.
+    pub fn reset(&mut self) {
+        self.priors.clear();
+    }
+
+    fn n_blocks(&self) -> usize {
+        self.config.n_samples.div_ceil(self.config.block_size)
+    }
+
+    fn ensure_buffers(&mut self, n_agents: usize) {
+        if n_agents == self.n_agents && !self.scratch.is_empty() {
+            return;
+        }
+        let cfg = &self.config;
+        let b = cfg.block_size;
+        let nb = self.n_blocks();
+        let nc = 4 * n_agents;
+        let n_pairs = n_agents * n_agents.saturating_sub(1) / 2;
+        self.noise = vec![0.0; nb * cfg.n_knots() * nc * b];
+        self.costs = vec![0.0; nb * b];
+        self.weights = vec![0.0; nb * b];
+        self.partial = vec![0.0; nb * cfg.n_steps * nc];
+        self.prior_flat = vec![0.0; cfg.n_steps * nc];
+        self.scratch = (0..nb)
+            .map(|_| BlockScratch::new(n_agents, n_pairs, b))
+            .collect();
+        self.single = BlockScratch::new(n_agents, n_pairs, 1);
+        self.n_agents = n_agents;
+    }
+
+    /// One IA-MPPI iteration for `agents` (the ego first). Never panics on bad input: a failure is
+    /// reported in [`Plan::failure`] with a safe command.
+    pub fn plan(&mut self, agents: &[PlanAgent]) -> Plan {
+        let t0 = Instant::now();
+        match self.try_plan(agents, t0) {
+            Ok(p) => p,
+            Err(e) => {
+                self.priors.clear();
+                Plan {
+                    command: [0.0; 4],
+                    agents: agents
+                        .iter()
+                        .map(|a| AgentPlan {
+                            id: a.id,
+                            goal: a.goal,
+                            inputs: Vec::new(),
+                            trajectory: vec![a.state],
+                        })
+                        .collect(),
+                    costs: Vec::new(),
+                    total_cost: f64::NAN,
+                    min_sample_cost: f64::NAN,
+                    effective_samples: 0.0,
+                    timings: PlanTimings {
+                        total_ms: ms(t0),
+                        ..Default::default()
+                    },
+                    failure: Some(e),
+                }
+            }
+        }
+    }
+
+    fn try_plan(&mut self, agents: &[PlanAgent], t_start: Instant) -> Result<Plan, PlanError> {
+        if agents.is_empty() {
+            return Err(PlanError::NoAgents);
+        }
+        for a in agents {
+            if !a.state.is_finite() {
+                return Err(PlanError::NonFiniteState {
+                    agent: a.id,
+                    state: a.state.as_array(),
+                });
+            }
+            if !a.goal.is_finite() {
+                return Err(PlanError::NonFiniteGoal { agent: a.id });
+            }
+        }
+        let n = agents.len();
+        self.ensure_buffers(n);
+        let system = self.system_info(agents);
+        let starts: Vec<VesselState> = agents.iter().map(|a| a.state).collect();
+        self.load_prior(agents);
+        self.iteration += 1;
+
+        let pool = self.pool.take();
+        let result = match &pool {
+            Some(p) => p.install(|| self.iterate(&system, &starts)),
+            None => self.iterate(&system, &starts),
+        };
+        self.pool = pool;
+        let (timings, s_min, ess) = result?;
+
+        // Warm start for the next call: U* shifted by one step, the last input repeated.
+        let (t_steps, nc) = (self.config.n_steps, 4 * n);
+        self.priors.clear();
+        for (a, ag) in agents.iter().enumerate() {
+            let seq: Vec<[f32; 4]> = (0..t_steps)
+                .map(|t| {
+                    let ts = (t + 1).min(t_steps - 1);
+                    std::array::from_fn(|c| self.prior_flat[ts * nc + a * 4 + c])
+                })
+                .collect();
+            self.priors.push((ag.id, seq));
+        }
+        let t_opt = Instant::now();
+        let (agent_plans, costs) = self.optimal_rollout(&system, &starts, agents);
+        let total_cost = costs.iter().map(|c| c.value).sum();
+        let mut timings = timings;
+        timings.update_ms += ms(t_opt);
+        timings.total_ms = ms(t_start);
+        Ok(Plan {
+            command: agent_plans[0].inputs[0],
+            agents: agent_plans,
+            costs,
+            total_cost,
+            min_sample_cost: s_min,
+            effective_samples: ess,
+            timings,
+            failure: None,
+        })
+    }
+
+    fn system_info(&self, agents: &[PlanAgent]) -> SystemInfo {
+        let infos: Vec<AgentInfo> = agents
+            .iter()
+            .map(|a| {
+                let q = a.state;
+                let goal = [a.goal.x as f32, a.goal.y as f32];
+                let start = [q.x as f32, q.y as f32];
+                AgentInfo {
+                    id: a.id,
+                    goal,
+                    start,
+                    start_heading: [q.heading.cos() as f32, q.heading.sin() as f32],
+                    start_velocity: [q.vx as f32, q.vy as f32],
+                    goal_distance0: (goal[0] - start[0]).hypot(goal[1] - start[1]).max(1.0),
+                }
+            })
+            .collect();
+        let n = infos.len();
+        let pairs = (0..n)
+            .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
+            .collect();
+        let crossings = find_crossings(&infos, &self.cost_config);
+        SystemInfo {
+            agents: infos,
+            pairs,
+            crossings,
+            footprint: self.footprint,
+            v_ref: self.v_ref,
+            dt: self.config.dt_s as f32,
+        }
+    }
+
+    /// Fills `prior_flat[t · 4N + 4a + c]` from the stored warm starts (zeros for new vessels).
+    fn load_prior(&mut self, agents: &[PlanAgent]) {
+        let nc = 4 * agents.len();
+        self.prior_flat.fill(0.0);
+        for (a, ag) in agents.iter().enumerate() {
+            if let Some((_, seq)) = self.priors.iter().find(|(id, _)| *id == ag.id) {
+                for (t, u) in seq.iter().enumerate().take(self.config.n_steps) {
+                    self.prior_flat[t * nc + a * 4..t * nc + a * 4 + 4].copy_from_slice(u);
+                }
+            }
+        }
+    }
+
+    /// Noise, rollouts, weights and the weighted average; leaves U* in `prior_flat`.
+    fn iterate(
+        &mut self,
+        system: &SystemInfo,
+        starts: &[VesselState],
+    ) -> Result<(PlanTimings, f64, f64), PlanError> {
+        let cfg = self.config.clone();
+        let (b, n_steps, n_knots) = (cfg.block_size, cfg.n_steps, cfg.n_knots());
+        let nc = 4 * system.n_agents();
+        let k_total = cfg.n_samples;
+        let block_noise = n_knots * nc * b;
+        let interval = cfg.noise_knot_interval;
+        let mut timings = PlanTimings::default();
+
+        // 1. Noise on knots: noise[block][knot][channel][lane], sample 0 (the prior) without.
+        let t_noise = Instant::now();
+        let std_scale = cfg.nu.sqrt();
+        let sigma: Vec<f32> = (0..nc)
+            .map(|ch| (cfg.sigma_n[ch % 4] * std_scale) as f32)
+            .collect();
+        let iter_seed = splitmix(cfg.seed ^ splitmix(self.iteration));
+        self.noise
+            .par_chunks_mut(block_noise)
+            .enumerate()
+            .for_each(|(blk, chunk)| {
+                for l in 0..b {
+                    let k = blk * b + l;
+                    if k == 0 || k >= k_total {
+                        for q in 0..n_knots * nc {
+                            chunk[q * b + l] = 0.0;
+                        }
+                        continue;
+                    }
+                    let mut rng = Xoshiro256PlusPlus::seed_from_u64(
+                        iter_seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+                    );
+                    for q in 0..n_knots {
+                        for (ch, s) in sigma.iter().enumerate() {
+                            let z: f32 = StandardNormal.sample(&mut rng);
+                            chunk[(q * nc + ch) * b + l] = s * z;
+                        }
+                    }
+                }
+            });
+        timings.noise_ms = ms(t_noise);
+
+        // 2. Rollouts and costs, one block per task.
+        let t_roll = Instant::now();
+        let max_u = self.model.max_thrust;
+        let model = self.model;
+        let dt = cfg.dt_s as f32;
+        let prior = &self.prior_flat;
+        let terms = &self.terms;
+        let field = &*self.field;
+        let cost_cfg = &self.cost_config;
+        let noise = &self.noise;
+        self.scratch
+            .par_iter_mut()
+            .zip(self.costs.par_chunks_mut(b))
+            .enumerate()
+            .for_each(|(blk, (sc, cost))| {
+                let nz = &noise[blk * block_noise..(blk + 1) * block_noise];
+                sc.lanes.reset(starts);
+                cost.fill(0.0);
+                for t in 0..n_steps {
+                    let q = t / interval;
+                    let alpha = (t % interval) as f32 / interval as f32;
+                    for ch in 0..nc {
+                        let base = prior[t * nc + ch];
+                        let n0 = &nz[(q * nc + ch) * b..(q * nc + ch + 1) * b];
+                        let n1 = &nz[((q + 1) * nc + ch) * b..((q + 1) * nc + ch + 1) * b];
+                        let (a, c) = (ch / 4, ch % 4);
+                        let dst = &mut sc.inputs[c][a * b..(a + 1) * b];
+                        for l in 0..b {
+                            dst[l] = (base + n0[l] + alpha * (n1[l] - n0[l])).clamp(-max_u, max_u);
+                        }
+                    }
+                    step_lanes(&model, &mut sc.lanes, &sc.inputs, dt);
+                    compute_pairs(system, &sc.lanes, &mut sc.pairs);
+                    let ctx = StepContext {
+                        t,
+                        time_s: (t + 1) as f32 * dt,
+                        state: &sc.lanes,
+                        pairs: &sc.pairs,
+                        system,
+                        field,
+                        config: cost_cfg,
+                    };
+                    for term in terms.iter() {
+                        term.add(&ctx, cost);
+                    }
+                }
+                for (l, c) in cost.iter_mut().enumerate() {
+                    if blk * b + l >= k_total || !c.is_finite() {
+                        *c = f32::INFINITY;
+                    }
+                }
+            });
+        timings.rollout_ms = ms(t_roll);
+
+        // 3. Weights, in f64.
+        let t_upd = Instant::now();
+        let s_min = self.costs.iter().copied().fold(f32::INFINITY, f32::min) as f64;
+        if !s_min.is_finite() {
+            return Err(PlanError::NoFiniteSample);
+        }
+        let inv_lambda = 1.0 / cfg.lambda;
+        let mut eta = 0.0;
+        for (w, c) in self.weights.iter_mut().zip(&self.costs) {
+            *w = if c.is_finite() {
+                (-(*c as f64 - s_min) * inv_lambda).exp()
+            } else {
+                0.0
+            };
+            eta += *w;
+        }
+        let inv_eta = 1.0 / eta;
+        let ess = 1.0
+            / self
+                .weights
+                .iter()
+                .map(|w| (w * inv_eta).powi(2))
+                .sum::<f64>();
+
+        // 4. U* = Σ w_k Ũ_k / η with the clamped sampled inputs, per block, then reduced in order.
+        let weights = &self.weights;
+        self.partial
+            .par_chunks_mut(n_steps * nc)
+            .enumerate()
+            .for_each(|(blk, part)| {
+                part.fill(0.0);
+                let w = &weights[blk * b..(blk + 1) * b];
+                if w.iter().all(|w| *w < 1e-12) {
+                    return;
+                }
+                let nz = &noise[blk * block_noise..(blk + 1) * block_noise];
+                for t in 0..n_steps {
+                    let q = t / interval;
+                    let alpha = (t % interval) as f32 / interval as f32;
+                    for ch in 0..nc {
+                        let base = prior[t * nc + ch];
+                        let n0 = &nz[(q * nc + ch) * b..(q * nc + ch + 1) * b];
+                        let n1 = &nz[((q + 1) * nc + ch) * b..((q + 1) * nc + ch + 1) * b];
+                        let mut acc = 0.0f64;
+                        for l in 0..b {
+                            let u = (base + n0[l] + alpha * (n1[l] - n0[l])).clamp(-max_u, max_u);
+                            acc += w[l] * u as f64;
+                        }
+                        part[t * nc + ch] = acc;
+                    }
+                }
+            });
+        let nb = self.n_blocks();
+        for (i, p) in self.prior_flat.iter_mut().enumerate() {
+            let mut s = 0.0f64;
+            for blk in 0..nb {
+                s += self.partial[blk * n_steps * nc + i];
+            }
+            *p = (s * inv_eta) as f32;
+        }
+        timings.update_ms = ms(t_upd);
+        Ok((timings, s_min, ess))
+    }
+
+    /// Rolls out U* (in `prior_flat`) once, recording trajectories and the cost of every term.
+    fn optimal_rollout(
+        &mut self,
+        system: &SystemInfo,
+        starts: &[VesselState],
+        agents: &[PlanAgent],
+    ) -> (Vec<AgentPlan>, Vec<TermCost>) {
+        let n = agents.len();
+        let nc = 4 * n;
+        let dt = self.config.dt_s as f32;
+        let n_steps = self.config.n_steps;
+        let sc = &mut self.single;
+        sc.lanes.reset(starts);
+        let mut per_term = vec![0.0f64; self.terms.len()];
+        let mut plans: Vec<AgentPlan> = agents
+            .iter()
+            .map(|a| AgentPlan {
+                id: a.id,
+                goal: a.goal,
+                inputs: Vec::with_capacity(n_steps),
+                trajectory: {
+                    let mut v = Vec::with_capacity(n_steps + 1);
+                    v.push(a.state);
+                    v
+                },
+            })
+            .collect();
+        for t in 0..n_steps {
+            for (a, plan) in plans.iter_mut().enumerate() {
+                let u: [f32; 4] = std::array::from_fn(|c| self.prior_flat[t * nc + a * 4 + c]);
+                for (c, v) in u.iter().enumerate() {
+                    sc.inputs[c][a] = *v;
+                }
+                plan.inputs.push(u.map(f64::from));
+            }
+            step_lanes(&self.model, &mut sc.lanes, &sc.inputs, dt);
+            compute_pairs(system, &sc.lanes, &mut sc.pairs);
+            let ctx = StepContext {
+                t,
+                time_s: (t + 1) as f32 * dt,
+                state: &sc.lanes,
+                pairs: &sc.pairs,
+                system,
+                field: &self.field,
+                config: &self.cost_config,
+            };
+            for (term, acc) in self.terms.iter().zip(per_term.iter_mut()) {
+                let mut c = [0.0f32];
+                term.add(&ctx, &mut c);
+                *acc += c[0] as f64;
+            }
+            for (a, plan) in plans.iter_mut().enumerate() {
+                let l = &sc.lanes;
+                plan.trajectory.push(VesselState {
+                    x: l.x[a] as f64,
+                    y: l.y[a] as f64,
+                    heading: l.psi[a] as f64,
+                    vx: l.vx[a] as f64,
+                    vy: l.vy[a] as f64,
+                    yaw_rate: l.r[a] as f64,
+                });
+            }
+        }
+        let costs = self
+            .terms
+            .iter()
+            .zip(per_term)
+            .map(|(t, v)| TermCost {
+                name: t.name(),
+                value: v,
+            })
+            .collect();
+        (plans, costs)
+    }
+}
+
+/// The ego (first) and every other vessel within `radius_m` of it, nearest first.
+pub fn select_system(ego: &PlanAgent, others: &[PlanAgent], radius_m: f64) -> Vec<PlanAgent> {
+    let p = ego.state.position();
+    let mut near: Vec<(f64, PlanAgent)> = others
+        .iter()
+        .filter(|o| o.id != ego.id)
+        .map(|o| (o.state.position().distance(p), *o))
+        .filter(|(d, _)| *d <= radius_m)
+        .collect();
+    near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.id.cmp(&b.1.id)));
+    std::iter::once(*ego)
+        .chain(near.into_iter().map(|(_, o)| o))
+        .collect()
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}

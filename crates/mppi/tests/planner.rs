@@ -1,0 +1,210 @@
+//! Planner API properties: determinism across thread counts, typed failures, warm start.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use gracht_mppi::*;
+use gracht_world::*;
+
+fn agents_pg() -> (Map, Vec<PlanAgent>) {
+    let map = load_shipped("prinsengracht", Some(0.2)).unwrap();
+    let mk = |id, x, y, h: f64, gx, gy| PlanAgent {
+        id,
+        state: VesselState {
+            x,
+            y,
+            heading: h,
+            vx: 1.2 * h.cos(),
+            vy: 1.2 * h.sin(),
+            yaw_rate: 0.0,
+        },
+        goal: Vec2::new(gx, gy),
+    };
+    let agents = vec![
+        mk(0, 41.0, 20.0, std::f64::consts::FRAC_PI_2, 41.0, 35.0),
+        mk(1, 55.0, 37.0, std::f64::consts::PI, 40.0, 37.0),
+        mk(2, 20.0, 33.0, 0.0, 35.0, 33.0),
+        mk(3, 33.0, 55.0, -std::f64::consts::FRAC_PI_2, 33.0, 40.0),
+    ];
+    (map, agents)
+}
+
+fn planner(map: &Map, threads: usize) -> Planner {
+    let cfg = PlannerConfig {
+        n_samples: 500,
+        n_steps: 60,
+        n_threads: threads,
+        seed: 42,
+        ..Default::default()
+    };
+    Planner::for_map(
+        cfg,
+        CostConfig::default(),
+        &VesselParams::preset("roboat-full").unwrap(),
+        map,
+    )
+    .unwrap()
+}
+
+#[test]
+fn identical_results_for_any_thread_count() {
+    let (map, agents) = agents_pg();
+    let mut one = planner(&map, 1);
+    let mut two = planner(&map, 2);
+    let mut three = planner(&map, 3);
+    for _ in 0..3 {
+        let (a, b, c) = (one.plan(&agents), two.plan(&agents), three.plan(&agents));
+        assert!(a.failure.is_none());
+        for (x, y) in [(&a, &b), (&a, &c)] {
+            assert_eq!(x.command.map(f64::to_bits), y.command.map(f64::to_bits));
+            assert_eq!(x.agents, y.agents);
+            assert_eq!(x.total_cost.to_bits(), y.total_cost.to_bits());
+        }
+    }
+    // A different seed gives a different plan (the noise is really used).
+    let cfg = PlannerConfig {
+        seed: 43,
+        ..one.config().clone()
+    };
+    let mut other = Planner::for_map(
+        cfg,
+        CostConfig::default(),
+        &VesselParams::preset("roboat-full").unwrap(),
+        &map,
+    )
+    .unwrap();
+    assert_ne!(
+        other.plan(&agents).command,
+        planner(&map, 1).plan(&agents).command
+    );
+}
+
+#[test]
+fn plan_has_every_vessel_and_a_cost_breakdown() {
+    let (map, agents) = agents_pg();
+    let mut p = planner(&map, 0);
+    let plan = p.plan(&agents);
+    assert_eq!(plan.agents.len(), 4);
+    for a in &plan.agents {
+        assert_eq!(a.inputs.len(), 60);
+        assert_eq!(a.trajectory.len(), 61);
+        assert!(a.inputs.iter().flatten().all(|u| u.abs() <= 225.0));
+    }
+    let names: Vec<_> = plan.costs.iter().map(|c| c.name).collect();
+    for n in [
+        "tracking",
+        "static_obstacle",
+        "collision",
+        "head_on",
+        "crossing",
+        "stand_on",
+    ] {
+        assert!(names.contains(&n), "{n} missing from {names:?}");
+    }
+    assert!((plan.total_cost - plan.costs.iter().map(|c| c.value).sum::<f64>()).abs() < 1e-9);
+    assert!(plan.effective_samples >= 1.0 && plan.effective_samples <= 500.0);
+    assert_eq!(plan.command, plan.agents[0].inputs[0]);
+    let tracking = plan
+        .costs
+        .iter()
+        .find(|c| c.name == "tracking")
+        .unwrap()
+        .value;
+    assert!(tracking > 0.0);
+}
+
+#[test]
+fn a_lone_vessel_sets_off_towards_its_goal() {
+    let (map, agents) = agents_pg();
+    let mut p = planner(&map, 1);
+    let mut ego = agents[0];
+    ego.state.vx = 0.0;
+    ego.state.vy = 0.0;
+    let mut plan = p.plan(&[ego]);
+    for _ in 0..10 {
+        plan = p.plan(&[ego]);
+    }
+    assert!(
+        plan.command[0] + plan.command[1] > 100.0,
+        "{:?}",
+        plan.command
+    );
+    let end = plan.agents[0].trajectory.last().unwrap();
+    // Full thrust from rest covers ≈ 5 m in the 6 s horizon.
+    assert!(end.y > ego.state.y + 3.0, "{end:?}");
+}
+
+#[test]
+fn non_finite_state_is_a_typed_failure_with_a_safe_command() {
+    let (map, mut agents) = agents_pg();
+    let mut p = planner(&map, 1);
+    agents[2].state.vx = f64::NAN;
+    let plan = p.plan(&agents);
+    assert!(
+        matches!(
+            plan.failure,
+            Some(PlanError::NonFiniteState { agent: 2, .. })
+        ),
+        "{:?}",
+        plan.failure
+    );
+    assert_eq!(plan.command, [0.0; 4]);
+    assert_eq!(plan.command_for(0), Some([0.0; 4]));
+    agents[2].state.vx = 0.0;
+    agents[1].goal = Vec2::new(f64::INFINITY, 0.0);
+    assert!(matches!(
+        p.plan(&agents).failure,
+        Some(PlanError::NonFiniteGoal { agent: 1 })
+    ));
+    assert!(matches!(p.plan(&[]).failure, Some(PlanError::NoAgents)));
+}
+
+#[test]
+fn bad_config_is_rejected_with_its_key() {
+    let (map, _) = agents_pg();
+    let p = VesselParams::preset("roboat-full").unwrap();
+    let e = Planner::for_map(
+        PlannerConfig {
+            lambda: 0.0,
+            ..Default::default()
+        },
+        CostConfig::default(),
+        &p,
+        &map,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("planner.lambda"), "{e}");
+    let e = Planner::for_map(
+        PlannerConfig::default(),
+        CostConfig {
+            head_on_angle_deg: 10.0,
+            ..Default::default()
+        },
+        &p,
+        &map,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("cost.head_on_angle_deg"), "{e}");
+}
+
+#[test]
+fn warm_start_carries_the_plan_forward() {
+    let (map, agents) = agents_pg();
+    let mut p = planner(&map, 1);
+    let first = p.plan(&agents);
+    // With no noise at all, the next plan is exactly the shifted previous one.
+    let cfg = PlannerConfig {
+        sigma_n: [0.0; 4],
+        ..p.config().clone()
+    };
+    let mut q = Planner::for_map(
+        cfg,
+        CostConfig::default(),
+        &VesselParams::preset("roboat-full").unwrap(),
+        &map,
+    )
+    .unwrap();
+    let a = q.plan(&agents);
+    let b = q.plan(&agents);
+    assert_eq!(a.agents[0].inputs, vec![[0.0; 4]; 60]);
+    assert_eq!(b.agents[0].inputs[0], a.agents[0].inputs[1]);
+    assert!(first.failure.is_none());
+}
