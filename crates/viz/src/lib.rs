@@ -1,1 +1,28 @@
-//! Pictures of maps and runs (to be written).
+//! # gracht-viz
+//!
+//! Pictures of canal maps and of runs on them (paper Figs. 1, 5), as PNG or SVG.
+//!
+//! - [`render_map`] draws a [`gracht_world::Map`] — from its water and obstacle polygons when it
+//!   has them, otherwise (ROS `map_server` maps) from its occupancy grid — at an equal aspect ratio
+//!   with axes in metres, a scale bar, its start/goal regions and a legend, and optionally a
+//!   [`Scene`] over it.
+//! - A [`Scene`] is the format-independent description of what happened: per vessel a
+//!   [`VesselTrack`] (states over time, start, goal, hull size, the planned trajectory and local
+//!   goal at the scene's moment). Animations and the HTML replay build on the same description.
+//! - [`style`] holds the colours, so every view gives a vessel the same colour.
+//!
+//! Text uses the embedded DejaVu Sans (no system fonts needed).
+
+mod error;
+mod font;
+mod layout;
+mod render;
+mod scene;
+pub mod style;
+
+pub use error::VizError;
+pub use render::{RenderOptions, render_map};
+pub use scene::{DEFAULT_GOAL_TOLERANCE_M, Scene, VesselTrack};
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,1230 @@
+//! [`render_map`]: a map, optionally with a [`Scene`] over it, as a PNG or SVG picture.
+
+use crate::error::VizError;
+use crate::font::{self, FAMILY};
+use crate::layout::{Layout, LayoutInput, PxRect, tick_label, ticks};
+use crate::scene::{Scene, VesselTrack};
+use crate::style;
+use gracht_world::map::{MapPolygon, PolygonKind};
+use gracht_world::{Map, RegionTag, Vec2, VesselState};
+use plotters::coord::Shift;
+use plotters::element::{Circle, DashedPathElement, PathElement, Polygon, Rectangle, Text};
+use plotters::prelude::{BitMapBackend, DrawingArea, DrawingAreaErrorKind, DrawingBackend};
+use plotters::prelude::{IntoDrawingArea, SVGBackend};
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{Color, FontTransform, IntoFont, RGBColor, ShapeStyle, TextStyle};
+use std::path::Path;
+
+/// How a picture is drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Picture width, px (default: 1600). The height follows from the map's aspect ratio (equal
+    /// scales in x and y), plus the title and the legend.
+    pub width_px: u32,
+    /// Draw the map's start/goal regions, coloured by tag, with their names (default: true).
+    pub show_regions: bool,
+    /// Interval between the hull outlines drawn along each track, s; 0 draws none (default: 5).
+    pub hull_every_s: f64,
+    /// Draw the legend under the plot (default: true).
+    pub show_legend: bool,
+    /// Draw a scale bar in the corner of the plot that hides the least water (default: true).
+    pub show_scale_bar: bool,
+    /// PNG only: draw at this multiple of the size and average down, for smooth edges, 1–4
+    /// (default: 2). Lowered automatically when the canvas would exceed 120 million pixels.
+    pub supersample: u32,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self {
+            width_px: 1600,
+            show_regions: true,
+            hull_every_s: 5.0,
+            show_legend: true,
+            show_scale_bar: true,
+            supersample: 2,
+        }
+    }
+}
+
+/// Largest canvas, in pixels, before supersampling is reduced.
+const MAX_CANVAS_PX: u64 = 120_000_000;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Png,
+    Svg,
+}
+
+/// Renders `map` (and `scene` over it, if given) to `path`, a `.png` or `.svg` file (the format
+/// follows the extension, case-insensitive). The map is drawn from its polygons when it has them
+/// (TOML maps), otherwise from its occupancy grid (map_server maps). Does not create folders.
+pub fn render_map(
+    map: &Map,
+    scene: Option<&Scene>,
+    opts: &RenderOptions,
+    path: &Path,
+) -> Result<(), VizError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let format = match ext.as_deref() {
+        Some("png") => Format::Png,
+        Some("svg") => Format::Svg,
+        Some(other) => {
+            return Err(VizError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                ext: format!("`.{other}`"),
+            });
+        }
+        None => {
+            return Err(VizError::UnsupportedFormat {
+                path: path.to_path_buf(),
+                ext: "(no extension)".to_string(),
+            });
+        }
+    };
+    validate(map, scene, opts, path)?;
+    font::ensure_registered()?;
+
+    let mut ss = if format == Format::Png {
+        opts.supersample
+    } else {
+        1
+    };
+    loop {
+        let pic = Picture::new(map, scene, opts, ss)?;
+        let canvas = pic.layout.width as u64 * pic.layout.height as u64;
+        if canvas > MAX_CANVAS_PX {
+            if ss > 1 {
+                ss -= 1;
+                continue;
+            }
+            return Err(VizError::invalid(
+                path,
+                format!(
+                    "the picture would be {} × {} px; use a smaller width",
+                    pic.layout.width, pic.layout.height
+                ),
+            ));
+        }
+        return match format {
+            Format::Png => write_png(&pic, ss, path),
+            Format::Svg => write_svg(&pic, path),
+        };
+    }
+}
+
+fn validate(
+    map: &Map,
+    scene: Option<&Scene>,
+    opts: &RenderOptions,
+    path: &Path,
+) -> Result<(), VizError> {
+    if !(200..=12_000).contains(&opts.width_px) {
+        return Err(VizError::invalid(
+            path,
+            format!("width {} px must be in [200, 12000]", opts.width_px),
+        ));
+    }
+    if !(1..=4).contains(&opts.supersample) {
+        return Err(VizError::invalid(
+            path,
+            format!("supersample {} must be in [1, 4]", opts.supersample),
+        ));
+    }
+    if !(opts.hull_every_s.is_finite() && opts.hull_every_s >= 0.0) {
+        return Err(VizError::invalid(
+            path,
+            format!("hull_every_s {} must be ≥ 0", opts.hull_every_s),
+        ));
+    }
+    let b = map.bounds();
+    if !(b.min.is_finite() && b.max.is_finite() && b.width() > 0.0 && b.height() > 0.0) {
+        return Err(VizError::invalid(
+            path,
+            format!("map `{}` has an empty or non-finite extent", map.name),
+        ));
+    }
+    if let Some(scene) = scene {
+        if !(scene.goal_tolerance_m.is_finite() && scene.goal_tolerance_m >= 0.0) {
+            return Err(VizError::invalid(
+                path,
+                format!(
+                    "scene goal tolerance {} m must be ≥ 0",
+                    scene.goal_tolerance_m
+                ),
+            ));
+        }
+        if scene.time_s.is_some_and(|t| !t.is_finite()) {
+            return Err(VizError::invalid(path, "scene time is not finite"));
+        }
+        if let Some(problem) = scene.vessels.iter().find_map(VesselTrack::problem) {
+            return Err(VizError::invalid(path, problem));
+        }
+    }
+    Ok(())
+}
+
+fn write_png(pic: &Picture<'_>, ss: u32, path: &Path) -> Result<(), VizError> {
+    let (w, h) = (pic.layout.width, pic.layout.height);
+    let mut buf = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        pic.draw(&root).map_err(|e| VizError::draw(path, e))?;
+        root.present().map_err(|e| VizError::draw(path, e))?;
+    }
+    let (ow, oh, out) = downsample(&buf, w, h, ss);
+    image::save_buffer_with_format(
+        path,
+        &out,
+        ow,
+        oh,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| match e {
+        image::ImageError::IoError(source) => VizError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        source => VizError::Encode {
+            path: path.to_path_buf(),
+            source,
+        },
+    })
+}
+
+fn write_svg(pic: &Picture<'_>, path: &Path) -> Result<(), VizError> {
+    let (w, h) = (pic.layout.width, pic.layout.height);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        pic.draw(&root).map_err(|e| VizError::draw(path, e))?;
+        root.present().map_err(|e| VizError::draw(path, e))?;
+    }
+    std::fs::write(path, svg).map_err(|source| VizError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Box-filters an RGB canvas down by `ss` in both directions.
+fn downsample(buf: &[u8], w: u32, h: u32, ss: u32) -> (u32, u32, Vec<u8>) {
+    if ss <= 1 {
+        return (w, h, buf.to_vec());
+    }
+    let (ow, oh) = (w / ss, h / ss);
+    let (ssu, wu) = (ss as usize, w as usize);
+    let n = (ssu * ssu) as u32;
+    let mut out = vec![0u8; ow as usize * oh as usize * 3];
+    for oy in 0..oh as usize {
+        for ox in 0..ow as usize {
+            let mut acc = [0u32; 3];
+            for dy in 0..ssu {
+                let row = (oy * ssu + dy) * wu;
+                for dx in 0..ssu {
+                    let k = (row + ox * ssu + dx) * 3;
+                    for c in 0..3 {
+                        acc[c] += buf[k + c] as u32;
+                    }
+                }
+            }
+            let k = (oy * ow as usize + ox) * 3;
+            for c in 0..3 {
+                out[k + c] = ((acc[c] + n / 2) / n) as u8;
+            }
+        }
+    }
+    (ow, oh, out)
+}
+
+/// A legend swatch.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Swatch {
+    /// A filled patch (water, land, obstacles, regions).
+    Patch {
+        fill: [u8; 3],
+        alpha: f64,
+        /// Outline colour and width (design px).
+        edge: Option<([u8; 3], f64)>,
+        dashed: bool,
+    },
+    /// A vessel's track.
+    Track([u8; 3]),
+    /// A planned trajectory.
+    Planned([u8; 3]),
+    /// A faded hull outline.
+    Hull([u8; 3]),
+    /// A filled hull (current or final pose).
+    Pose([u8; 3]),
+    Start([u8; 3]),
+    Goal([u8; 3]),
+    LocalGoal([u8; 3]),
+}
+
+/// Everything needed to draw one picture.
+pub(crate) struct Picture<'a> {
+    map: &'a Map,
+    scene: Option<&'a Scene>,
+    opts: &'a RenderOptions,
+    pub(crate) layout: Layout<Swatch>,
+    pub(crate) scale_bar: Option<ScaleBar>,
+    pub(crate) labels: Vec<Label>,
+}
+
+/// A scale bar's box on the canvas and the length it shows.
+#[derive(Clone, Debug)]
+pub(crate) struct ScaleBar {
+    pub(crate) rect: PxRect,
+    length_m: f64,
+}
+
+/// A region's name, placed.
+#[derive(Clone, Debug)]
+pub(crate) struct Label {
+    pub(crate) text: String,
+    colour: [u8; 3],
+    pub(crate) rect: PxRect,
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+fn rgb(c: [u8; 3]) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
+}
+fn fill(c: [u8; 3], alpha: f64) -> ShapeStyle {
+    ShapeStyle {
+        color: rgb(c).mix(alpha),
+        filled: true,
+        stroke_width: 0,
+    }
+}
+fn stroke(c: [u8; 3], alpha: f64, width: u32) -> ShapeStyle {
+    ShapeStyle {
+        color: rgb(c).mix(alpha),
+        filled: false,
+        stroke_width: width,
+    }
+}
+fn text_style(size: f64, c: [u8; 3], h: HPos, v: VPos) -> TextStyle<'static> {
+    TextStyle {
+        font: (FAMILY, size).into_font(),
+        color: rgb(c).to_backend_color(),
+        pos: Pos::new(h, v),
+    }
+}
+/// Fill opacity and outline width (design px) of a region by tag: the many, overlapping dataset
+/// regions are the faintest (and dashed), the four high regions the strongest.
+fn region_look(tag: RegionTag) -> (f64, f64) {
+    match tag {
+        RegionTag::High => (0.10, 2.2),
+        RegionTag::Low => (0.08, 1.7),
+        RegionTag::Dataset => (0.05, 1.5),
+    }
+}
+/// A colour blended towards black.
+fn darken(c: [u8; 3], t: f64) -> [u8; 3] {
+    c.map(|v| (v as f64 * (1.0 - t)).round() as u8)
+}
+
+fn obstacle_kinds(map: &Map) -> Vec<PolygonKind> {
+    let order = [
+        PolygonKind::Pier,
+        PolygonKind::Houseboat,
+        PolygonKind::Quay,
+        PolygonKind::Island,
+        PolygonKind::Other,
+    ];
+    order
+        .into_iter()
+        .filter(|k| {
+            map.obstacles
+                .iter()
+                .any(|o| o.kind == *k || (*k == PolygonKind::Other && o.kind == PolygonKind::Water))
+        })
+        .collect()
+}
+
+/// The pose shown as the filled hull: the last state at or before the scene's time.
+fn current_state(track: &VesselTrack, time_s: Option<f64>) -> Option<VesselState> {
+    track.states_until(time_s).last().map(|(_, s)| *s)
+}
+
+impl<'a> Picture<'a> {
+    pub(crate) fn new(
+        map: &'a Map,
+        scene: Option<&'a Scene>,
+        opts: &'a RenderOptions,
+        ss: u32,
+    ) -> Result<Picture<'a>, VizError> {
+        let map_title = if map.code.is_empty() {
+            map.title.clone()
+        } else {
+            format!("{} ({})", map.title, map.code)
+        };
+        let title = match scene.and_then(|s| s.title.as_ref()) {
+            Some(t) => format!("{t} — {map_title}"),
+            None => map_title,
+        };
+        let caption = scene.and_then(|s| s.caption.clone());
+
+        let mut legend: Vec<(Swatch, String)> = Vec::new();
+        if let Some(scene) = scene {
+            for (i, v) in scene.vessels.iter().enumerate() {
+                legend.push((Swatch::Track(style::vessel_colour(i)), v.label.clone()));
+            }
+            if !scene.vessels.is_empty() {
+                let ink = style::MUTED;
+                legend.push((Swatch::Start(ink), "start".into()));
+                legend.push((
+                    Swatch::Goal(ink),
+                    format!("goal ({} m tolerance)", fmt_m(scene.goal_tolerance_m)),
+                ));
+                if opts.hull_every_s > 0.0 {
+                    legend.push((
+                        Swatch::Hull(ink),
+                        format!("hull every {} s", fmt_m(opts.hull_every_s)),
+                    ));
+                }
+                let pose = match scene.time_s {
+                    Some(t) => format!("pose at t = {} s", fmt_m(t)),
+                    None => "final pose".to_string(),
+                };
+                legend.push((Swatch::Pose(ink), pose));
+                if scene.vessels.iter().any(|v| v.planned.len() >= 2) {
+                    legend.push((Swatch::Planned(ink), "planned trajectory".into()));
+                }
+                if scene.vessels.iter().any(|v| v.local_goal.is_some()) {
+                    legend.push((Swatch::LocalGoal(ink), "local goal".into()));
+                }
+            }
+        } else {
+            legend.push((
+                Swatch::Patch {
+                    fill: style::WATER,
+                    alpha: 1.0,
+                    edge: None,
+                    dashed: false,
+                },
+                "water".into(),
+            ));
+            if map.grid.occupied.iter().any(|o| *o) {
+                legend.push((
+                    Swatch::Patch {
+                        fill: style::LAND,
+                        alpha: 1.0,
+                        edge: Some((darken(style::LAND, 0.25), 1.0)),
+                        dashed: false,
+                    },
+                    if map.water.is_empty() {
+                        "obstacle / land".into()
+                    } else {
+                        "land".into()
+                    },
+                ));
+            }
+        }
+        for kind in obstacle_kinds(map) {
+            let c = style::obstacle_colour(kind);
+            legend.push((
+                Swatch::Patch {
+                    fill: c,
+                    alpha: 1.0,
+                    edge: Some((darken(c, 0.35), 1.5)),
+                    dashed: false,
+                },
+                style::obstacle_label(kind).into(),
+            ));
+        }
+        if opts.show_regions {
+            for tag in RegionTag::ALL {
+                if map
+                    .regions
+                    .iter()
+                    .any(|r| style::primary_tag(&r.tags) == Some(tag))
+                {
+                    let c = style::region_colour(tag);
+                    let (alpha, width) = region_look(tag);
+                    legend.push((
+                        Swatch::Patch {
+                            fill: c,
+                            alpha: 2.0 * alpha,
+                            edge: Some((c, width)),
+                            dashed: tag == RegionTag::Dataset,
+                        },
+                        format!("{} region", tag.as_str()),
+                    ));
+                }
+            }
+        }
+        if !opts.show_legend {
+            legend.clear();
+        }
+
+        let b = map.bounds();
+        let layout = Layout::new(LayoutInput {
+            min: b.min,
+            max: b.max,
+            width_px: opts.width_px,
+            supersample: ss,
+            title: Some(title),
+            caption,
+            legend,
+        })?;
+        let mut pic = Picture {
+            map,
+            scene,
+            opts,
+            layout,
+            scale_bar: None,
+            labels: Vec::new(),
+        };
+        if opts.show_scale_bar {
+            pic.scale_bar = Some(pic.place_scale_bar()?);
+        }
+        if opts.show_regions {
+            pic.labels = pic.place_labels()?;
+        }
+        Ok(pic)
+    }
+
+    /// The world point under a canvas position.
+    fn world(&self, x: f64, y: f64) -> Vec2 {
+        let l = &self.layout;
+        Vec2::new(
+            l.min.x + (x - l.plot.x as f64) / l.px_per_m,
+            l.min.y + (l.plot.y as f64 + l.plot.h as f64 - y) / l.px_per_m,
+        )
+    }
+
+    /// Shares of a canvas box that lie on open water and on obstacle polygons (sampled).
+    fn coverage(&self, r: &PxRect) -> (f64, f64) {
+        let (nx, ny) = (12, 5);
+        let (mut water, mut obstacle) = (0, 0);
+        for a in 0..nx {
+            for b in 0..ny {
+                let p = self.world(
+                    r.x as f64 + r.w as f64 * (a as f64 + 0.5) / nx as f64,
+                    r.y as f64 + r.h as f64 * (b as f64 + 0.5) / ny as f64,
+                );
+                if self.map.is_free(p) {
+                    water += 1;
+                } else if self.map.obstacles.iter().any(|o| o.polygon.contains(p)) {
+                    obstacle += 1;
+                }
+            }
+        }
+        let n = (nx * ny) as f64;
+        (water as f64 / n, obstacle as f64 / n)
+    }
+
+    /// A scale bar of a round length (about a fifth of the map's width), placed along the edge of
+    /// the plot where it hides the least water and no obstacle.
+    fn place_scale_bar(&self) -> Result<ScaleBar, VizError> {
+        let l = &self.layout;
+        let target = 0.2 * (l.max.x - l.min.x);
+        let mut length_m = [
+            1.0, 2.0, 5.0, 10.0, 20.0, 25.0, 50.0, 100.0, 200.0, 250.0, 500.0, 1000.0, 2000.0,
+            5000.0,
+        ]
+        .into_iter()
+        .rev()
+        .find(|v| *v <= target)
+        .unwrap_or(0.5);
+        if length_m * l.px_per_m < l.sz(40.0) {
+            length_m *= 2.0;
+        }
+        let bar_w = (length_m * l.px_per_m).round() as i32;
+        let pad = l.sz(8.0).round() as i32;
+        let bar_h = l.sz(6.0).round() as i32;
+        let th = (l.fonts.tick * 1.1).round() as i32;
+        let text_w = crate::layout::text_width(&format!("{} m", fmt_m(length_m)), l.fonts.tick)?;
+        let (w, h) = (bar_w.max(text_w) + 2 * pad, th + bar_h + 3 * pad);
+        let inset = l.sz(10.0).round() as i32;
+        let p = l.plot;
+        let (x0, x1) = (p.x + inset, (p.x + p.w - inset - w).max(p.x + inset));
+        let (y0, y1) = (p.y + inset, (p.y + p.h - inset - h).max(p.y + inset));
+        // Candidates along the bottom, top, left and right edges, bottom-left first.
+        let steps = 10;
+        let mut candidates = Vec::new();
+        for k in 0..=steps {
+            let x = x0 + (x1 - x0) * k / steps;
+            candidates.push((x, y1));
+        }
+        for k in 0..=steps {
+            candidates.push((x0 + (x1 - x0) * k / steps, y0));
+        }
+        for k in 1..steps {
+            let y = y1 - (y1 - y0) * k / steps;
+            candidates.push((x0, y));
+            candidates.push((x1, y));
+        }
+        let cost = |&(x, y): &(i32, i32)| {
+            let (water, obstacle) = self.coverage(&PxRect { x, y, w, h });
+            water + 10.0 * obstacle
+        };
+        let mut best = (f64::INFINITY, (x0, y1));
+        for c in &candidates {
+            let v = cost(c);
+            // Only a clearly better spot moves the bar away from the bottom-left corner.
+            if v < best.0 - 0.02 {
+                best = (v, *c);
+            }
+        }
+        let (x, y) = best.1;
+        Ok(ScaleBar {
+            rect: PxRect { x, y, w, h },
+            length_m,
+        })
+    }
+
+    /// Region names, each placed greedily at the candidate spot (inside a corner of its region,
+    /// or just outside it) that overlaps no earlier name nor the scale bar, leaves the plot least,
+    /// and hides the fewest obstacles.
+    fn place_labels(&self) -> Result<Vec<Label>, VizError> {
+        let l = &self.layout;
+        let size = l.fonts.label;
+        let pad = l.sz(3.0).round() as i32;
+        let m = l.sz(2.0).round() as i32;
+        let h = (size * 1.05).round() as i32 + 2 * pad;
+        let mut taken: Vec<PxRect> = self.scale_bar.iter().map(|b| b.rect).collect();
+        let mut labels = Vec::new();
+        for r in &self.map.regions {
+            let Some(tag) = style::primary_tag(&r.tags) else {
+                continue;
+            };
+            let a = l.pxi(Vec2::new(r.bounds.min.x, r.bounds.max.y));
+            let b = l.pxi(Vec2::new(r.bounds.max.x, r.bounds.min.y));
+            let rb = PxRect {
+                x: a.0,
+                y: a.1,
+                w: b.0 - a.0,
+                h: b.1 - a.1,
+            };
+            let w = crate::layout::text_width(&r.name, size)? + 2 * pad;
+            let candidates = [
+                (rb.x + m, rb.y + m),
+                (rb.x + m, rb.y + rb.h - m - h),
+                (rb.x + rb.w - m - w, rb.y + m),
+                (rb.x + rb.w - m - w, rb.y + rb.h - m - h),
+                (rb.x, rb.y - h - m),
+                (rb.x, rb.y + rb.h + m),
+                (rb.x + rb.w - w, rb.y - h - m),
+                (rb.x + rb.w - w, rb.y + rb.h + m),
+                (rb.x + rb.w + m, rb.y + m),
+                (rb.x - w - m, rb.y + m),
+            ];
+            let mut best: Option<(f64, PxRect)> = None;
+            for (k, (x, y)) in candidates.iter().copied().enumerate() {
+                let bx = PxRect { x, y, w, h };
+                let collides = taken.iter().any(|o| o.overlaps(&bx));
+                let (_, obstacle) = self.coverage(&bx);
+                let outside_region = 1.0 - overlap_share(&bx, &rb);
+                let cost = if collides { 100.0 } else { 0.0 }
+                    + if bx.inside(&l.plot) { 0.0 } else { 50.0 }
+                    + 8.0 * obstacle
+                    + 0.6 * outside_region
+                    + 0.01 * k as f64;
+                if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                    best = Some((cost, bx));
+                }
+            }
+            if let Some((_, rect)) = best {
+                taken.push(rect);
+                labels.push(Label {
+                    text: r.name.clone(),
+                    colour: style::region_colour(tag),
+                    rect,
+                });
+            }
+        }
+        Ok(labels)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        root.fill(&rgb([255, 255, 255]))?;
+        self.draw_map(root)?;
+        if self.opts.show_regions {
+            self.draw_regions(root)?;
+        }
+        if let Some(scene) = self.scene {
+            self.draw_scene(root, scene)?;
+        }
+        if let Some(bar) = &self.scale_bar {
+            self.draw_scale_bar(root, bar)?;
+        }
+        self.cover_margins(root)?;
+        self.draw_axes(root)?;
+        self.draw_titles(root)?;
+        self.draw_legend(root)?;
+        Ok(())
+    }
+
+    fn plot_rect(&self) -> [(i32, i32); 2] {
+        let p = self.layout.plot;
+        [(p.x, p.y), (p.x + p.w, p.y + p.h)]
+    }
+
+    fn ring(&self, pts: &[Vec2]) -> Vec<(i32, i32)> {
+        pts.iter().map(|p| self.layout.pxi(*p)).collect()
+    }
+
+    fn draw_polygon<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        poly: &MapPolygon,
+        colour: [u8; 3],
+        edge: Option<([u8; 3], u32)>,
+    ) -> DrawResult<DB> {
+        let ring = self.ring(&poly.polygon.points);
+        root.draw(&Polygon::new(ring.clone(), fill(colour, 1.0)))?;
+        if let Some((c, w)) = edge {
+            let mut closed = ring;
+            if let Some(first) = closed.first().copied() {
+                closed.push(first);
+            }
+            root.draw(&PathElement::new(closed, stroke(c, 1.0, w)))?;
+        }
+        Ok(())
+    }
+
+    fn draw_map<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let map = self.map;
+        if map.water.is_empty() {
+            root.draw(&Rectangle::new(self.plot_rect(), fill(style::WATER, 1.0)))?;
+            return self.draw_grid(root);
+        }
+        root.draw(&Rectangle::new(self.plot_rect(), fill(style::LAND, 1.0)))?;
+        for w in &map.water {
+            self.draw_polygon(root, w, style::WATER, None)?;
+        }
+        // Wide enough to hide the fill's staircase along slanted edges.
+        let lw = self.layout.lw(1.5);
+        for o in &map.obstacles {
+            let c = style::obstacle_colour(o.kind);
+            self.draw_polygon(root, o, c, Some((darken(c, 0.35), lw)))?;
+        }
+        Ok(())
+    }
+
+    /// The occupancy grid as runs of obstacle cells, at most one sample per canvas pixel.
+    fn draw_grid<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let grid = &self.map.grid;
+        let p = self.layout.plot;
+        let rows = grid.height.min(p.h.max(1) as usize);
+        let cols = grid.width.min(p.w.max(1) as usize);
+        let b = self.map.bounds();
+        let (dx, dy) = (b.width() / cols as f64, b.height() / rows as f64);
+        let style_ = fill(style::RASTER_OBSTACLE, 1.0);
+        let col_px = |c: usize| p.x + (c as f64 * p.w as f64 / cols as f64).round() as i32;
+        for r in 0..rows {
+            // Row r counts from the top (north) of the picture.
+            let y = b.max.y - (r as f64 + 0.5) * dy;
+            let y0 = p.y + (r as f64 * p.h as f64 / rows as f64).round() as i32;
+            let y1 = p.y + ((r + 1) as f64 * p.h as f64 / rows as f64).round() as i32;
+            let mut run: Option<usize> = None;
+            for c in 0..=cols {
+                let occ =
+                    c < cols && grid.is_occupied(Vec2::new(b.min.x + (c as f64 + 0.5) * dx, y));
+                match (occ, run) {
+                    (true, None) => run = Some(c),
+                    (false, Some(c0)) => {
+                        root.draw(&Rectangle::new([(col_px(c0), y0), (col_px(c), y1)], style_))?;
+                        run = None;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn draw_regions<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let l = &self.layout;
+        for r in &self.map.regions {
+            let Some(tag) = style::primary_tag(&r.tags) else {
+                continue;
+            };
+            let c = style::region_colour(tag);
+            let a = l.pxi(Vec2::new(r.bounds.min.x, r.bounds.max.y));
+            let b = l.pxi(Vec2::new(r.bounds.max.x, r.bounds.min.y));
+            let (alpha, width) = region_look(tag);
+            root.draw(&Rectangle::new([a, b], fill(c, alpha)))?;
+            if tag == RegionTag::Dataset {
+                let ring = vec![a, (b.0, a.1), b, (a.0, b.1), a];
+                let (dash, gap) = (l.sz(6.0).round() as i32, l.sz(4.0).round() as i32);
+                root.draw(&DashedPathElement::new(
+                    ring,
+                    dash.max(1),
+                    gap.max(1),
+                    stroke(c, 0.9, l.lw(width)),
+                ))?;
+            } else {
+                root.draw(&Rectangle::new([a, b], stroke(c, 0.9, l.lw(width))))?;
+            }
+        }
+        let pad = l.sz(3.0).round() as i32;
+        for label in &self.labels {
+            let bx = label.rect;
+            root.draw(&Rectangle::new(
+                [(bx.x, bx.y), (bx.x + bx.w, bx.y + bx.h)],
+                fill([255, 255, 255], 0.75),
+            ))?;
+            root.draw(&Text::new(
+                label.text.clone(),
+                (bx.x + pad, bx.y + bx.h / 2),
+                text_style(
+                    l.fonts.label,
+                    darken(label.colour, 0.2),
+                    HPos::Left,
+                    VPos::Center,
+                ),
+            ))?;
+        }
+        Ok(())
+    }
+
+    fn hull_ring(&self, track: &VesselTrack, s: &VesselState) -> Vec<(i32, i32)> {
+        let hull = gracht_world::OrientedRect {
+            center: s.position(),
+            heading: s.heading,
+            half_length: 0.5 * track.length_m,
+            half_beam: 0.5 * track.beam_m,
+        };
+        self.ring(&hull.corners())
+    }
+
+    fn draw_scene<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        scene: &Scene,
+    ) -> DrawResult<DB> {
+        let l = &self.layout;
+        let t = scene.time_s;
+        // Tracks and faded hulls first, then plans, markers and the current poses on top.
+        for (i, v) in scene.vessels.iter().enumerate() {
+            let c = style::vessel_colour(i);
+            let states = v.states_until(t);
+            let pts: Vec<(i32, i32)> = states.iter().map(|(_, s)| l.pxi(s.position())).collect();
+            if pts.len() >= 2 {
+                root.draw(&PathElement::new(pts, stroke(c, 1.0, l.lw(2.5))))?;
+            }
+            if self.opts.hull_every_s > 0.0
+                && let (Some(first), Some(last)) = (states.first(), states.last())
+            {
+                let every = self.opts.hull_every_s;
+                let mut picks = Vec::new();
+                let mut k = 0usize;
+                loop {
+                    let tk = first.0 + k as f64 * every;
+                    if tk > last.0 - 0.5 * every {
+                        break;
+                    }
+                    let idx = states.partition_point(|(ts, _)| *ts < tk);
+                    if let Some(s) = states.get(idx) {
+                        picks.push(s.1);
+                    }
+                    k += 1;
+                }
+                let n = picks.len().max(2) as f64;
+                for (j, s) in picks.iter().enumerate() {
+                    let alpha = 0.15 + 0.45 * j as f64 / (n - 1.0);
+                    let ring = self.hull_ring(v, s);
+                    root.draw(&Polygon::new(ring.clone(), fill(c, alpha * 0.35)))?;
+                    let mut closed = ring;
+                    closed.push(closed[0]);
+                    root.draw(&PathElement::new(closed, stroke(c, alpha, l.lw(1.2))))?;
+                }
+            }
+        }
+        for (i, v) in scene.vessels.iter().enumerate() {
+            let c = style::vessel_colour(i);
+            if v.planned.len() >= 2 {
+                let pts = self.ring(&v.planned);
+                let (dash, gap) = (l.sz(7.0).round() as i32, l.sz(5.0).round() as i32);
+                root.draw(&DashedPathElement::new(
+                    pts,
+                    dash.max(1),
+                    gap.max(1),
+                    stroke(c, 0.95, l.lw(1.8)),
+                ))?;
+            }
+        }
+        for (i, v) in scene.vessels.iter().enumerate() {
+            let c = style::vessel_colour(i);
+            self.draw_start(root, v.start, c)?;
+            self.draw_goal(root, v.goal, c, scene.goal_tolerance_m)?;
+        }
+        for (i, v) in scene.vessels.iter().enumerate() {
+            let c = style::vessel_colour(i);
+            if let Some(s) = current_state(v, t) {
+                self.draw_pose(root, v, &s, c)?;
+            }
+            if let Some(g) = v.local_goal {
+                self.draw_diamond(root, l.pxi(g), c)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn draw_start<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        p: Vec2,
+        c: [u8; 3],
+    ) -> DrawResult<DB> {
+        self.draw_start_px(root, self.layout.pxi(p), c)
+    }
+
+    fn draw_start_px<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        at: (i32, i32),
+        c: [u8; 3],
+    ) -> DrawResult<DB> {
+        let l = &self.layout;
+        let r = l.sz(5.5).round() as i32;
+        root.draw(&Circle::new(at, r, fill([255, 255, 255], 1.0)))?;
+        root.draw(&Circle::new(at, r, stroke(c, 1.0, l.lw(2.2))))
+    }
+
+    fn draw_goal<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        g: Vec2,
+        c: [u8; 3],
+        tolerance_m: f64,
+    ) -> DrawResult<DB> {
+        let l = &self.layout;
+        if tolerance_m > 0.0 {
+            let n = 72;
+            let circle: Vec<(i32, i32)> = (0..=n)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64;
+                    l.pxi(g + Vec2::from_angle(a) * tolerance_m)
+                })
+                .collect();
+            let (dash, gap) = (l.sz(4.0).round() as i32, l.sz(3.0).round() as i32);
+            root.draw(&DashedPathElement::new(
+                circle,
+                dash.max(1),
+                gap.max(1),
+                stroke(c, 0.9, l.lw(1.3)),
+            ))?;
+        }
+        self.draw_star(root, l.pxi(g), c)
+    }
+
+    fn draw_star<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        at: (i32, i32),
+        c: [u8; 3],
+    ) -> DrawResult<DB> {
+        let l = &self.layout;
+        let (ro, ri) = (l.sz(9.0), l.sz(3.8));
+        let pts: Vec<(i32, i32)> = (0..10)
+            .map(|k| {
+                let r = if k % 2 == 0 { ro } else { ri };
+                let a = std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * k as f64 / 5.0;
+                (
+                    at.0 + (r * a.cos()).round() as i32,
+                    at.1 - (r * a.sin()).round() as i32,
+                )
+            })
+            .collect();
+        root.draw(&Polygon::new(pts.clone(), fill(c, 1.0)))?;
+        let mut closed = pts;
+        closed.push(closed[0]);
+        root.draw(&PathElement::new(
+            closed,
+            stroke(style::INK, 0.9, l.lw(1.0)),
+        ))
+    }
+
+    fn draw_diamond<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        at: (i32, i32),
+        c: [u8; 3],
+    ) -> DrawResult<DB> {
+        let l = &self.layout;
+        let r = l.sz(7.0).round() as i32;
+        let pts = vec![
+            (at.0, at.1 - r),
+            (at.0 + r, at.1),
+            (at.0, at.1 + r),
+            (at.0 - r, at.1),
+        ];
+        root.draw(&Polygon::new(pts.clone(), fill(c, 1.0)))?;
+        let mut closed = pts;
+        closed.push(closed[0]);
+        root.draw(&PathElement::new(
+            closed,
+            stroke([255, 255, 255], 1.0, l.lw(1.5)),
+        ))
+    }
+
+    /// The filled hull with a white chevron towards the bow.
+    fn draw_pose<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        track: &VesselTrack,
+        s: &VesselState,
+        c: [u8; 3],
+    ) -> DrawResult<DB> {
+        let l = &self.layout;
+        let ring = self.hull_ring(track, s);
+        root.draw(&Polygon::new(ring.clone(), fill(c, 1.0)))?;
+        let mut closed = ring;
+        closed.push(closed[0]);
+        root.draw(&PathElement::new(
+            closed,
+            stroke(style::INK, 1.0, l.lw(1.2)),
+        ))?;
+        let f = Vec2::from_angle(s.heading);
+        let side = f.perp();
+        let p = s.position();
+        let (hl, hb) = (0.5 * track.length_m, 0.5 * track.beam_m);
+        let tip = p + f * (0.8 * hl);
+        let chevron = [
+            p + f * (0.15 * hl) + side * (0.55 * hb),
+            tip,
+            p + f * (0.15 * hl) - side * (0.55 * hb),
+        ];
+        root.draw(&PathElement::new(
+            self.ring(&chevron),
+            stroke([255, 255, 255], 1.0, l.lw(1.4)),
+        ))
+    }
+
+    fn draw_scale_bar<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        bar: &ScaleBar,
+    ) -> DrawResult<DB> {
+        let l = &self.layout;
+        let r = bar.rect;
+        let pad = l.sz(8.0).round() as i32;
+        let bar_h = l.sz(6.0).round() as i32;
+        let th = (l.fonts.tick * 1.1).round() as i32;
+        root.draw(&Rectangle::new(
+            [(r.x, r.y), (r.x + r.w, r.y + r.h)],
+            fill([255, 255, 255], 0.8),
+        ))?;
+        let bar_w = (bar.length_m * l.px_per_m).round() as i32;
+        let bx = r.x + (r.w - bar_w) / 2;
+        let by = r.y + r.h - pad - bar_h;
+        let half = bar_w / 2;
+        root.draw(&Rectangle::new(
+            [(bx, by), (bx + half, by + bar_h)],
+            fill(style::INK, 1.0),
+        ))?;
+        root.draw(&Rectangle::new(
+            [(bx + half, by), (bx + bar_w, by + bar_h)],
+            fill([255, 255, 255], 1.0),
+        ))?;
+        root.draw(&Rectangle::new(
+            [(bx, by), (bx + bar_w, by + bar_h)],
+            stroke(style::INK, 1.0, l.lw(1.0)),
+        ))?;
+        root.draw(&Text::new(
+            format!("{} m", fmt_m(bar.length_m)),
+            (r.x + r.w / 2, r.y + pad + th / 2),
+            text_style(l.fonts.tick, style::INK, HPos::Center, VPos::Center),
+        ))
+    }
+
+    /// Paints the margins white, so that nothing drawn in world coordinates spills out of the
+    /// plot (plotters does not clip).
+    fn cover_margins<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let p = self.layout.plot;
+        let (w, h) = (self.layout.width as i32, self.layout.height as i32);
+        let white = fill([255, 255, 255], 1.0);
+        for r in [
+            [(0, 0), (w, p.y)],
+            [(0, p.y + p.h), (w, h)],
+            [(0, 0), (p.x, h)],
+            [(p.x + p.w, 0), (w, h)],
+        ] {
+            root.draw(&Rectangle::new(r, white))?;
+        }
+        Ok(())
+    }
+
+    fn draw_axes<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let l = &self.layout;
+        let p = l.plot;
+        let ink = style::INK;
+        let lw = l.lw(1.2);
+        root.draw(&Rectangle::new(
+            [(p.x, p.y), (p.x + p.w, p.y + p.h)],
+            stroke(ink, 1.0, lw),
+        ))?;
+        let step = l.tick_step_m;
+        let gap = l.sz(5.0).round() as i32;
+        let bottom = p.y + p.h;
+        for v in ticks(l.min.x, l.max.x, step) {
+            let x = l.px(Vec2::new(v, l.min.y)).0.round() as i32;
+            root.draw(&PathElement::new(
+                vec![(x, bottom), (x, bottom + l.tick_len)],
+                stroke(ink, 1.0, lw),
+            ))?;
+            root.draw(&Text::new(
+                tick_label(v, step),
+                (x, bottom + l.tick_len + gap),
+                text_style(l.fonts.tick, ink, HPos::Center, VPos::Top),
+            ))?;
+        }
+        let mut widest = 0;
+        for v in ticks(l.min.y, l.max.y, step) {
+            let y = l.px(Vec2::new(l.min.x, v)).1.round() as i32;
+            root.draw(&PathElement::new(
+                vec![(p.x - l.tick_len, y), (p.x, y)],
+                stroke(ink, 1.0, lw),
+            ))?;
+            let text = tick_label(v, step);
+            widest = widest.max(crate::layout::text_width(&text, l.fonts.tick).unwrap_or(0));
+            root.draw(&Text::new(
+                text,
+                (p.x - l.tick_len - gap, y),
+                text_style(l.fonts.tick, ink, HPos::Right, VPos::Center),
+            ))?;
+        }
+        let x_desc_y = bottom + l.tick_len + gap + (l.fonts.tick * 1.15) as i32 + gap;
+        root.draw(&Text::new(
+            "x (m, east)".to_string(),
+            (p.x + p.w / 2, x_desc_y),
+            text_style(l.fonts.axis, ink, HPos::Center, VPos::Top),
+        ))?;
+        let y_desc_x = p.x - l.tick_len - gap - widest - gap - (l.fonts.axis * 0.6) as i32;
+        let style_ = text_style(l.fonts.axis, ink, HPos::Center, VPos::Center)
+            .transform(FontTransform::Rotate270);
+        root.draw(&Text::new(
+            "y (m, north)".to_string(),
+            (y_desc_x, p.y + p.h / 2),
+            style_,
+        ))
+    }
+
+    fn draw_titles<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let l = &self.layout;
+        let cx = l.plot.x + l.plot.w / 2;
+        let cx = cx.clamp(l.width as i32 / 4, 3 * l.width as i32 / 4);
+        if let Some((t, y)) = &l.title {
+            root.draw(&Text::new(
+                t.clone(),
+                (cx, *y),
+                text_style(l.fonts.title, style::INK, HPos::Center, VPos::Center),
+            ))?;
+        }
+        if let Some((t, y)) = &l.caption {
+            root.draw(&Text::new(
+                t.clone(),
+                (cx, *y),
+                text_style(l.fonts.caption, style::MUTED, HPos::Center, VPos::Center),
+            ))?;
+        }
+        Ok(())
+    }
+
+    fn draw_legend<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let l = &self.layout;
+        let sw = l.swatch_w;
+        for e in &l.legend {
+            let (swatch, text) = (&e.entry, &e.text);
+            let (x0, y) = (e.x, e.y);
+            let mid = (x0 + sw / 2, y);
+            match swatch {
+                Swatch::Patch {
+                    fill: f,
+                    alpha,
+                    edge,
+                    dashed,
+                } => {
+                    let hh = l.sz(9.0).round() as i32;
+                    let (a, b) = (
+                        (x0 + l.sz(4.0) as i32, y - hh),
+                        (x0 + sw - l.sz(4.0) as i32, y + hh),
+                    );
+                    root.draw(&Rectangle::new([a, b], fill(*f, *alpha)))?;
+                    match edge {
+                        Some((c, w)) if *dashed => {
+                            let ring = vec![a, (b.0, a.1), b, (a.0, b.1), a];
+                            root.draw(&DashedPathElement::new(
+                                ring,
+                                l.sz(6.0).round().max(1.0) as i32,
+                                l.sz(4.0).round().max(1.0) as i32,
+                                stroke(*c, 1.0, l.lw(*w)),
+                            ))?;
+                        }
+                        Some((c, w)) => {
+                            root.draw(&Rectangle::new([a, b], stroke(*c, 1.0, l.lw(*w))))?;
+                        }
+                        None => {}
+                    }
+                }
+                Swatch::Track(c) => {
+                    root.draw(&PathElement::new(
+                        vec![(x0, y), (x0 + sw, y)],
+                        stroke(*c, 1.0, l.lw(3.0)),
+                    ))?;
+                }
+                Swatch::Planned(c) => {
+                    root.draw(&DashedPathElement::new(
+                        vec![(x0, y), (x0 + sw, y)],
+                        l.sz(7.0).round().max(1.0) as i32,
+                        l.sz(5.0).round().max(1.0) as i32,
+                        stroke(*c, 1.0, l.lw(1.8)),
+                    ))?;
+                }
+                Swatch::Hull(c) | Swatch::Pose(c) => {
+                    let (hl, hb) = (l.sz(12.0) as i32, l.sz(6.0) as i32);
+                    let r = [(mid.0 - hl, y - hb), (mid.0 + hl, y + hb)];
+                    if matches!(swatch, Swatch::Pose(_)) {
+                        root.draw(&Rectangle::new(r, fill(*c, 1.0)))?;
+                        root.draw(&Rectangle::new(r, stroke(style::INK, 1.0, l.lw(1.2))))?;
+                    } else {
+                        root.draw(&Rectangle::new(r, fill(*c, 0.25)))?;
+                        root.draw(&Rectangle::new(r, stroke(*c, 0.8, l.lw(1.2))))?;
+                    }
+                }
+                Swatch::Start(c) => self.draw_start_px(root, mid, *c)?,
+                Swatch::Goal(c) => {
+                    let rr = l.sz(13.0).round() as i32;
+                    root.draw(&Circle::new(mid, rr, stroke(*c, 0.9, l.lw(1.3))))?;
+                    self.draw_star(root, mid, *c)?;
+                }
+                Swatch::LocalGoal(c) => self.draw_diamond(root, mid, *c)?,
+            }
+            root.draw(&Text::new(
+                text.clone(),
+                (x0 + sw + l.sz(8.0).round() as i32, y),
+                text_style(l.fonts.legend, style::INK, HPos::Left, VPos::Center),
+            ))?;
+        }
+        Ok(())
+    }
+}
+
+/// Share of `a`'s area that lies inside `b`.
+fn overlap_share(a: &PxRect, b: &PxRect) -> f64 {
+    let w = (a.x + a.w).min(b.x + b.w) - a.x.max(b.x);
+    let h = (a.y + a.h).min(b.y + b.h) - a.y.max(b.y);
+    if w <= 0 || h <= 0 || a.w <= 0 || a.h <= 0 {
+        0.0
+    } else {
+        (w as f64 * h as f64) / (a.w as f64 * a.h as f64)
+    }
+}
+
+/// A number of metres or seconds without needless decimals.
+fn fmt_m(v: f64) -> String {
+    if (v - v.round()).abs() < 1e-9 {
+        format!("{v:.0}")
+    } else {
+        format!("{v}")
+    }
+}
