@@ -1,1 +1,84 @@
-fn main() {}
+//! `gracht`: the command-line front of the gracht libraries (interaction-aware MPPI for vessels in
+//! urban canals). Each subcommand lives in its own module and returns `anyhow::Result`; `main`
+//! prints an error once, with its cause chain, and exits with code 2.
+
+mod maps;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Interaction-aware motion planning for autonomous surface vessels in urban canals.
+#[derive(Debug, Parser)]
+#[command(name = "gracht", version, about, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// List and draw the canal maps.
+    #[command(subcommand)]
+    Maps(maps::MapsCommand),
+}
+
+/// Exit code for every failure, including command-line usage errors.
+const EXIT_ERROR: u8 = 2;
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version are not failures.
+            let code = if e.use_stderr() { EXIT_ERROR } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", error_chain(&e));
+            ExitCode::from(EXIT_ERROR)
+        }
+    }
+}
+
+fn run(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Maps(cmd) => maps::run(cmd),
+    }
+}
+
+/// The error and its causes, `: `-separated (like anyhow's `{:#}`), leaving out a cause whose text
+/// the message already contains: library errors that print their source themselves would
+/// otherwise repeat it.
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        let text = text.trim_end();
+        if msg.contains(text) {
+            continue;
+        }
+        if !msg.is_empty() {
+            msg.push_str(": ");
+        }
+        msg.push_str(text);
+    }
+    msg
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn error_chain_skips_repeated_causes() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let e = anyhow::Error::new(io).context("maps/x.toml: no such file");
+        assert_eq!(error_chain(&e), "maps/x.toml: no such file");
+        let e = anyhow::anyhow!("inner").context("outer");
+        assert_eq!(error_chain(&e), "outer: inner");
+    }
+}

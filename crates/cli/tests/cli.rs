@@ -1,0 +1,227 @@
+//! End-to-end tests of the `gracht` binary.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn gracht(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gracht"))
+        .args(args)
+        .output()
+        .expect("the gracht binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A failed run: exit code 2 and `error: …` on stderr, nothing on stdout.
+fn assert_error(o: &Output) -> String {
+    assert_eq!(o.status.code(), Some(2), "stderr: {}", stderr(o));
+    let e = stderr(o);
+    assert!(e.starts_with("error: "), "{e}");
+    assert!(stdout(o).is_empty(), "{}", stdout(o));
+    e
+}
+
+#[test]
+fn maps_list_shows_every_shipped_map() {
+    let o = gracht(&["maps", "list"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    for code in ["HG", "PG", "BG", "OC", "AM"] {
+        assert!(
+            out.lines().any(|l| l.starts_with(code)),
+            "{code} missing:\n{out}"
+        );
+    }
+    assert!(
+        out.contains("323 × 204") && out.contains("dataset"),
+        "{out}"
+    );
+}
+
+#[test]
+fn maps_show_writes_png_and_svg() {
+    let dir = tempfile::tempdir().unwrap();
+    // A folder that does not exist yet.
+    let png = dir.path().join("pictures").join("pg.png");
+    let o = gracht(&[
+        "maps",
+        "show",
+        "prinsengracht",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).trim(), png.display().to_string());
+    let img = image::open(&png).unwrap();
+    assert_eq!(img.width(), 1600);
+    assert!(img.height() > 1000);
+
+    let svg = dir.path().join("hg.svg");
+    let o = gracht(&[
+        "maps",
+        "show",
+        "HG",
+        "--out",
+        svg.to_str().unwrap(),
+        "--no-regions",
+        "--width",
+        "800",
+        "--resolution",
+        "0.5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg width=\"800\""), "{}", &text[..60]);
+    assert!(text.contains("Herengracht"));
+    assert!(
+        !text.contains("hg-high-east"),
+        "regions drawn despite --no-regions"
+    );
+}
+
+#[test]
+fn unknown_map_is_a_one_line_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let o = gracht(&[
+        "maps",
+        "show",
+        "keizersgracht",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = assert_error(&o);
+    assert_eq!(e.trim_end().lines().count(), 1, "{e}");
+    assert!(
+        e.contains("keizersgracht") && e.contains("prinsengracht"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn malformed_map_file_names_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("broken.toml");
+    // The water ring is not closed (its last point does not repeat the first), on line 8.
+    std::fs::write(
+        &map,
+        "code = \"BR\"\nname = \"broken\"\ndescription = \"approximate test map\"\n\
+         width_m = 50.0\nheight_m = 20.0\n\n[[water]]\nname = \"canal\"\n\
+         points = [[0.0, 5.0], [50.0, 5.0], [50.0, 15.0], [0.0, 15.0]]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("broken.png");
+    let o = gracht(&[
+        "maps",
+        "show",
+        map.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = assert_error(&o);
+    assert!(e.contains("broken.toml") && e.contains("line 9"), "{e}");
+
+    // A TOML syntax error names the file and the line too.
+    std::fs::write(&map, "code = \"BR\"\nname = broken\n").unwrap();
+    let e = assert_error(&gracht(&[
+        "maps",
+        "show",
+        map.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("broken.toml") && e.contains("line 2"), "{e}");
+}
+
+#[test]
+fn map_server_yaml_with_missing_image_names_the_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let yaml = dir.path().join("harbour.yaml");
+    std::fs::write(
+        &yaml,
+        "image: harbour.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n\
+         occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    )
+    .unwrap();
+    let out = dir.path().join("harbour.png");
+    let e = assert_error(&gracht(&[
+        "maps",
+        "show",
+        yaml.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(
+        e.contains("harbour.yaml") && e.contains("harbour.pgm"),
+        "{e}"
+    );
+}
+
+#[test]
+fn map_server_map_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    let img = image::GrayImage::from_fn(200, 80, |_, y| {
+        if (20..60).contains(&y) {
+            image::Luma([254])
+        } else {
+            image::Luma([0])
+        }
+    });
+    img.save(dir.path().join("canal.pgm")).unwrap();
+    let yaml = dir.path().join("canal.yaml");
+    std::fs::write(
+        &yaml,
+        "image: canal.pgm\nresolution: 0.25\norigin: [-5.0, 0.0, 0.0]\nnegate: 0\n\
+         occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    )
+    .unwrap();
+    let out = dir.path().join("canal.png");
+    let o = gracht(&[
+        "maps",
+        "show",
+        yaml.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--width",
+        "600",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(image::open(&out).unwrap().width(), 600);
+}
+
+#[test]
+fn bad_command_lines_exit_2() {
+    // clap's own usage errors.
+    let o = gracht(&["maps", "show", "pg"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
+    let o = gracht(&["maps", "show", "pg", "--out", "x.png", "--width", "10"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--width"), "{}", stderr(&o));
+    let o = gracht(&["fly"]);
+    assert_eq!(o.status.code(), Some(2));
+    // --help is not an error.
+    let o = gracht(&["--help"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(stdout(&o).contains("maps"));
+
+    // An output format we cannot write.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("pg.jpg");
+    let e = assert_error(&gracht(&[
+        "maps",
+        "show",
+        "pg",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("pg.jpg") && e.contains(".png"), "{e}");
+    assert!(!Path::new(&out).exists());
+}
