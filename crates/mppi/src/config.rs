@@ -24,7 +24,7 @@ pub struct PlannerConfig {
     pub sigma_n: [f64; 4],
     /// Noise is drawn every this many steps and interpolated linearly in between (1 = i.i.d. per
     /// step, as in the paper). Fewer draws keep the noise from dominating the iteration time, and
-    /// smoother input sequences suit thrusters (default: 5).
+    /// smoother input sequences suit thrusters (default: 10, i.e. every 1 s).
     pub noise_knot_interval: usize,
     /// Vessels within this distance of the ego are planned with it, m (default: 60).
     pub sensing_radius_m: f64,
@@ -35,6 +35,9 @@ pub struct PlannerConfig {
     pub seed: u64,
     /// Samples per rayon task (default: 64).
     pub block_size: usize,
+    /// Cell size of the planner's copy of the distance field, m: coarser than the map's 0.1 m
+    /// keeps it in cache; coarsening is conservative (default: 0.2).
+    pub field_resolution_m: f64,
 }
 
 impl Default for PlannerConfig {
@@ -51,6 +54,7 @@ impl Default for PlannerConfig {
             n_threads: 0,
             seed: 0,
             block_size: 64,
+            field_resolution_m: 0.2,
         }
     }
 }

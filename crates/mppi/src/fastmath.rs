@@ -7,7 +7,7 @@ use std::f32::consts::{FRAC_PI_2, PI};
 #[inline(always)]
 pub fn sin_cos(a: f32) -> (f32, f32) {
     // Reduce to [−π, π], then to [−π/2, π/2] using sin(π − x) = sin x, cos(π − x) = −cos x.
-    let k = (a * (1.0 / (2.0 * PI))).round();
+    let k = (a * (1.0 / (2.0 * PI))).round_ties_even();
     let x = a - k * (2.0 * PI);
     let flip = x.abs() > FRAC_PI_2;
     let r = if flip { PI.copysign(x) - x } else { x };

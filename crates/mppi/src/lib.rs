@@ -23,6 +23,7 @@ pub mod costs;
 pub mod dynamics;
 pub mod error;
 pub mod fastmath;
+pub mod fixtures;
 pub mod optimizer;
 pub mod rules;
 pub mod system;

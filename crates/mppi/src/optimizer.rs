@@ -180,12 +180,8 @@ impl Planner {
         params: &VesselParams,
         map: &Map,
     ) -> Result<Self, PlanError> {
-        Self::new(
-            config,
-            cost_config,
-            params,
-            Arc::new(PlannerField::from_map(map)),
-        )
+        let field = PlannerField::from_map(map, config.field_resolution_m);
+        Self::new(config, cost_config, params, Arc::new(field))
     }
 
     pub fn config(&self) -> &PlannerConfig {
@@ -222,7 +218,7 @@ impl Planner {
         self.noise = vec![0.0; nb * cfg.n_knots() * nc * b];
         self.costs = vec![0.0; nb * b];
         self.weights = vec![0.0; nb * b];
-        self.partial = vec![0.0; nb * cfg.n_steps * nc];
+        self.partial = vec![0.0; cfg.n_steps * nc];
         self.prior_flat = vec![0.0; cfg.n_steps * nc];
         self.scratch = (0..nb)
             .map(|_| BlockScratch::new(n_agents, n_pairs, b))
@@ -493,40 +489,30 @@ impl Planner {
                 .map(|w| (w * inv_eta).powi(2))
                 .sum::<f64>();
 
-        // 4. U* = Σ w_k Ũ_k / η with the clamped sampled inputs, per block, then reduced in order.
-        let weights = &self.weights;
-        self.partial
-            .par_chunks_mut(n_steps * nc)
-            .enumerate()
-            .for_each(|(blk, part)| {
-                part.fill(0.0);
-                let w = &weights[blk * b..(blk + 1) * b];
-                if w.iter().all(|w| *w < 1e-12) {
-                    return;
-                }
-                let nz = &noise[blk * block_noise..(blk + 1) * block_noise];
-                for t in 0..n_steps {
-                    let q = t / interval;
-                    let alpha = (t % interval) as f32 / interval as f32;
-                    for ch in 0..nc {
-                        let base = prior[t * nc + ch];
-                        let n0 = &nz[(q * nc + ch) * b..(q * nc + ch + 1) * b];
-                        let n1 = &nz[((q + 1) * nc + ch) * b..((q + 1) * nc + ch + 1) * b];
-                        let mut acc = 0.0f64;
-                        for l in 0..b {
-                            let u = (base + n0[l] + alpha * (n1[l] - n0[l])).clamp(-max_u, max_u);
-                            acc += w[l] * u as f64;
-                        }
-                        part[t * nc + ch] = acc;
-                    }
-                }
-            });
-        let nb = self.n_blocks();
-        for (i, p) in self.prior_flat.iter_mut().enumerate() {
-            let mut s = 0.0f64;
-            for blk in 0..nb {
-                s += self.partial[blk * n_steps * nc + i];
+        // 4. U* = Σ w_k Ũ_k / η over the clamped sampled inputs. Samples with w_k < 1e-10 (relative
+        // to the best, w = 1) are skipped: together they weigh < K·1e-10, and with them gone the
+        // sum runs over a few hundred samples, sequentially, in index order (deterministic).
+        let sum = &mut self.partial[..n_steps * nc];
+        sum.fill(0.0);
+        for (k, &w) in self.weights.iter().enumerate() {
+            if w < 1e-10 {
+                continue;
             }
+            let (blk, l) = (k / b, k % b);
+            let nz = &self.noise[blk * block_noise..(blk + 1) * block_noise];
+            for t in 0..n_steps {
+                let q = t / interval;
+                let alpha = (t % interval) as f32 / interval as f32;
+                for ch in 0..nc {
+                    let n0 = nz[(q * nc + ch) * b + l];
+                    let n1 = nz[((q + 1) * nc + ch) * b + l];
+                    let u = (self.prior_flat[t * nc + ch] + n0 + alpha * (n1 - n0))
+                        .clamp(-max_u, max_u);
+                    sum[t * nc + ch] += w * u as f64;
+                }
+            }
+        }
+        for (p, s) in self.prior_flat.iter_mut().zip(sum.iter()) {
             *p = (s * inv_eta) as f32;
         }
         timings.update_ms = ms(t_upd);

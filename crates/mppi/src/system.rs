@@ -113,38 +113,106 @@ impl SystemInfo {
 
 /// The map's signed distance field in f32 with nearest-cell lookups: the rollout samples it
 /// millions of times per iteration, and the footprint margin absorbs the ≤ ½√2 cell error.
+/// The grid is padded with a border of obstacle cells and queries are clamped into it, so a lookup
+/// is branch-free and anything outside the map reads as an obstacle.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlannerField {
+    /// World position of the padded grid's south-west corner, m.
     pub origin: [f32; 2],
     pub inv_res: f32,
+    /// Padded size, cells.
     pub width: usize,
     pub height: usize,
     pub values: Vec<f32>,
 }
 
+/// Value of the border cells, m: deep enough that any footprint there is in collision.
+const BORDER_M: f32 = -10.0;
+
 impl PlannerField {
-    pub fn from_map(map: &Map) -> Self {
+    /// The map's field, coarsened by an integer factor to about `resolution_m` (conservatively:
+    /// each coarse cell holds the smallest clearance of the fine cells it covers, less the largest
+    /// offset of a point in the cell from their centres).
+    pub fn from_map(map: &Map, resolution_m: f64) -> Self {
         let d = &map.distance;
+        let f = ((resolution_m / d.resolution_m).round() as usize).max(1);
+        if f == 1 {
+            return Self::from_values(
+                [d.origin.x as f32, d.origin.y as f32],
+                d.resolution_m as f32,
+                d.width,
+                d.height,
+                &d.values,
+            );
+        }
+        let (w, h) = (d.width.div_ceil(f), d.height.div_ceil(f));
+        let slack = (0.5 * (f - 1) as f64 * d.resolution_m * std::f64::consts::SQRT_2) as f32;
+        let mut v = vec![f32::INFINITY; w * h];
+        for j in 0..d.height {
+            for i in 0..d.width {
+                let c = &mut v[(j / f) * w + i / f];
+                *c = c.min(d.values[j * d.width + i]);
+            }
+        }
+        v.iter_mut().for_each(|c| *c -= slack);
+        Self::from_values(
+            [d.origin.x as f32, d.origin.y as f32],
+            (d.resolution_m * f as f64) as f32,
+            w,
+            h,
+            &v,
+        )
+    }
+
+    /// From an unpadded row-major grid (row 0 = south) of clearances.
+    pub fn from_values(
+        origin: [f32; 2],
+        resolution_m: f32,
+        width: usize,
+        height: usize,
+        values: &[f32],
+    ) -> Self {
+        let (w, h) = (width + 2, height + 2);
+        let mut v = vec![BORDER_M; w * h];
+        for j in 0..height {
+            v[(j + 1) * w + 1..(j + 1) * w + 1 + width]
+                .copy_from_slice(&values[j * width..(j + 1) * width]);
+        }
         Self {
-            origin: [d.origin.x as f32, d.origin.y as f32],
-            inv_res: (1.0 / d.resolution_m) as f32,
-            width: d.width,
-            height: d.height,
-            values: d.values.clone(),
+            origin: [origin[0] - resolution_m, origin[1] - resolution_m],
+            inv_res: 1.0 / resolution_m,
+            width: w,
+            height: h,
+            values: v,
         }
     }
 
-    /// Clearance at (x, y), m; outside the map the border value, which is ≈ 0 (obstacle).
+    /// Index into `values` of the cell nearest to (x, y), clamped into the padded grid.
+    #[inline(always)]
+    pub fn index(&self, x: f32, y: f32) -> usize {
+        // Clamped into [0, n − 1.5] (NaN becomes 0, a border cell), then floored with the 2²³
+        // trick: adding 2²³ leaves round(v) in the mantissa bits. Unlike `as i32` (saturating,
+        // NaN-checking) this vectorises. round(v − 0.5) = floor(v) for the cell index.
+        const MAGIC: f32 = 8_388_608.0;
+        let fx = ((x - self.origin[0]) * self.inv_res - 0.5)
+            .max(0.0)
+            .min(self.width as f32 - 1.5);
+        let fy = ((y - self.origin[1]) * self.inv_res - 0.5)
+            .max(0.0)
+            .min(self.height as f32 - 1.5);
+        let i = ((fx + MAGIC).to_bits() & 0x7F_FFFF) as usize;
+        let j = ((fy + MAGIC).to_bits() & 0x7F_FFFF) as usize;
+        j * self.width + i
+    }
+
+    /// Clearance at (x, y), m (nearest cell; the border value outside the map).
     #[inline(always)]
     pub fn at(&self, x: f32, y: f32) -> f32 {
-        let fx = (x - self.origin[0]) * self.inv_res;
-        let fy = (y - self.origin[1]) * self.inv_res;
-        // NaN clamps to 0 through the `as` cast.
-        let i = (fx.max(0.0) as usize).min(self.width - 1);
-        let j = (fy.max(0.0) as usize).min(self.height - 1);
-        let inside = fx >= 0.0 && fy >= 0.0 && fx < self.width as f32 && fy < self.height as f32;
-        let v = self.values[j * self.width + i];
-        if inside { v } else { v.min(0.0) - 1.0 }
+        // The clamps keep the index in bounds; `get` avoids a panic path all the same.
+        self.values
+            .get(self.index(x, y))
+            .copied()
+            .unwrap_or(BORDER_M)
     }
 }
 

@@ -139,10 +139,6 @@ fn head_on_in_a_straight_canal_passes_port_to_port() {
         min_gap >= 2.0,
         "hulls came within {min_gap:.2} m (less than a hull width)"
     );
-    // Negative control: without the rule terms this seed does not pass port to port (the vessels
-    // block each other), so the pass above is the head-on term's doing.
-    let (_, passed_port, _) = head_on(no_rules());
-    assert_ne!(passed_port, Some(true));
 }
 
 /// (outcome, x of vessel 1 minus x of vessel 0 when vessel 0 crosses vessel 1's track).

@@ -182,13 +182,8 @@ pub(crate) mod test_support {
             state.reset(states);
             let mut pl = PairLanes::new(pairs.len(), 1);
             compute_pairs(&system, &state, &mut pl);
-            let field = PlannerField {
-                origin: [-100.0, -100.0],
-                inv_res: 1.0,
-                width: 200,
-                height: 200,
-                values: vec![50.0; 200 * 200],
-            };
+            let field =
+                PlannerField::from_values([-100.0, -100.0], 1.0, 200, 200, &vec![50.0; 200 * 200]);
             Self {
                 system,
                 state,

@@ -1,7 +1,6 @@
 //! Static obstacles: the hull footprint against the map's distance field. A footprint circle in an
 //! obstacle costs `static_collision` per step; within `static_margin_m` of one,
-//! `static_graded · (1 − gap/margin)²`. The centre is looked up first; the three circles only
-//! when the whole footprint might be within the margin.
+//! `static_graded · (1 − gap/margin)²`.
 
 use super::{CostTerm, StepContext};
 
@@ -17,7 +16,14 @@ impl CostTerm for StaticObstacleCost {
         let margin = ctx.config.static_margin_m as f32;
         let hit = ctx.config.static_collision as f32;
         let graded = ctx.config.static_graded as f32;
-        let near = fp.reach() + margin;
+        let inv_margin = 1.0 / margin;
+        let field = ctx.field;
+        // In chunks, three passes: cell indices (vector arithmetic), loads (scalar, in cache),
+        // cost (vector arithmetic, branch-free). Per-lane branches here mispredict on every other
+        // sample near a quay.
+        const CHUNK: usize = 64;
+        let mut idx = [0usize; 3 * CHUNK];
+        let mut val = [0f32; 3 * CHUNK];
         for a in 0..ctx.system.n_agents() {
             let r = ctx.agent(a);
             let (x, y, c, s) = (
@@ -26,22 +32,26 @@ impl CostTerm for StaticObstacleCost {
                 &ctx.state.cos[r.clone()],
                 &ctx.state.sin[r],
             );
-            for l in 0..cost.len() {
-                if ctx.field.at(x[l], y[l]) >= near {
-                    continue;
+            for base in (0..cost.len()).step_by(CHUNK) {
+                let m = CHUNK.min(cost.len() - base);
+                for l in 0..m {
+                    let k = base + l;
+                    let (ox, oy) = (fp.offset * c[k], fp.offset * s[k]);
+                    idx[3 * l] = field.index(x[k] + ox, y[k] + oy);
+                    idx[3 * l + 1] = field.index(x[k], y[k]);
+                    idx[3 * l + 2] = field.index(x[k] - ox, y[k] - oy);
                 }
-                let (ox, oy) = (fp.offset * c[l], fp.offset * s[l]);
-                let gap = ctx
-                    .field
-                    .at(x[l] + ox, y[l] + oy)
-                    .min(ctx.field.at(x[l], y[l]))
-                    .min(ctx.field.at(x[l] - ox, y[l] - oy))
-                    - fp.radius;
-                if gap < 0.0 {
-                    cost[l] += hit;
-                } else if gap < margin {
-                    let z = 1.0 - gap / margin;
-                    cost[l] += graded * z * z;
+                for q in 0..3 * m {
+                    val[q] = field
+                        .values
+                        .get(idx[q])
+                        .copied()
+                        .unwrap_or(f32::NEG_INFINITY);
+                }
+                for l in 0..m {
+                    let gap = val[3 * l].min(val[3 * l + 1]).min(val[3 * l + 2]) - fp.radius;
+                    let z = (1.0 - gap * inv_margin).max(0.0);
+                    cost[base + l] += if gap < 0.0 { hit } else { graded * z * z };
                 }
             }
         }
@@ -59,12 +69,10 @@ mod tests {
         assert_eq!(f.eval(&StaticObstacleCost, 0), 0.0);
         // A quay along x = 3 (field = 3 − x at cell centres, 1 m cells): the bow circle sits at
         // x = 4/3 with radius 1.2019 → gap = (3 − 1.5) − 1.2019 = 0.298 (its cell centre is 1.5).
-        for j in 0..200 {
-            for i in 0..200 {
-                let xc = -100.0 + i as f32 + 0.5;
-                f.field.values[j * 200 + i] = 3.0 - xc;
-            }
-        }
+        let quay: Vec<f32> = (0..200 * 200)
+            .map(|k| 3.0 - (-100.0 + (k % 200) as f32 + 0.5))
+            .collect();
+        f.field = crate::system::PlannerField::from_values([-100.0, -100.0], 1.0, 200, 200, &quay);
         let fp = f.system.footprint;
         let gap = (3.0 - 1.5) - fp.radius;
         let z = 1.0 - gap / 1.5;
