@@ -2,13 +2,15 @@
 //! route at its cruise speed (no planner, no dynamics), which is enough to see what a run picture
 //! looks like.
 //!
-//! `cargo run --release -p gracht-viz --example scene_demo -- [MAP] [OUT.png|OUT.svg] [TIME_S]`
+//! `cargo run --release -p gracht-viz --example scene_demo -- [MAP] [OUT.png|OUT.svg] [TIME_S] [zoom]`
+//!
+//! `zoom` shows only the vessels' surroundings.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use gracht_viz::{RenderOptions, Scene, VesselTrack, render_map};
 use gracht_world::{
-    RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, Vec2, VesselParams, VesselState,
-    load_shipped, sample_scenario,
+    RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, VesselParams, VesselState, load_shipped,
+    sample_scenario,
 };
 use std::path::PathBuf;
 
@@ -78,11 +80,12 @@ fn main() {
                 .collect();
             track.local_goal = Some(route.point_at(s + params.local_goal_radius_m));
         }
-        let _ = Vec2::ZERO;
         scene.vessels.push(track);
     }
+    let zoom = args.get(3).is_some_and(|a| a == "zoom");
     let opts = RenderOptions {
         show_regions: false,
+        view: if zoom { scene.extent(10.0) } else { None },
         ..RenderOptions::default()
     };
     let t0 = std::time::Instant::now();

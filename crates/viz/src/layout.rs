@@ -182,7 +182,17 @@ impl<E: Clone> Layout<E> {
         // Ticks: about one label per 130 design px of plot width.
         let tick_len = (7.0 * s).round() as i32;
         let plot_w_guess = wf - 130.0 * s;
-        let tick_step_m = nice_step(extent.x * 130.0 * s / plot_w_guess.max(1.0));
+        let mut tick_step_m = nice_step(extent.x * 130.0 * s / plot_w_guess.max(1.0));
+        // At least two ticks on the shorter axis of a flat or tall view.
+        while ticks(input.min.y, input.max.y, tick_step_m).len() < 2
+            || ticks(input.min.x, input.max.x, tick_step_m).len() < 2
+        {
+            let smaller = nice_step(tick_step_m * 0.45);
+            if !(smaller < tick_step_m && smaller > 1e-6) {
+                break;
+            }
+            tick_step_m = smaller;
+        }
         let mut widest_y = 0;
         for v in ticks(input.min.y, input.max.y, tick_step_m) {
             widest_y = widest_y.max(text_width(&tick_label(v, tick_step_m), fonts.tick)?);

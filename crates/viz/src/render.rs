@@ -5,6 +5,7 @@ use crate::font::{self, FAMILY};
 use crate::layout::{Layout, LayoutInput, PxRect, tick_label, ticks};
 use crate::scene::{Scene, VesselTrack};
 use crate::style;
+use gracht_world::geometry::Aabb;
 use gracht_world::map::{MapPolygon, PolygonKind};
 use gracht_world::{Map, RegionTag, Vec2, VesselState};
 use plotters::coord::Shift;
@@ -32,6 +33,9 @@ pub struct RenderOptions {
     /// PNG only: draw at this multiple of the size and average down, for smooth edges, 1–4
     /// (default: 2). Lowered automatically when the canvas would exceed 120 million pixels.
     pub supersample: u32,
+    /// The world rectangle shown, m (default: `None`, the whole map). See [`Scene::extent`] for
+    /// a view around the vessels.
+    pub view: Option<Aabb>,
 }
 
 impl Default for RenderOptions {
@@ -43,9 +47,13 @@ impl Default for RenderOptions {
             show_legend: true,
             show_scale_bar: true,
             supersample: 2,
+            view: None,
         }
     }
 }
+
+/// Title of the x axis.
+const X_DESC: &str = "x (m, east)";
 
 /// Largest canvas, in pixels, before supersampling is reduced.
 const MAX_CANVAS_PX: u64 = 120_000_000;
@@ -86,7 +94,6 @@ pub fn render_map(
         }
     };
     validate(map, scene, opts, path)?;
-    font::ensure_registered()?;
 
     let mut ss = if format == Format::Png {
         opts.supersample
@@ -145,6 +152,17 @@ fn validate(
         return Err(VizError::invalid(
             path,
             format!("map `{}` has an empty or non-finite extent", map.name),
+        ));
+    }
+    if let Some(v) = &opts.view
+        && !(v.min.is_finite() && v.max.is_finite() && v.width() > 0.0 && v.height() > 0.0)
+    {
+        return Err(VizError::invalid(
+            path,
+            format!(
+                "view [{}, {}] × [{}, {}] m is empty or not finite",
+                v.min.x, v.max.x, v.min.y, v.max.y
+            ),
         ));
     }
     if let Some(scene) = scene {
@@ -279,6 +297,8 @@ pub(crate) struct Picture<'a> {
 pub(crate) struct ScaleBar {
     pub(crate) rect: PxRect,
     length_m: f64,
+    /// Inside the plot (boxed) or under it (compact).
+    pub(crate) inside: bool,
 }
 
 /// A region's name, placed.
@@ -359,6 +379,7 @@ impl<'a> Picture<'a> {
         opts: &'a RenderOptions,
         ss: u32,
     ) -> Result<Picture<'a>, VizError> {
+        font::ensure_registered()?;
         let map_title = if map.code.is_empty() {
             map.title.clone()
         } else {
@@ -463,7 +484,7 @@ impl<'a> Picture<'a> {
             legend.clear();
         }
 
-        let b = map.bounds();
+        let b = opts.view.unwrap_or_else(|| map.bounds());
         let layout = Layout::new(LayoutInput {
             min: b.min,
             max: b.max,
@@ -520,6 +541,44 @@ impl<'a> Picture<'a> {
         (water as f64 / n, obstacle as f64 / n)
     }
 
+    /// Canvas points that a scale bar or a label should not hide: every vessel's start, goal,
+    /// local goal, planned trajectory and states (about one per hull length), each inflated to a
+    /// box of the hull's size.
+    fn scene_points(&self) -> Vec<PxRect> {
+        let Some(scene) = self.scene else {
+            return Vec::new();
+        };
+        let l = &self.layout;
+        let mut out = Vec::new();
+        for v in &scene.vessels {
+            let r = (0.5 * v.length_m * l.px_per_m).max(l.sz(9.0)).round() as i32;
+            let mut push = |p: Vec2| {
+                let (x, y) = l.pxi(p);
+                out.push(PxRect {
+                    x: x - r,
+                    y: y - r,
+                    w: 2 * r,
+                    h: 2 * r,
+                });
+            };
+            push(v.start);
+            push(v.goal);
+            v.local_goal.into_iter().for_each(&mut push);
+            let mut last: Option<Vec2> = None;
+            let states = v
+                .states_until(scene.time_s)
+                .iter()
+                .map(|(_, s)| s.position());
+            for p in states.chain(v.planned.iter().copied()) {
+                if last.is_none_or(|q| q.distance(p) >= 0.5 * v.length_m) {
+                    push(p);
+                    last = Some(p);
+                }
+            }
+        }
+        out
+    }
+
     /// A scale bar of a round length (about a fifth of the map's width), placed along the edge of
     /// the plot where it hides the least water and no obstacle.
     fn place_scale_bar(&self) -> Result<ScaleBar, VizError> {
@@ -561,9 +620,11 @@ impl<'a> Picture<'a> {
             candidates.push((x0, y));
             candidates.push((x1, y));
         }
+        let scene_pts = self.scene_points();
         let cost = |&(x, y): &(i32, i32)| {
-            let (water, obstacle) = self.coverage(&PxRect { x, y, w, h });
-            water + 10.0 * obstacle
+            let r = PxRect { x, y, w, h };
+            let (water, obstacle) = self.coverage(&r);
+            water + 10.0 * obstacle + 20.0 * hits(&r, &scene_pts) as f64
         };
         let mut best = (f64::INFINITY, (x0, y1));
         for c in &candidates {
@@ -574,10 +635,45 @@ impl<'a> Picture<'a> {
             }
         }
         let (x, y) = best.1;
+        if best.0 >= 20.0 {
+            // Every spot inside would hide part of the run: put a compact bar (label to its
+            // right) under the plot's bottom-right corner, level with the x-axis title, if that
+            // leaves the title free.
+            let gap = l.sz(6.0).round() as i32;
+            let (cw, ch) = (bar_w + gap + text_w, th.max(bar_h));
+            let (desc_top, _) = self.x_desc_position();
+            let cy = desc_top + (l.fonts.axis * 0.55) as i32;
+            let cx = p.x + p.w - cw;
+            let desc_half = crate::layout::text_width(X_DESC, l.fonts.axis)? / 2;
+            if cx > p.x + p.w / 2 + desc_half + 2 * gap {
+                return Ok(ScaleBar {
+                    rect: PxRect {
+                        x: cx,
+                        y: cy - ch / 2,
+                        w: cw,
+                        h: ch,
+                    },
+                    length_m,
+                    inside: false,
+                });
+            }
+        }
         Ok(ScaleBar {
             rect: PxRect { x, y, w, h },
             length_m,
+            inside: true,
         })
+    }
+
+    /// Top edge and horizontal centre of the x-axis title.
+    fn x_desc_position(&self) -> (i32, i32) {
+        let l = &self.layout;
+        let gap = l.sz(5.0).round() as i32;
+        let bottom = l.plot.y + l.plot.h;
+        (
+            bottom + l.tick_len + gap + (l.fonts.tick * 1.15) as i32 + gap,
+            l.plot.x + l.plot.w / 2,
+        )
     }
 
     /// Region names, each placed greedily at the candidate spot (inside a corner of its region,
@@ -590,11 +686,19 @@ impl<'a> Picture<'a> {
         let m = l.sz(2.0).round() as i32;
         let h = (size * 1.05).round() as i32 + 2 * pad;
         let mut taken: Vec<PxRect> = self.scale_bar.iter().map(|b| b.rect).collect();
+        let scene_pts = self.scene_points();
         let mut labels = Vec::new();
         for r in &self.map.regions {
             let Some(tag) = style::primary_tag(&r.tags) else {
                 continue;
             };
+            let visible = r.bounds.max.x > l.min.x
+                && r.bounds.min.x < l.max.x
+                && r.bounds.max.y > l.min.y
+                && r.bounds.min.y < l.max.y;
+            if !visible {
+                continue;
+            }
             let a = l.pxi(Vec2::new(r.bounds.min.x, r.bounds.max.y));
             let b = l.pxi(Vec2::new(r.bounds.max.x, r.bounds.min.y));
             let rb = PxRect {
@@ -625,6 +729,7 @@ impl<'a> Picture<'a> {
                 let cost = if collides { 100.0 } else { 0.0 }
                     + if bx.inside(&l.plot) { 0.0 } else { 50.0 }
                     + 8.0 * obstacle
+                    + 3.0 * hits(&bx, &scene_pts).min(1) as f64
                     + 0.6 * outside_region
                     + 0.01 * k as f64;
                 if best.as_ref().is_none_or(|(c, _)| cost < *c) {
@@ -652,11 +757,11 @@ impl<'a> Picture<'a> {
         if let Some(scene) = self.scene {
             self.draw_scene(root, scene)?;
         }
+        self.cover_margins(root)?;
+        self.draw_axes(root)?;
         if let Some(bar) = &self.scale_bar {
             self.draw_scale_bar(root, bar)?;
         }
-        self.cover_margins(root)?;
-        self.draw_axes(root)?;
         self.draw_titles(root)?;
         self.draw_legend(root)?;
         Ok(())
@@ -713,9 +818,13 @@ impl<'a> Picture<'a> {
     fn draw_grid<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         let grid = &self.map.grid;
         let p = self.layout.plot;
-        let rows = grid.height.min(p.h.max(1) as usize);
-        let cols = grid.width.min(p.w.max(1) as usize);
-        let b = self.map.bounds();
+        let b = Aabb {
+            min: self.layout.min,
+            max: self.layout.max,
+        };
+        let cells = |m: f64| (m / grid.resolution_m).ceil().max(1.0) as usize;
+        let rows = cells(b.height()).min(p.h.max(1) as usize);
+        let cols = cells(b.width()).min(p.w.max(1) as usize);
         let (dx, dy) = (b.width() / cols as f64, b.height() / rows as f64);
         let style_ = fill(style::RASTER_OBSTACLE, 1.0);
         let col_px = |c: usize| p.x + (c as f64 * p.w as f64 / cols as f64).round() as i32;
@@ -1010,13 +1119,23 @@ impl<'a> Picture<'a> {
         let pad = l.sz(8.0).round() as i32;
         let bar_h = l.sz(6.0).round() as i32;
         let th = (l.fonts.tick * 1.1).round() as i32;
-        root.draw(&Rectangle::new(
-            [(r.x, r.y), (r.x + r.w, r.y + r.h)],
-            fill([255, 255, 255], 0.8),
-        ))?;
         let bar_w = (bar.length_m * l.px_per_m).round() as i32;
-        let bx = r.x + (r.w - bar_w) / 2;
-        let by = r.y + r.h - pad - bar_h;
+        let label = format!("{} m", fmt_m(bar.length_m));
+        let (bx, by, text_at, anchor) = if bar.inside {
+            root.draw(&Rectangle::new(
+                [(r.x, r.y), (r.x + r.w, r.y + r.h)],
+                fill([255, 255, 255], 0.8),
+            ))?;
+            (
+                r.x + (r.w - bar_w) / 2,
+                r.y + r.h - pad - bar_h,
+                (r.x + r.w / 2, r.y + pad + th / 2),
+                HPos::Center,
+            )
+        } else {
+            let cy = r.y + r.h / 2;
+            (r.x, cy - bar_h / 2, (r.x + r.w, cy), HPos::Right)
+        };
         let half = bar_w / 2;
         root.draw(&Rectangle::new(
             [(bx, by), (bx + half, by + bar_h)],
@@ -1031,9 +1150,9 @@ impl<'a> Picture<'a> {
             stroke(style::INK, 1.0, l.lw(1.0)),
         ))?;
         root.draw(&Text::new(
-            format!("{} m", fmt_m(bar.length_m)),
-            (r.x + r.w / 2, r.y + pad + th / 2),
-            text_style(l.fonts.tick, style::INK, HPos::Center, VPos::Center),
+            label,
+            text_at,
+            text_style(l.fonts.tick, style::INK, anchor, VPos::Center),
         ))
     }
 
@@ -1093,10 +1212,10 @@ impl<'a> Picture<'a> {
                 text_style(l.fonts.tick, ink, HPos::Right, VPos::Center),
             ))?;
         }
-        let x_desc_y = bottom + l.tick_len + gap + (l.fonts.tick * 1.15) as i32 + gap;
+        let (x_desc_y, x_desc_x) = self.x_desc_position();
         root.draw(&Text::new(
-            "x (m, east)".to_string(),
-            (p.x + p.w / 2, x_desc_y),
+            X_DESC.to_string(),
+            (x_desc_x, x_desc_y),
             text_style(l.fonts.axis, ink, HPos::Center, VPos::Top),
         ))?;
         let y_desc_x = p.x - l.tick_len - gap - widest - gap - (l.fonts.axis * 0.6) as i32;
@@ -1207,6 +1326,11 @@ impl<'a> Picture<'a> {
         }
         Ok(())
     }
+}
+
+/// How many of `boxes` overlap `r`.
+fn hits(r: &PxRect, boxes: &[PxRect]) -> usize {
+    boxes.iter().filter(|b| b.overlaps(r)).count()
 }
 
 /// Share of `a`'s area that lies inside `b`.

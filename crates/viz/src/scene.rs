@@ -4,6 +4,7 @@
 //! crate, an animation (one scene per frame, moving [`Scene::time_s`]) and an HTML replay can all
 //! be built from the same description of a run.
 
+use gracht_world::geometry::Aabb;
 use gracht_world::{AgentId, Vec2, VesselParams, VesselState};
 
 /// Default goal tolerance drawn around every goal, m (the simulator's default).
@@ -36,6 +37,30 @@ impl Default for Scene {
             time_s: None,
             goal_tolerance_m: DEFAULT_GOAL_TOLERANCE_M,
         }
+    }
+}
+
+impl Scene {
+    /// The rectangle around every start, goal, state, planned point and local goal, grown by
+    /// `margin_m` on each side (a view for [`crate::RenderOptions::view`]); `None` without vessels.
+    pub fn extent(&self, margin_m: f64) -> Option<Aabb> {
+        let points = self.vessels.iter().flat_map(|v| {
+            [v.start, v.goal]
+                .into_iter()
+                .chain(v.states.iter().map(|(_, s)| s.position()))
+                .chain(v.planned.iter().copied())
+                .chain(v.local_goal)
+        });
+        let mut bb: Option<Aabb> = None;
+        for p in points.filter(|p| p.is_finite()) {
+            let b = bb.get_or_insert(Aabb { min: p, max: p });
+            b.min = Vec2::new(b.min.x.min(p.x), b.min.y.min(p.y));
+            b.max = Vec2::new(b.max.x.max(p.x), b.max.y.max(p.y));
+        }
+        bb.map(|b| Aabb {
+            min: b.min - Vec2::new(margin_m, margin_m),
+            max: b.max + Vec2::new(margin_m, margin_m),
+        })
     }
 }
 

@@ -334,3 +334,67 @@ fn region_labels_never_overlap() {
         }
     }
 }
+
+#[test]
+fn a_view_shows_part_of_the_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = straight();
+    let sc = scene(10.0, 22.0, None);
+    let view = sc.extent(5.0).unwrap();
+    assert_eq!(view.min, Vec2::new(5.0, 11.0));
+    assert_eq!(view.max, Vec2::new(85.0, 27.0));
+    let opts = RenderOptions {
+        width_px: 800,
+        view: Some(view),
+        ..RenderOptions::default()
+    };
+    let pic = Picture::new(&map, Some(&sc), &opts, 2).unwrap();
+    let ratio = pic.layout.plot.h as f64 / pic.layout.plot.w as f64;
+    assert!((ratio - 16.0 / 80.0).abs() < 0.01, "{ratio}");
+    let path = dir.path().join("view.png");
+    render_map(&map, Some(&sc), &opts, &path).unwrap();
+    let img = decode(&path);
+    let px = |p: Vec2| pixel_of(&map, Some(&sc), &opts, p);
+    let w = px(Vec2::new(40.0, 25.0));
+    assert!(is_blueish(img.get_pixel(w.0, w.1).0));
+    assert!(has_colour_near(
+        &img,
+        px(Vec2::new(32.5, 22.0)),
+        1,
+        style::vessel_colour(0),
+        30
+    ));
+
+    // A grid map seen through a view reaching past its edge.
+    let gmap = grid_map();
+    let opts = RenderOptions {
+        view: Some(gracht_world::geometry::Aabb {
+            min: Vec2::new(-20.0, 0.0),
+            max: Vec2::new(20.0, 40.0),
+        }),
+        ..RenderOptions::default()
+    };
+    let path = dir.path().join("grid-view.png");
+    render_map(&gmap, None, &opts, &path).unwrap();
+    let img = decode(&path);
+    let px = |p: Vec2| pixel_of(&gmap, None, &opts, p);
+    let w = px(Vec2::new(0.0, 25.0));
+    assert!(is_blueish(img.get_pixel(w.0, w.1).0));
+    // West of the grid (x < -10) counts as obstacle.
+    let out = px(Vec2::new(-15.0, 25.0));
+    assert!(close(
+        img.get_pixel(out.0, out.1).0,
+        style::RASTER_OBSTACLE,
+        6
+    ));
+
+    let bad = RenderOptions {
+        view: Some(gracht_world::geometry::Aabb {
+            min: Vec2::new(5.0, 5.0),
+            max: Vec2::new(5.0, 9.0),
+        }),
+        ..RenderOptions::default()
+    };
+    let e = render_map(&map, None, &bad, &path).unwrap_err().to_string();
+    assert!(e.contains("view") && e.contains("grid-view.png"), "{e}");
+}
