@@ -2,7 +2,10 @@
 //! urban canals). Each subcommand lives in its own module and returns `anyhow::Result`; `main`
 //! prints an error once, with its cause chain, and exits with code 2.
 
+mod bench;
+mod config;
 mod maps;
+mod run;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -20,6 +23,11 @@ enum Command {
     /// List and draw the canal maps.
     #[command(subcommand)]
     Maps(maps::MapsCommand),
+    /// Run one episode with the centralized IA-MPPI planner; writes the log, a picture, a summary.
+    Run(run::RunArgs),
+    /// Measure the planner's speed.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
 }
 
 /// Exit code for every failure, including command-line usage errors.
@@ -47,6 +55,8 @@ fn main() -> ExitCode {
 fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Maps(cmd) => maps::run(cmd),
+        Command::Run(args) => run::run(args),
+        Command::Bench(cmd) => bench::run(cmd),
     }
 }
 

@@ -225,3 +225,116 @@ fn bad_command_lines_exit_2() {
     assert!(e.contains("pg.jpg") && e.contains(".png"), "{e}");
     assert!(!Path::new(&out).exists());
 }
+
+#[test]
+fn run_writes_log_picture_summary_and_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/tiny.toml");
+    let o = gracht(&[
+        "run",
+        "--map",
+        "open-crossing",
+        "--vessels",
+        "2",
+        "--regions",
+        "low",
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+        "--config",
+        cfg,
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let line = stdout(&o);
+    assert!(
+        line.contains("open-crossing") && line.contains("seed 3"),
+        "{line}"
+    );
+    for f in ["trajectory.csv", "run.png", "summary.json", "config.toml"] {
+        assert!(out.join(f).metadata().unwrap().len() > 0, "{f}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["n_vessels"], 2);
+    assert_eq!(summary["vessels"].as_array().unwrap().len(), 2);
+    assert!(summary["planner_ms_per_step"]["median"].as_f64().unwrap() > 0.0);
+    let label = summary["outcome_label"].as_str().unwrap();
+    assert!(line.contains(label), "{line}");
+    // The log reads back and holds both vessels from t = 0.
+    let log = gracht_world::log::read_csv(&out.join("trajectory.csv")).unwrap();
+    assert!(log.iter().any(|r| r.vessel_id == 1 && r.timestamp == 0.0));
+    let resolved = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(
+        resolved.contains("n_samples = 256") && resolved.contains("seed = 3"),
+        "{resolved}"
+    );
+}
+
+#[test]
+fn run_rejects_bad_input_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let e = assert_error(&gracht(&[
+        "run",
+        "--map",
+        "pg",
+        "--vessels",
+        "4",
+        "--regions",
+        "middle",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("middle"), "{e}");
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[planner]\nlamda = 1.0\n").unwrap();
+    let e = assert_error(&gracht(&[
+        "run",
+        "--map",
+        "pg",
+        "--out",
+        out.to_str().unwrap(),
+        "--config",
+        bad.to_str().unwrap(),
+    ]));
+    assert!(e.contains("bad.toml") && e.contains("lamda"), "{e}");
+    // Open crossing has no high regions.
+    let e = assert_error(&gracht(&[
+        "run",
+        "--map",
+        "oc",
+        "--regions",
+        "high",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]));
+    assert!(e.contains("open-crossing") && e.contains("high"), "{e}");
+}
+
+#[test]
+fn bench_planner_prints_ms_per_iteration() {
+    let o = gracht(&[
+        "bench",
+        "planner",
+        "--samples",
+        "64",
+        "--steps",
+        "20",
+        "--vessels",
+        "2",
+        "--iterations",
+        "3",
+        "--warmup",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = stdout(&o);
+    assert!(
+        s.contains("ms per iteration") && s.contains("K = 64") && s.contains("N = 2"),
+        "{s}"
+    );
+}

@@ -122,7 +122,7 @@ impl PlannerConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CostConfig {
-    /// k_tracking of paper eq. 5: `k · ‖p_g − p_t‖ / ‖p_g − p_t0‖` per step (default: 1.0).
+    /// k_tracking of paper eq. 5: `k · ‖p_g − p_t‖ / ‖p_g − p_t0‖` per step (default: 3.0).
     pub tracking: f64,
     /// Weight of `max(0, |v| − v_ref)²` per step, per (m/s)² (default: 20).
     pub speed: f64,
@@ -172,7 +172,7 @@ pub struct CostConfig {
 impl Default for CostConfig {
     fn default() -> Self {
         Self {
-            tracking: 1.0,
+            tracking: 3.0,
             speed: 20.0,
             speed_margin_mps: 0.1,
             reversing: 10.0,

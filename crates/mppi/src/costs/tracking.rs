@@ -31,9 +31,9 @@ mod tests {
 
     #[test]
     fn hand_computed() {
-        // Started 10 m from its goal (the fixture's start = current state), now at (3, 4):
-        // goal (10, 0) → 10 m from the start (0, 0)... move it after building.
+        // Started at (0, 0), 10 m from its goal (10, 0); then moved to (4, 3).
         let mut f = Fixture::new(&[moving(0.0, 0.0, 0.0, 1.0)], &[[10.0, 0.0]]);
+        f.config.tracking = 1.0;
         assert!((f.eval(&TrackingCost, 0) - 1.0).abs() < 1e-6);
         f.state.x[0] = 4.0;
         f.state.y[0] = 3.0;

@@ -1,0 +1,103 @@
+//! `gracht bench planner`: times IA-MPPI iterations on a map's encounter fixture.
+
+use crate::config::RunConfig;
+use anyhow::{Result, bail};
+use clap::{Args, Subcommand};
+use gracht_mppi::{Planner, fixtures};
+use gracht_world::{VesselParams, resolve_map};
+use std::path::PathBuf;
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Milliseconds per IA-MPPI iteration (median after warm-up) and joint sample-steps per second.
+    Planner(PlannerBench),
+}
+
+#[derive(Debug, Args)]
+pub struct PlannerBench {
+    /// K, samples per iteration.
+    #[arg(long, default_value_t = 4500)]
+    pub samples: usize,
+    /// T, horizon steps.
+    #[arg(long, default_value_t = 100)]
+    pub steps: usize,
+    /// Number of planned vessels.
+    #[arg(long, default_value_t = 4)]
+    pub vessels: usize,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Map (the Prinsengracht junction fixture puts every pair in range of the pair terms).
+    #[arg(long, default_value = "prinsengracht")]
+    pub map: String,
+    /// Timed iterations.
+    #[arg(long, default_value_t = 30)]
+    pub iterations: usize,
+    /// Untimed iterations first.
+    #[arg(long, default_value_t = 5)]
+    pub warmup: usize,
+    /// Configuration file overriding configs/default.toml.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+pub fn run(cmd: BenchCommand) -> Result<()> {
+    match cmd {
+        BenchCommand::Planner(b) => planner(b),
+    }
+}
+
+fn planner(b: PlannerBench) -> Result<()> {
+    if b.iterations == 0 || b.vessels == 0 {
+        bail!("--iterations and --vessels must be at least 1");
+    }
+    let mut cfg = RunConfig::load(b.config.as_deref())?;
+    cfg.planner.n_samples = b.samples;
+    cfg.planner.n_steps = b.steps;
+    cfg.planner.n_threads = b.threads;
+    let map = resolve_map(&b.map, None)?;
+    let params = VesselParams::preset(if cfg.vessel.is_empty() {
+        &map.vessel
+    } else {
+        &cfg.vessel
+    })?;
+    let agents = fixtures::encounter(&map, &params, b.vessels).map_err(anyhow::Error::msg)?;
+    let mut planner = Planner::for_map(cfg.planner.clone(), cfg.cost.clone(), &params, &map)?;
+    for _ in 0..b.warmup {
+        planner.plan(&agents);
+    }
+    let mut runs = Vec::with_capacity(b.iterations);
+    for _ in 0..b.iterations {
+        let p = planner.plan(&agents);
+        if let Some(f) = p.failure {
+            bail!("planning failed: {f}");
+        }
+        runs.push(p.timings);
+    }
+    let med = |f: fn(&gracht_mppi::PlanTimings) -> f64| {
+        let mut v: Vec<f64> = runs.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let total = med(|t| t.total_ms);
+    let rate = (b.samples * b.steps * b.vessels) as f64 / (total * 1e-3);
+    println!(
+        "planner on {} (K = {}, T = {}, N = {}, threads = {}): {:.2} ms per iteration (median of {}; noise {:.2}, rollout {:.2}, update {:.2}); {:.1} M joint sample-steps/s",
+        map.name,
+        b.samples,
+        b.steps,
+        b.vessels,
+        if b.threads == 0 {
+            "all".to_string()
+        } else {
+            b.threads.to_string()
+        },
+        total,
+        b.iterations,
+        med(|t| t.noise_ms),
+        med(|t| t.rollout_ms),
+        med(|t| t.update_ms),
+        rate / 1e6
+    );
+    Ok(())
+}

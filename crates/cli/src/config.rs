@@ -1,0 +1,69 @@
+//! The run configuration: `configs/default.toml` (built in), overridden by `--config FILE`.
+
+use anyhow::{Context, Result};
+use gracht_mppi::{CostConfig, PlannerConfig};
+use gracht_world::SimConfig;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Everything a run is configured by. Every section and key is optional in a user's file.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunConfig {
+    /// Vessel preset; empty = the map's default.
+    pub vessel: String,
+    pub sim: SimConfig,
+    pub planner: PlannerConfig,
+    pub cost: CostConfig,
+}
+
+impl RunConfig {
+    /// The defaults, or a user's file over them.
+    pub fn load(path: Option<&Path>) -> Result<RunConfig> {
+        let cfg: RunConfig = match path {
+            None => RunConfig::default(),
+            Some(p) => {
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("cannot read config {}", p.display()))?;
+                toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
+            }
+        };
+        let origin = path
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "built-in defaults".into());
+        cfg.sim.validate(&origin)?;
+        cfg.planner.validate().with_context(|| origin.clone())?;
+        cfg.cost.validate().with_context(|| origin.clone())?;
+        Ok(cfg)
+    }
+
+    pub fn to_toml(&self) -> Result<String> {
+        Ok(toml::to_string_pretty(self)?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_default_file_is_the_built_in_default() {
+        let text = include_str!("../../../configs/default.toml");
+        let cfg: RunConfig = toml::from_str(text).unwrap();
+        assert_eq!(cfg, RunConfig::default());
+        let tiny: RunConfig = toml::from_str(include_str!("../../../configs/tiny.toml")).unwrap();
+        assert_eq!(tiny.planner.n_samples, 256);
+    }
+
+    #[test]
+    fn bad_keys_and_values_name_file_and_key() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.toml");
+        std::fs::write(&p, "[planner]\nn_sample = 3\n").unwrap();
+        let e = format!("{:#}", RunConfig::load(Some(&p)).unwrap_err());
+        assert!(e.contains("c.toml") && e.contains("n_sample"), "{e}");
+        std::fs::write(&p, "[planner]\nlambda = -1.0\n").unwrap();
+        let e = format!("{:#}", RunConfig::load(Some(&p)).unwrap_err());
+        assert!(e.contains("c.toml") && e.contains("planner.lambda"), "{e}");
+    }
+}

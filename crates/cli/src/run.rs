@@ -1,0 +1,253 @@
+//! `gracht run`: one episode end to end with the centralized IA-MPPI planner. Writes the trajectory
+//! log (CSV), a picture of the run, `summary.json` and the resolved config.
+
+use crate::config::RunConfig;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use gracht_mppi::{CentralizedController, Planner};
+use gracht_viz::{RenderOptions, Scene, VesselTrack, render_map};
+use gracht_world::log::{TrajectoryRecorder, write_csv};
+use gracht_world::{
+    Observer, RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, VesselParams, VesselStatus,
+    World, resolve_map, sample_scenario,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Map: a shipped name or code (prinsengracht, PG, …) or a .toml / map_server .yaml file.
+    #[arg(long)]
+    pub map: String,
+    /// Number of vessels (1–4 in the paper's experiments).
+    #[arg(long, default_value_t = 4)]
+    pub vessels: usize,
+    /// Start/goal regions to sample from.
+    #[arg(long, default_value = "high", value_parser = parse_tag)]
+    pub regions: RegionTag,
+    /// Seed of the scenario and of the planner's noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output folder (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Configuration file overriding configs/default.toml.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override planner.n_samples (K).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Override planner.n_steps (T).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Override planner.n_threads.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn parse_tag(s: &str) -> Result<RegionTag, String> {
+    s.parse()
+}
+
+struct PlannerStats {
+    ms: Vec<f64>,
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    let mut cfg = RunConfig::load(args.config.as_deref())?;
+    cfg.planner.seed = args.seed;
+    if let Some(k) = args.samples {
+        cfg.planner.n_samples = k;
+    }
+    if let Some(t) = args.steps {
+        cfg.planner.n_steps = t;
+    }
+    if let Some(n) = args.threads {
+        cfg.planner.n_threads = n;
+    }
+    cfg.planner.validate().context("command line")?;
+    if args.vessels == 0 {
+        bail!("--vessels must be at least 1");
+    }
+
+    let map = Arc::new(resolve_map(&args.map, None)?);
+    let vessel_name = if cfg.vessel.is_empty() {
+        map.vessel.clone()
+    } else {
+        cfg.vessel.clone()
+    };
+    let params = VesselParams::preset(&vessel_name)?;
+    let rp = RoutePlanner::new(&map, RouteConfig::for_beam(params.beam_m));
+    let req = ScenarioRequest::new(args.vessels, args.regions, args.seed, &params);
+    let scenario = sample_scenario(&map, &rp, &params, &req)?;
+    let mut world = World::new(
+        map.clone(),
+        cfg.sim.clone(),
+        scenario.sim_vessels(&params),
+        scenario.routes.clone(),
+    )?;
+    let planner = Planner::for_map(cfg.planner.clone(), cfg.cost.clone(), &params, &map)?;
+    let mut ctl = CentralizedController::new(planner);
+
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
+    let resolved = cfg.to_toml()?;
+    write_file(&args.out.join("config.toml"), resolved.as_bytes())?;
+
+    let total_steps = (world.timeout_s / cfg.sim.dt_s).ceil() as u64;
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total_steps)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} {elapsed_precise} [{bar:30}] sim {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let mut recorder = TrajectoryRecorder::new(0, 0.0, 0);
+    recorder.on_start(&world);
+    let mut stats = PlannerStats { ms: Vec::new() };
+    let wall = Instant::now();
+    let mut warnings = 0usize;
+    let outcome = loop {
+        let (inputs, plan) = ctl.control(&world);
+        if let Some(f) = &plan.failure {
+            warnings += 1;
+            bar.println(format!(
+                "warning: t = {:.1} s: planning failed ({f}); thrusters off",
+                world.time_s
+            ));
+        }
+        stats.ms.push(plan.timings.total_ms);
+        let out = world.step(&inputs)?;
+        recorder.on_step(&world);
+        bar.set_position(world.step_index);
+        let active = world.vessels.iter().filter(|v| v.is_active()).count();
+        bar.set_message(format!(
+            "{:.1} s, {active} sailing, planner {:.0} ms",
+            world.time_s, plan.timings.total_ms
+        ));
+        if let Some(o) = out {
+            break o;
+        }
+    };
+    bar.finish_and_clear();
+    let wall_s = wall.elapsed().as_secs_f64();
+
+    write_csv(&args.out.join("trajectory.csv"), &recorder.records)?;
+
+    // The picture: every vessel's whole track.
+    let mut scene = Scene {
+        caption: Some(format!(
+            "centralized IA-MPPI, {} regions, seed {}: {outcome}",
+            args.regions.as_str(),
+            args.seed
+        )),
+        goal_tolerance_m: cfg.sim.goal_tolerance_m,
+        ..Scene::default()
+    };
+    for v in &scenario.vessels {
+        let mut track = VesselTrack::new(
+            v.id,
+            format!("vessel {}", v.id),
+            &params,
+            v.start.position(),
+            v.goal,
+        );
+        for r in recorder.records.iter().filter(|r| r.vessel_id == v.id) {
+            track.push(
+                r.timestamp,
+                gracht_world::VesselState {
+                    x: r.x,
+                    y: r.y,
+                    heading: r.heading,
+                    vx: r.vx,
+                    vy: r.vy,
+                    yaw_rate: r.yaw_rate,
+                },
+            );
+        }
+        scene.vessels.push(track);
+    }
+    let png = args.out.join("run.png");
+    render_map(&map, Some(&scene), &RenderOptions::default(), &png)?;
+
+    let mut sorted = stats.ms.clone();
+    sorted.sort_by(f64::total_cmp);
+    let pct = |q: f64| {
+        sorted
+            .get(((sorted.len() as f64 - 1.0) * q).round() as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
+    let mean = sorted.iter().sum::<f64>() / sorted.len().max(1) as f64;
+    let vessels: Vec<_> = world
+        .vessels
+        .iter()
+        .zip(scenario.vessels.iter().zip(&scenario.routes))
+        .map(|(v, (s, route))| {
+            json!({
+                "id": v.id,
+                "start": [s.start.x, s.start.y],
+                "goal": [v.goal.x, v.goal.y],
+                "start_region": s.start_region,
+                "goal_region": s.goal_region,
+                "status": v.status,
+                "time_s": match v.status { VesselStatus::Done { time_s } => Some(time_s), _ => None },
+                "distance_m": v.distance_m,
+                "route_length_m": route.length(),
+            })
+        })
+        .collect();
+    let summary = json!({
+        "map": map.name,
+        "regions": args.regions.as_str(),
+        "seed": args.seed,
+        "n_vessels": args.vessels,
+        "vessel": vessel_name,
+        "method": "centralized",
+        "outcome": outcome,
+        "outcome_label": outcome.label(),
+        "sim_time_s": world.time_s,
+        "steps": world.step_index,
+        "wall_time_s": wall_s,
+        "planner_ms_per_step": { "mean": mean, "median": pct(0.5), "p95": pct(0.95), "max": pct(1.0) },
+        "planner_failures": warnings,
+        "n_samples": cfg.planner.n_samples,
+        "n_steps": cfg.planner.n_steps,
+        "vessels": vessels,
+        "files": { "trajectory": "trajectory.csv", "picture": "run.png", "config": "config.toml" },
+    });
+    write_file(
+        &args.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+
+    println!(
+        "{} ({}), {} vessels, {} regions, seed {}: {outcome}; planner {:.1} ms/step (median), {:.1} s wall; wrote {}",
+        map.name,
+        map.code,
+        args.vessels,
+        args.regions.as_str(),
+        args.seed,
+        pct(0.5),
+        wall_s,
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// Writes through a temporary file and a rename, so a reader never sees half a file.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
