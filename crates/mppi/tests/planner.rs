@@ -6,25 +6,7 @@ use gracht_world::*;
 
 fn agents_pg() -> (Map, Vec<PlanAgent>) {
     let map = load_shipped("prinsengracht", Some(0.2)).unwrap();
-    let mk = |id, x, y, h: f64, gx, gy| PlanAgent {
-        id,
-        state: VesselState {
-            x,
-            y,
-            heading: h,
-            vx: 1.2 * h.cos(),
-            vy: 1.2 * h.sin(),
-            yaw_rate: 0.0,
-        },
-        goal: Vec2::new(gx, gy),
-    };
-    let agents = vec![
-        mk(0, 41.0, 20.0, std::f64::consts::FRAC_PI_2, 41.0, 35.0),
-        mk(1, 55.0, 37.0, std::f64::consts::PI, 40.0, 37.0),
-        mk(2, 20.0, 33.0, 0.0, 35.0, 33.0),
-        mk(3, 33.0, 55.0, -std::f64::consts::FRAC_PI_2, 33.0, 40.0),
-    ];
-    (map, agents)
+    (map, fixtures::pg_junction(4))
 }
 
 fn planner(map: &Map, threads: usize) -> Planner {
