@@ -162,17 +162,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             v.goal,
         );
         for r in recorder.records.iter().filter(|r| r.vessel_id == v.id) {
-            track.push(
-                r.timestamp,
-                gracht_world::VesselState {
-                    x: r.x,
-                    y: r.y,
-                    heading: r.heading,
-                    vx: r.vx,
-                    vy: r.vy,
-                    yaw_rate: r.yaw_rate,
-                },
-            );
+            track.push(r.timestamp, r.state());
         }
         scene.vessels.push(track);
     }

@@ -414,12 +414,16 @@ impl Planner {
         // 2. Rollouts and costs, one block per task.
         let t_roll = Instant::now();
         let max_u = self.model.max_thrust;
-        let model = self.model;
         let dt = cfg.dt_s as f32;
         let prior = &self.prior_flat;
         let terms = &self.terms;
-        let field = &*self.field;
-        let cost_cfg = &self.cost_config;
+        let shared = Shared {
+            model: &self.model,
+            system,
+            field: &self.field,
+            config: &self.cost_config,
+            dt,
+        };
         let noise = &self.noise;
         self.scratch
             .par_iter_mut()
@@ -439,23 +443,14 @@ impl Planner {
                         let (a, c) = (ch / 4, ch % 4);
                         let dst = &mut sc.inputs[c][a * b..(a + 1) * b];
                         for l in 0..b {
-                            dst[l] = (base + n0[l] + alpha * (n1[l] - n0[l])).clamp(-max_u, max_u);
+                            dst[l] = sampled_input(base, n0[l], n1[l], alpha, max_u);
                         }
                     }
-                    step_lanes(&model, &mut sc.lanes, &sc.inputs, dt);
-                    compute_pairs(system, &sc.lanes, &mut sc.pairs);
-                    let ctx = StepContext {
-                        t,
-                        time_s: (t + 1) as f32 * dt,
-                        state: &sc.lanes,
-                        pairs: &sc.pairs,
-                        system,
-                        field,
-                        config: cost_cfg,
-                    };
-                    for term in terms.iter() {
-                        term.add(&ctx, cost);
-                    }
+                    shared.advance(sc, t, |ctx| {
+                        for term in terms.iter() {
+                            term.add(ctx, cost);
+                        }
+                    });
                 }
                 for (l, c) in cost.iter_mut().enumerate() {
                     if blk * b + l >= k_total || !c.is_finite() {
@@ -506,8 +501,7 @@ impl Planner {
                 for ch in 0..nc {
                     let n0 = nz[(q * nc + ch) * b + l];
                     let n1 = nz[((q + 1) * nc + ch) * b + l];
-                    let u = (self.prior_flat[t * nc + ch] + n0 + alpha * (n1 - n0))
-                        .clamp(-max_u, max_u);
+                    let u = sampled_input(self.prior_flat[t * nc + ch], n0, n1, alpha, max_u);
                     sum[t * nc + ch] += w * u as f64;
                 }
             }
@@ -530,9 +524,17 @@ impl Planner {
         let nc = 4 * n;
         let dt = self.config.dt_s as f32;
         let n_steps = self.config.n_steps;
+        let shared = Shared {
+            model: &self.model,
+            system,
+            field: &self.field,
+            config: &self.cost_config,
+            dt,
+        };
+        let terms = &self.terms;
         let sc = &mut self.single;
         sc.lanes.reset(starts);
-        let mut per_term = vec![0.0f64; self.terms.len()];
+        let mut per_term = vec![0.0f64; terms.len()];
         let mut plans: Vec<AgentPlan> = agents
             .iter()
             .map(|a| AgentPlan {
@@ -554,22 +556,13 @@ impl Planner {
                 }
                 plan.inputs.push(u.map(f64::from));
             }
-            step_lanes(&self.model, &mut sc.lanes, &sc.inputs, dt);
-            compute_pairs(system, &sc.lanes, &mut sc.pairs);
-            let ctx = StepContext {
-                t,
-                time_s: (t + 1) as f32 * dt,
-                state: &sc.lanes,
-                pairs: &sc.pairs,
-                system,
-                field: &self.field,
-                config: &self.cost_config,
-            };
-            for (term, acc) in self.terms.iter().zip(per_term.iter_mut()) {
-                let mut c = [0.0f32];
-                term.add(&ctx, &mut c);
-                *acc += c[0] as f64;
-            }
+            shared.advance(sc, t, |ctx| {
+                for (term, acc) in terms.iter().zip(per_term.iter_mut()) {
+                    let mut c = [0.0f32];
+                    term.add(ctx, &mut c);
+                    *acc += c[0] as f64;
+                }
+            });
             for (a, plan) in plans.iter_mut().enumerate() {
                 let l = &sc.lanes;
                 plan.trajectory.push(VesselState {
@@ -582,8 +575,7 @@ impl Planner {
                 });
             }
         }
-        let costs = self
-            .terms
+        let costs = terms
             .iter()
             .zip(per_term)
             .map(|(t, v)| TermCost {
@@ -593,6 +585,39 @@ impl Planner {
             .collect();
         (plans, costs)
     }
+}
+
+/// What every horizon step of every block reads.
+struct Shared<'a> {
+    model: &'a ModelF32,
+    system: &'a SystemInfo,
+    field: &'a PlannerField,
+    config: &'a CostConfig,
+    dt: f32,
+}
+
+impl Shared<'_> {
+    /// Steps a block whose inputs for step `t` are set, fills the pair intermediates, and hands the
+    /// step's context to `score`.
+    fn advance(&self, sc: &mut BlockScratch, t: usize, score: impl FnOnce(&StepContext<'_>)) {
+        step_lanes(self.model, &mut sc.lanes, &sc.inputs, self.dt);
+        compute_pairs(self.system, &sc.lanes, &mut sc.pairs);
+        score(&StepContext {
+            t,
+            time_s: (t + 1) as f32 * self.dt,
+            state: &sc.lanes,
+            pairs: &sc.pairs,
+            system: self.system,
+            field: self.field,
+            config: self.config,
+        });
+    }
+}
+
+/// A sampled input: the prior plus the noise interpolated between two knots, clamped to ±max.
+#[inline(always)]
+fn sampled_input(prior: f32, n0: f32, n1: f32, alpha: f32, max: f32) -> f32 {
+    (prior + n0 + alpha * (n1 - n0)).clamp(-max, max)
 }
 
 /// The ego (first) and every other vessel within `radius_m` of it, nearest first.

@@ -34,6 +34,20 @@ pub struct TrajectoryRecord {
     pub goal_y: f64,
 }
 
+impl TrajectoryRecord {
+    /// The vessel state this row records.
+    pub fn state(&self) -> crate::vessel::VesselState {
+        crate::vessel::VesselState {
+            x: self.x,
+            y: self.y,
+            heading: self.heading,
+            vx: self.vx,
+            vy: self.vy,
+            yaw_rate: self.yaw_rate,
+        }
+    }
+}
+
 /// The column names, in order.
 pub const COLUMNS: [&str; 12] = [
     "timestamp",
