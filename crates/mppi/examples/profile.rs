@@ -16,7 +16,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut planner = Planner::for_map(cfg, CostConfig::default(), &params, &map)?;
     let agents = fixtures::pg_junction(n);
     let mut t = Vec::new();
-    for _ in 0..30 {
+    for _ in 0..60 {
         t.push(planner.plan(&agents).timings);
     }
     let t = &t[10..];

@@ -24,6 +24,7 @@ pub mod dynamics;
 pub mod error;
 pub mod fastmath;
 pub mod fixtures;
+pub mod noise;
 pub mod optimizer;
 pub mod rules;
 pub mod system;

@@ -13,16 +13,17 @@ use crate::config::{CostConfig, PlannerConfig};
 use crate::costs::{CostTerm, StepContext, all_terms, compute_pairs};
 use crate::dynamics::{InputLanes, step_lanes};
 use crate::error::PlanError;
+use crate::noise::fill_lanes;
 use crate::rules::find_crossings;
 use crate::system::{
     AgentInfo, Footprint, Lanes, ModelF32, PairLanes, PlanAgent, PlannerField, SystemInfo,
 };
 use gracht_world::{AgentId, Map, Thrust, Vec2, VesselParams, VesselState};
 use rand::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
-use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// One planned vessel's part of a plan.
@@ -90,6 +91,11 @@ struct BlockScratch {
     lanes: Lanes,
     pairs: PairLanes,
     inputs: InputLanes,
+    /// The block's noise on knots, `noise[(knot · channels + channel) · lanes + lane]`.
+    noise: Vec<f32>,
+    /// Noise generation: one RNG per lane of a group and the random bits they drew.
+    rngs: Vec<Xoshiro256PlusPlus>,
+    bits: Vec<u32>,
 }
 
 impl BlockScratch {
@@ -98,6 +104,9 @@ impl BlockScratch {
             lanes: Lanes::new(n_agents, lanes),
             pairs: PairLanes::new(n_pairs, lanes),
             inputs: std::array::from_fn(|_| vec![0.0; n_agents * lanes]),
+            noise: Vec::new(),
+            rngs: Vec::with_capacity(16),
+            bits: Vec::new(),
         }
     }
 }
@@ -119,12 +128,12 @@ pub struct Planner {
     iteration: u64,
     // Buffers, sized for `n_agents` and reused across calls.
     n_agents: usize,
-    noise: Vec<f32>,
     costs: Vec<f32>,
     weights: Vec<f64>,
     partial: Vec<f64>,
     prior_flat: Vec<f32>,
-    scratch: Vec<BlockScratch>,
+    /// One scratch per worker thread (blocks reset it), behind an uncontended lock.
+    scratch: Vec<Padded<Mutex<BlockScratch>>>,
     single: BlockScratch,
 }
 
@@ -163,7 +172,6 @@ impl Planner {
             priors: Vec::new(),
             iteration: 0,
             n_agents: 0,
-            noise: Vec::new(),
             costs: Vec::new(),
             weights: Vec::new(),
             partial: Vec::new(),
@@ -215,14 +223,11 @@ impl Planner {
         let nb = self.n_blocks();
         let nc = 4 * n_agents;
         let n_pairs = n_agents * n_agents.saturating_sub(1) / 2;
-        self.noise = vec![0.0; nb * cfg.n_knots() * nc * b];
         self.costs = vec![0.0; nb * b];
         self.weights = vec![0.0; nb * b];
         self.partial = vec![0.0; cfg.n_steps * nc];
         self.prior_flat = vec![0.0; cfg.n_steps * nc];
-        self.scratch = (0..nb)
-            .map(|_| BlockScratch::new(n_agents, n_pairs, b))
-            .collect();
+        self.scratch.clear();
         self.single = BlockScratch::new(n_agents, n_pairs, 1);
         self.n_agents = n_agents;
     }
@@ -375,44 +380,24 @@ impl Planner {
         let (b, n_steps, n_knots) = (cfg.block_size, cfg.n_steps, cfg.n_knots());
         let nc = 4 * system.n_agents();
         let k_total = cfg.n_samples;
-        let block_noise = n_knots * nc * b;
         let interval = cfg.noise_knot_interval;
         let mut timings = PlanTimings::default();
 
-        // 1. Noise on knots: noise[block][knot][channel][lane], sample 0 (the prior) without.
-        let t_noise = Instant::now();
+        // 1–2. Per block: its noise on knots (noise[knot][channel][lane], drawn into the worker
+        // thread's scratch, so it stays in cache), then the rollouts and costs.
         let std_scale = cfg.nu.sqrt();
-        let sigma: Vec<f32> = (0..nc)
-            .map(|ch| (cfg.sigma_n[ch % 4] * std_scale) as f32)
+        let per_sample = n_knots * nc;
+        let sigma: Vec<f32> = (0..per_sample)
+            .map(|i| (cfg.sigma_n[(i % nc) % 4] * std_scale) as f32)
             .collect();
         let iter_seed = splitmix(cfg.seed ^ splitmix(self.iteration));
-        self.noise
-            .par_chunks_mut(block_noise)
-            .enumerate()
-            .for_each(|(blk, chunk)| {
-                for l in 0..b {
-                    let k = blk * b + l;
-                    if k == 0 || k >= k_total {
-                        for q in 0..n_knots * nc {
-                            chunk[q * b + l] = 0.0;
-                        }
-                        continue;
-                    }
-                    let mut rng = Xoshiro256PlusPlus::seed_from_u64(
-                        iter_seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
-                    );
-                    for q in 0..n_knots {
-                        for (ch, s) in sigma.iter().enumerate() {
-                            let z: f32 = StandardNormal.sample(&mut rng);
-                            chunk[(q * nc + ch) * b + l] = s * z;
-                        }
-                    }
-                }
-            });
-        timings.noise_ms = ms(t_noise);
-
-        // 2. Rollouts and costs, one block per task.
+        let noise_for = NoiseSource {
+            iter_seed,
+            sigma: &sigma,
+            k_total,
+        };
         let t_roll = Instant::now();
+        let noise_ns = AtomicU64::new(0);
         let max_u = self.model.max_thrust;
         let dt = cfg.dt_s as f32;
         let prior = &self.prior_flat;
@@ -424,13 +409,27 @@ impl Planner {
             config: &self.cost_config,
             dt,
         };
-        let noise = &self.noise;
-        self.scratch
-            .par_iter_mut()
-            .zip(self.costs.par_chunks_mut(b))
+        let threads = rayon::current_num_threads().max(1);
+        let n_pairs = system.pairs.len();
+        while self.scratch.len() < threads {
+            self.scratch.push(Padded(Mutex::new(BlockScratch::new(
+                system.n_agents(),
+                n_pairs,
+                b,
+            ))));
+        }
+        let scratch = &self.scratch;
+        self.costs
+            .par_chunks_mut(b)
             .enumerate()
-            .for_each(|(blk, (sc, cost))| {
-                let nz = &noise[blk * block_noise..(blk + 1) * block_noise];
+            .for_each(|(blk, cost)| {
+                // One scratch per worker thread; the lock is never contended.
+                let slot = rayon::current_thread_index().unwrap_or(0) % scratch.len();
+                let mut guard = scratch[slot].0.lock().unwrap_or_else(|e| e.into_inner());
+                let sc = &mut *guard;
+                let t_n = Instant::now();
+                noise_for.block(blk, b, sc);
+                noise_ns.fetch_add(t_n.elapsed().as_nanos() as u64, Ordering::Relaxed);
                 sc.lanes.reset(starts);
                 cost.fill(0.0);
                 for t in 0..n_steps {
@@ -438,8 +437,8 @@ impl Planner {
                     let alpha = (t % interval) as f32 / interval as f32;
                     for ch in 0..nc {
                         let base = prior[t * nc + ch];
-                        let n0 = &nz[(q * nc + ch) * b..(q * nc + ch + 1) * b];
-                        let n1 = &nz[((q + 1) * nc + ch) * b..((q + 1) * nc + ch + 1) * b];
+                        let n0 = &sc.noise[(q * nc + ch) * b..(q * nc + ch + 1) * b];
+                        let n1 = &sc.noise[((q + 1) * nc + ch) * b..((q + 1) * nc + ch + 1) * b];
                         let (a, c) = (ch / 4, ch % 4);
                         let dst = &mut sc.inputs[c][a * b..(a + 1) * b];
                         for l in 0..b {
@@ -458,7 +457,9 @@ impl Planner {
                     }
                 }
             });
-        timings.rollout_ms = ms(t_roll);
+        // Noise time per thread; the rest of the pass is rollouts and costs.
+        timings.noise_ms = noise_ns.load(Ordering::Relaxed) as f64 * 1e-6 / threads as f64;
+        timings.rollout_ms = (ms(t_roll) - timings.noise_ms).max(0.0);
 
         // 3. Weights, in f64.
         let t_upd = Instant::now();
@@ -493,14 +494,16 @@ impl Planner {
             if w < 1e-10 {
                 continue;
             }
-            let (blk, l) = (k / b, k % b);
-            let nz = &self.noise[blk * block_noise..(blk + 1) * block_noise];
+            // Sample k's noise again, from its own stream: the same values its rollout used.
+            let sc = &mut self.single;
+            noise_for.sample(k, sc);
+            let nz = &sc.noise;
             for t in 0..n_steps {
                 let q = t / interval;
                 let alpha = (t % interval) as f32 / interval as f32;
                 for ch in 0..nc {
-                    let n0 = nz[(q * nc + ch) * b + l];
-                    let n1 = nz[((q + 1) * nc + ch) * b + l];
+                    let n0 = nz[q * nc + ch];
+                    let n1 = nz[(q + 1) * nc + ch];
                     let u = sampled_input(self.prior_flat[t * nc + ch], n0, n1, alpha, max_u);
                     sum[t * nc + ch] += w * u as f64;
                 }
@@ -614,10 +617,76 @@ impl Shared<'_> {
     }
 }
 
+/// Keeps each worker's scratch on cache lines of its own: the hot loop reads the scratch's vector
+/// headers all the time, and a neighbour writing next to them would evict them from this core.
+#[derive(Debug)]
+#[repr(align(128))]
+struct Padded<T>(T);
+
+/// Where the sampling noise comes from: sample k's stream is seeded from the iteration's seed and
+/// k alone, so any sample's noise can be drawn again, by any thread, bit for bit.
+struct NoiseSource<'a> {
+    iter_seed: u64,
+    /// σ per noise value (knot-major, channel-minor), already scaled by √ν.
+    sigma: &'a [f32],
+    k_total: usize,
+}
+
+impl NoiseSource<'_> {
+    fn rng(&self, k: usize) -> Xoshiro256PlusPlus {
+        Xoshiro256PlusPlus::seed_from_u64(
+            self.iter_seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+        )
+    }
+
+    /// Noise of block `blk` (lanes = samples `blk · b …`) into `sc.noise`, lanes in groups of 16.
+    fn block(&self, blk: usize, b: usize, sc: &mut BlockScratch) {
+        const GROUP: usize = 16;
+        let per_sample = self.sigma.len();
+        sc.noise.resize(per_sample * b, 0.0);
+        for g0 in (0..b).step_by(GROUP) {
+            let gn = GROUP.min(b - g0);
+            sc.rngs.clear();
+            sc.rngs
+                .extend((0..gn).map(|gl| self.rng(blk * b + g0 + gl)));
+            fill_lanes(
+                &mut sc.rngs,
+                self.sigma,
+                &mut sc.noise[g0..],
+                b,
+                &mut sc.bits,
+            );
+        }
+        // The prior (sample 0) and the padding past K are not perturbed.
+        for l in 0..b {
+            let k = blk * b + l;
+            if k == 0 || k >= self.k_total {
+                for i in 0..per_sample {
+                    sc.noise[i * b + l] = 0.0;
+                }
+            }
+        }
+    }
+
+    /// Noise of sample `k` alone into `sc.noise[..per_sample]`.
+    fn sample(&self, k: usize, sc: &mut BlockScratch) {
+        let per_sample = self.sigma.len();
+        sc.noise.resize(per_sample, 0.0);
+        if k == 0 || k >= self.k_total {
+            sc.noise.fill(0.0);
+            return;
+        }
+        sc.rngs.clear();
+        sc.rngs.push(self.rng(k));
+        fill_lanes(&mut sc.rngs, self.sigma, &mut sc.noise, 1, &mut sc.bits);
+    }
+}
+
 /// A sampled input: the prior plus the noise interpolated between two knots, clamped to ±max.
 #[inline(always)]
 fn sampled_input(prior: f32, n0: f32, n1: f32, alpha: f32, max: f32) -> f32 {
-    (prior + n0 + alpha * (n1 - n0)).clamp(-max, max)
+    // max/min rather than clamp: clamp's argument check keeps the loop from vectorising.
+    (prior + n0 + alpha * (n1 - n0)).max(-max).min(max)
 }
 
 /// The ego (first) and every other vessel within `radius_m` of it, nearest first.

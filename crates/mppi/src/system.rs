@@ -200,9 +200,10 @@ impl PlannerField {
         let fy = ((y - self.origin[1]) * self.inv_res - 0.5)
             .max(0.0)
             .min(self.height as f32 - 1.5);
-        let i = ((fx + MAGIC).to_bits() & 0x7F_FFFF) as usize;
-        let j = ((fy + MAGIC).to_bits() & 0x7F_FFFF) as usize;
-        j * self.width + i
+        // 32-bit index arithmetic (the grid has < 2³² cells): it vectorises as 8 lanes, not 4.
+        let i = (fx + MAGIC).to_bits() & 0x7F_FFFF;
+        let j = (fy + MAGIC).to_bits() & 0x7F_FFFF;
+        (j.wrapping_mul(self.width as u32).wrapping_add(i)) as usize
     }
 
     /// Clearance at (x, y), m (nearest cell; the border value outside the map).

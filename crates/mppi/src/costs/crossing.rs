@@ -28,9 +28,8 @@ impl CostTerm for CrossingCost {
             for l in 0..cost.len() {
                 let (ex, ey) = (x[l] - cx, y[l] - cy);
                 let d = (ex * ex + ey * ey).sqrt();
-                if d < radius && hx * ex + hy * ey > 0.0 {
-                    cost[l] += w * (1.0 - d / radius);
-                }
+                let ahead = (d < radius) & (hx * ex + hy * ey > 0.0);
+                cost[l] += if ahead { w * (1.0 - d / radius) } else { 0.0 };
             }
         }
     }

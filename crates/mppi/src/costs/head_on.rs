@@ -39,11 +39,11 @@ impl CostTerm for HeadOnCost {
                 &ctx.pairs.dist[rp],
             );
             for l in 0..cost.len() {
-                // Branch-free masks: the conditions flip from sample to sample.
-                let oncoming = d[l] < radius
-                    && ci[l] * cj[l] + si[l] * sj[l] <= cos_max
-                    && vxi[l] * vxi[l] + vyi[l] * vyi[l] >= vmin2
-                    && vxj[l] * vxj[l] + vyj[l] * vyj[l] >= vmin2;
+                // `&` rather than `&&`: no short-circuit branches, so the loop vectorises.
+                let oncoming = (d[l] < radius)
+                    & (ci[l] * cj[l] + si[l] * sj[l] <= cos_max)
+                    & (vxi[l] * vxi[l] + vyi[l] * vyi[l] >= vmin2)
+                    & (vxj[l] * vxj[l] + vyj[l] * vyj[l] >= vmin2);
                 let g = if oncoming {
                     w * (1.0 - d[l] / radius)
                 } else {
@@ -51,9 +51,9 @@ impl CostTerm for HeadOnCost {
                 };
                 // i's view of j: relative position (dx, dy); j's view of i: (−dx, −dy).
                 let i_sees =
-                    ci[l] * dx[l] + si[l] * dy[l] > 0.0 && ci[l] * dy[l] - si[l] * dx[l] < 0.0;
+                    (ci[l] * dx[l] + si[l] * dy[l] > 0.0) & (ci[l] * dy[l] - si[l] * dx[l] < 0.0);
                 let j_sees =
-                    cj[l] * dx[l] + sj[l] * dy[l] < 0.0 && cj[l] * dy[l] - sj[l] * dx[l] > 0.0;
+                    (cj[l] * dx[l] + sj[l] * dy[l] < 0.0) & (cj[l] * dy[l] - sj[l] * dx[l] > 0.0);
                 cost[l] += g * (i_sees as u8 as f32 + j_sees as u8 as f32);
             }
         }

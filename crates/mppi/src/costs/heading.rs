@@ -25,9 +25,8 @@ impl CostTerm for HeadingCost {
                 let dx = info.goal[0] - x[l];
                 let dy = info.goal[1] - y[l];
                 let d = (dx * dx + dy * dy).sqrt();
-                if d > dmin {
-                    cost[l] += w * (1.0 - (c[l] * dx + s[l] * dy) / d);
-                }
+                let h = w * (1.0 - (c[l] * dx + s[l] * dy) / d.max(1e-6));
+                cost[l] += if d > dmin { h } else { 0.0 };
             }
         }
     }

@@ -103,33 +103,54 @@ pub fn compute_pairs(system: &SystemInfo, st: &Lanes, out: &mut PairLanes) {
     let fp = system.footprint;
     let reach2 = 2.0 * fp.reach();
     for (p, &(i, j)) in system.pairs.iter().enumerate() {
+        let (ri, rj, rp) = (i * n..(i + 1) * n, j * n..(j + 1) * n, p * n..(p + 1) * n);
+        let (xi, yi, ci, si) = (
+            &st.x[ri.clone()],
+            &st.y[ri.clone()],
+            &st.cos[ri.clone()],
+            &st.sin[ri],
+        );
+        let (xj, yj, cj, sj) = (
+            &st.x[rj.clone()],
+            &st.y[rj.clone()],
+            &st.cos[rj.clone()],
+            &st.sin[rj],
+        );
+        let (odx, ody, odist, ogap) = (
+            &mut out.dx[rp.clone()],
+            &mut out.dy[rp.clone()],
+            &mut out.dist[rp.clone()],
+            &mut out.gap[rp],
+        );
+        let mut any_close = false;
         for l in 0..n {
-            let (ki, kj, kp) = (i * n + l, j * n + l, p * n + l);
-            let dx = st.x[kj] - st.x[ki];
-            let dy = st.y[kj] - st.y[ki];
+            let dx = xj[l] - xi[l];
+            let dy = yj[l] - yi[l];
             let d = (dx * dx + dy * dy).sqrt();
-            out.dx[kp] = dx;
-            out.dy[kp] = dy;
-            out.dist[kp] = d;
-            out.gap[kp] = d - reach2;
+            odx[l] = dx;
+            ody[l] = dy;
+            odist[l] = d;
+            ogap[l] = d - reach2;
+            any_close |= d - reach2 < 2.0 * fp.offset;
         }
-        // Exact footprint gap only where the bounding circles come close (rare).
+        if !any_close {
+            continue;
+        }
+        // Where the bounding circles come close, the exact gap between the two three-circle
+        // footprints: the smallest of the nine circle-centre distances, minus two radii.
+        // Branch-free over all lanes of the pair.
         for l in 0..n {
-            let kp = p * n + l;
-            if out.gap[kp] < 2.0 * fp.offset {
-                let (ki, kj) = (i * n + l, j * n + l);
-                let mut best = f32::INFINITY;
-                for a in [-1.0f32, 0.0, 1.0] {
-                    let ax = st.x[ki] + a * fp.offset * st.cos[ki];
-                    let ay = st.y[ki] + a * fp.offset * st.sin[ki];
-                    for b in [-1.0f32, 0.0, 1.0] {
-                        let bx = st.x[kj] + b * fp.offset * st.cos[kj];
-                        let by = st.y[kj] + b * fp.offset * st.sin[kj];
-                        best = best.min((bx - ax) * (bx - ax) + (by - ay) * (by - ay));
-                    }
+            let (ax, ay) = (fp.offset * ci[l], fp.offset * si[l]);
+            let (bx, by) = (fp.offset * cj[l], fp.offset * sj[l]);
+            let mut best = f32::INFINITY;
+            for a in [-1.0f32, 0.0, 1.0] {
+                for b in [-1.0f32, 0.0, 1.0] {
+                    let ex = odx[l] + b * bx - a * ax;
+                    let ey = ody[l] + b * by - a * ay;
+                    best = best.min(ex * ex + ey * ey);
                 }
-                out.gap[kp] = best.sqrt() - 2.0 * fp.radius;
             }
+            ogap[l] = best.sqrt() - 2.0 * fp.radius;
         }
     }
 }

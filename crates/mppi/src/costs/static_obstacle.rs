@@ -18,9 +18,11 @@ impl CostTerm for StaticObstacleCost {
         let graded = ctx.config.static_graded as f32;
         let inv_margin = 1.0 / margin;
         let field = ctx.field;
-        // In chunks, three passes: cell indices (vector arithmetic), loads (scalar, in cache),
+        // A centre this clear puts the whole footprint beyond the margin.
+        let far = fp.reach() + margin;
+        // In chunks, passes over lanes: cell indices (vector arithmetic), loads (scalar, in cache),
         // cost (vector arithmetic, branch-free). Per-lane branches here mispredict on every other
-        // sample near a quay.
+        // sample near a quay; a per-chunk early exit does not.
         const CHUNK: usize = 64;
         let mut idx = [0usize; 3 * CHUNK];
         let mut val = [0f32; 3 * CHUNK];
@@ -34,22 +36,42 @@ impl CostTerm for StaticObstacleCost {
             );
             for base in (0..cost.len()).step_by(CHUNK) {
                 let m = CHUNK.min(cost.len() - base);
+                // Centres first; a chunk whose centres are all clear of `far` is done.
+                let mut all_far = true;
+                for l in 0..m {
+                    idx[l] = field.index(x[base + l], y[base + l]);
+                }
+                for l in 0..m {
+                    val[l] = field
+                        .values
+                        .get(idx[l])
+                        .copied()
+                        .unwrap_or(f32::NEG_INFINITY);
+                    all_far &= val[l] >= far;
+                }
+                if all_far {
+                    continue;
+                }
                 for l in 0..m {
                     let k = base + l;
                     let (ox, oy) = (fp.offset * c[k], fp.offset * s[k]);
-                    idx[3 * l] = field.index(x[k] + ox, y[k] + oy);
-                    idx[3 * l + 1] = field.index(x[k], y[k]);
-                    idx[3 * l + 2] = field.index(x[k] - ox, y[k] - oy);
+                    idx[CHUNK + l] = field.index(x[k] + ox, y[k] + oy);
+                    idx[2 * CHUNK + l] = field.index(x[k] - ox, y[k] - oy);
                 }
-                for q in 0..3 * m {
-                    val[q] = field
+                for l in 0..m {
+                    val[CHUNK + l] = field
                         .values
-                        .get(idx[q])
+                        .get(idx[CHUNK + l])
+                        .copied()
+                        .unwrap_or(f32::NEG_INFINITY);
+                    val[2 * CHUNK + l] = field
+                        .values
+                        .get(idx[2 * CHUNK + l])
                         .copied()
                         .unwrap_or(f32::NEG_INFINITY);
                 }
                 for l in 0..m {
-                    let gap = val[3 * l].min(val[3 * l + 1]).min(val[3 * l + 2]) - fp.radius;
+                    let gap = val[l].min(val[CHUNK + l]).min(val[2 * CHUNK + l]) - fp.radius;
                     let z = (1.0 - gap * inv_margin).max(0.0);
                     cost[base + l] += if gap < 0.0 { hit } else { graded * z * z };
                 }

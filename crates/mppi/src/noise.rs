@@ -1,0 +1,141 @@
+//! Standard normal noise for the sampler, fast: each sample's uniform bits come from its own
+//! Xoshiro256++ stream (so results do not depend on how samples are split over threads), and the
+//! Box–Muller transform then runs over whole buffers in straight-line f32 code that vectorises,
+//! with polynomial `ln` and `sin_cos`. Accuracy ≈ 1e-6 relative — far below what sampling needs.
+
+use crate::fastmath::sin_cos;
+use rand::Rng;
+
+/// Writes noise for up to 16 samples ("lanes") at once: value i of lane l, drawn from N(0, σ_i²),
+/// goes to `out[i * stride + l]`, so that the rollout finds the lanes of one value contiguous.
+/// Lane l's random bits come from `rngs[l]` alone. The bits are gathered per lane (scalar), then
+/// Box–Muller runs across lanes: pair i fills value i with its cosine and value i + ⌈n/2⌉ with its
+/// sine (dropped for the last pair when n is odd).
+pub fn fill_lanes<R: Rng>(
+    rngs: &mut [R],
+    sigma: &[f32],
+    out: &mut [f32],
+    stride: usize,
+    bits: &mut Vec<u32>,
+) {
+    const MAX_LANES: usize = 16;
+    let lanes = rngs.len().min(MAX_LANES);
+    let n = sigma.len();
+    let half = n.div_ceil(2);
+    bits.resize(2 * half * MAX_LANES, 0);
+    let (b1, b2) = bits.split_at_mut(half * MAX_LANES);
+    for (l, rng) in rngs.iter_mut().take(lanes).enumerate() {
+        for i in 0..half {
+            let r = rng.next_u64();
+            b1[i * MAX_LANES + l] = r as u32;
+            b2[i * MAX_LANES + l] = (r >> 32) as u32;
+        }
+    }
+    for i in 0..half {
+        let (x1, x2) = (
+            &b1[i * MAX_LANES..i * MAX_LANES + lanes],
+            &b2[i * MAX_LANES..i * MAX_LANES + lanes],
+        );
+        let s_lo = sigma[i];
+        let lo = &mut out[i * stride..i * stride + lanes];
+        if i + half < n {
+            let s_hi = sigma[i + half];
+            let mut hi = [0f32; MAX_LANES];
+            for l in 0..lanes {
+                let (c, s) = box_muller(x1[l], x2[l]);
+                lo[l] = s_lo * c;
+                hi[l] = s_hi * s;
+            }
+            out[(i + half) * stride..(i + half) * stride + lanes].copy_from_slice(&hi[..lanes]);
+        } else {
+            for l in 0..lanes {
+                lo[l] = s_lo * box_muller(x1[l], x2[l]).0;
+            }
+        }
+    }
+}
+
+/// Two independent N(0, 1) values from 2 × 24 random bits.
+#[inline(always)]
+fn box_muller(a: u32, b: u32) -> (f32, f32) {
+    // u1 in (0, 1], u2 in [0, 1).
+    let u1 = ((a >> 8) as f32 + 1.0) * (1.0 / 16_777_216.0);
+    let u2 = (b >> 8) as f32 * (1.0 / 16_777_216.0);
+    let r = (-2.0 * ln(u1)).sqrt();
+    let (s, c) = sin_cos(std::f32::consts::TAU * u2);
+    (r * c, r * s)
+}
+
+/// Natural logarithm for positive normal f32, branch-free: x = m·2^e with m in [√½, √2),
+/// ln x = e·ln 2 + ln m, ln m from the series of atanh((m − 1)/(m + 1)).
+#[inline(always)]
+pub fn ln(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let mut e = ((bits >> 23) & 0xFF) as i32 - 127;
+    let mut m = f32::from_bits((bits & 0x007F_FFFF) | 0x3F80_0000);
+    // Move m from [1, 2) to [√½, √2).
+    let big = m > std::f32::consts::SQRT_2;
+    m = if big { m * 0.5 } else { m };
+    e += big as i32;
+    let t = (m - 1.0) / (m + 1.0);
+    let t2 = t * t;
+    let series =
+        2.0 * t * (1.0 + t2 * (1.0 / 3.0 + t2 * (1.0 / 5.0 + t2 * (1.0 / 7.0 + t2 * (1.0 / 9.0)))));
+    e as f32 * std::f32::consts::LN_2 + series
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn lanes_are_independent_of_their_neighbours() {
+        // Lane 1's values do not depend on how many lanes are drawn with it.
+        let mk = |seed| rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let sigma = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+        let (mut a, mut b) = (vec![0f32; 7 * 3], vec![0f32; 7]);
+        let mut bits = Vec::new();
+        fill_lanes(&mut [mk(1), mk(2), mk(3)], &sigma, &mut a, 3, &mut bits);
+        fill_lanes(&mut [mk(2)], &sigma, &mut b, 1, &mut bits);
+        for i in 0..7 {
+            assert_eq!(a[i * 3 + 1], b[i]);
+        }
+    }
+
+    #[test]
+    fn ln_matches_std() {
+        let mut worst = 0f32;
+        let mut x = 1e-7f32;
+        while x <= 1.0 {
+            worst = worst.max((ln(x) - x.ln()).abs() / x.ln().abs().max(1.0));
+            x *= 1.001;
+        }
+        assert!(worst < 2e-6, "{worst}");
+    }
+
+    #[test]
+    fn moments_of_the_normals() {
+        let mut rng = [rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1)];
+        let mut out = vec![0f32; 400_001];
+        let mut bits = Vec::new();
+        fill_lanes(&mut rng, &vec![1.0; out.len()], &mut out, 1, &mut bits);
+        let n = out.len() as f64;
+        let mean = out.iter().map(|v| *v as f64).sum::<f64>() / n;
+        let var = out.iter().map(|v| (*v as f64 - mean).powi(2)).sum::<f64>() / n;
+        let kurt = out.iter().map(|v| (*v as f64 - mean).powi(4)).sum::<f64>() / n / (var * var);
+        let tail = out.iter().filter(|v| v.abs() > 3.0).count() as f64 / n;
+        assert!(mean.abs() < 0.005, "{mean}");
+        assert!((var - 1.0).abs() < 0.01, "{var}");
+        assert!((kurt - 3.0).abs() < 0.05, "{kurt}");
+        // P(|z| > 3) = 0.0027.
+        assert!((tail - 0.0027).abs() < 0.0004, "{tail}");
+        // The two halves of one Box–Muller pair (k and k + ⌈n/2⌉) are uncorrelated.
+        let half = out.len().div_ceil(2);
+        let cov = (0..out.len() - half)
+            .map(|k| out[k] as f64 * out[k + half] as f64)
+            .sum::<f64>()
+            / (n / 2.0);
+        assert!(cov.abs() < 0.01, "{cov}");
+    }
+}
