@@ -80,9 +80,13 @@ fn planner(b: PlannerBench) -> Result<()> {
         v[v.len() / 2]
     };
     let total = med(|t| t.total_ms);
+    let fastest = runs
+        .iter()
+        .map(|t| t.total_ms)
+        .fold(f64::INFINITY, f64::min);
     let rate = (b.samples * b.steps * b.vessels) as f64 / (total * 1e-3);
     println!(
-        "planner on {} (K = {}, T = {}, N = {}, threads = {}): {:.2} ms per iteration (median of {}; noise {:.2}, rollout {:.2}, update {:.2}); {:.1} M joint sample-steps/s",
+        "planner on {} (K = {}, T = {}, N = {}, threads = {}): {:.2} ms per iteration (median of {}, fastest {:.2}; noise {:.2}, rollout {:.2}, update {:.2}); {:.1} M joint sample-steps/s",
         map.name,
         b.samples,
         b.steps,
@@ -94,6 +98,7 @@ fn planner(b: PlannerBench) -> Result<()> {
         },
         total,
         b.iterations,
+        fastest,
         med(|t| t.noise_ms),
         med(|t| t.rollout_ms),
         med(|t| t.update_ms),

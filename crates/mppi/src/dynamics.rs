@@ -32,9 +32,11 @@ pub fn step_lanes(m: &ModelF32, st: &mut Lanes, u: &InputLanes, dt: f32) {
     let (u1, u2, u3, u4) = (&u[0][..n], &u[1][..n], &u[2][..n], &u[3][..n]);
     for k in 0..n {
         let (c, s) = (cs[k], sn[k]);
-        // NED body frame: surge forward, sway to starboard, yaw rate clockwise.
-        let su = c * vx[k] + s * vy[k];
-        let sw = s * vx[k] - c * vy[k];
+        // NED body frame: surge forward, sway to starboard, yaw rate clockwise. The previous step
+        // (or `Lanes::reset`) left the body velocities in the current heading: surge = ĥ·v,
+        // sway (port-positive) = ĥ⊥·v.
+        let su = surge_out[k];
+        let sw = -sway_out[k];
         let rr = -r[k];
         let tau_u = u1[k] + u2[k];
         let tau_v = u3[k] + u4[k];

@@ -1,5 +1,5 @@
 //! A branch-free polynomial `sin_cos` for the rollout's hot loop (std's is ~4× slower and does not
-//! vectorise). Max abs error ≈ 2e-7 on any finite input, well inside f32 rounding of the state.
+//! vectorise). Max abs error ≈ 4e-6 for |a| ≤ 20 rad (f32 argument reduction included).
 
 use std::f32::consts::{FRAC_PI_2, PI};
 
@@ -12,18 +12,16 @@ pub fn sin_cos(a: f32) -> (f32, f32) {
     let flip = x.abs() > FRAC_PI_2;
     let r = if flip { PI.copysign(x) - x } else { x };
     let x2 = r * r;
-    // Minimax-style odd/even polynomials on [−π/2, π/2] (Taylor to degree 11/12).
+    // Taylor polynomials to degree 9/10 on [−π/2, π/2]: truncation error ≤ 3.6e-6 at ±π/2, far
+    // below what matters over a horizon, and two multiplies shorter than degree 11/12.
     let s = r
         * (1.0
             + x2 * (-1.0 / 6.0
-                + x2 * (1.0 / 120.0
-                    + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0 + x2 * (-1.0 / 39_916_800.0))))));
+                + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362_880.0)))));
     let c = 1.0
         + x2 * (-0.5
             + x2 * (1.0 / 24.0
-                + x2 * (-1.0 / 720.0
-                    + x2 * (1.0 / 40_320.0
-                        + x2 * (-1.0 / 3_628_800.0 + x2 * (1.0 / 479_001_600.0))))));
+                + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40_320.0 + x2 * (-1.0 / 3_628_800.0)))));
     (s, if flip { -c } else { c })
 }
 
@@ -40,6 +38,6 @@ mod tests {
                 .max((s as f64 - s0).abs() as f32)
                 .max((c as f64 - c0).abs() as f32);
         }
-        assert!(worst < 1e-6, "{worst}");
+        assert!(worst < 5e-6, "{worst}");
     }
 }

@@ -135,7 +135,11 @@ impl PlannerField {
     /// offset of a point in the cell from their centres).
     pub fn from_map(map: &Map, resolution_m: f64) -> Self {
         let d = &map.distance;
-        let f = ((resolution_m / d.resolution_m).round() as usize).max(1);
+        let mut f = ((resolution_m / d.resolution_m).round() as usize).max(1);
+        // Lookups index with 32-bit arithmetic: coarsen further if a grid would not fit.
+        while (d.width.div_ceil(f) + 2) * (d.height.div_ceil(f) + 2) >= u32::MAX as usize {
+            f += 1;
+        }
         if f == 1 {
             return Self::from_values(
                 [d.origin.x as f32, d.origin.y as f32],
@@ -189,7 +193,7 @@ impl PlannerField {
 
     /// Index into `values` of the cell nearest to (x, y), clamped into the padded grid.
     #[inline(always)]
-    pub fn index(&self, x: f32, y: f32) -> usize {
+    pub fn index(&self, x: f32, y: f32) -> u32 {
         // Clamped into [0, n − 1.5] (NaN becomes 0, a border cell), then floored with the 2²³
         // trick: adding 2²³ leaves round(v) in the mantissa bits. Unlike `as i32` (saturating,
         // NaN-checking) this vectorises. round(v − 0.5) = floor(v) for the cell index.
@@ -203,7 +207,7 @@ impl PlannerField {
         // 32-bit index arithmetic (the grid has < 2³² cells): it vectorises as 8 lanes, not 4.
         let i = (fx + MAGIC).to_bits() & 0x7F_FFFF;
         let j = (fy + MAGIC).to_bits() & 0x7F_FFFF;
-        (j.wrapping_mul(self.width as u32).wrapping_add(i)) as usize
+        j.wrapping_mul(self.width as u32).wrapping_add(i)
     }
 
     /// Clearance at (x, y), m (nearest cell; the border value outside the map).
@@ -211,7 +215,7 @@ impl PlannerField {
     pub fn at(&self, x: f32, y: f32) -> f32 {
         // The clamps keep the index in bounds; `get` avoids a panic path all the same.
         self.values
-            .get(self.index(x, y))
+            .get(self.index(x, y) as usize)
             .copied()
             .unwrap_or(BORDER_M)
     }

@@ -18,6 +18,8 @@ impl CostTerm for CollisionCost {
         let reach = ctx.config.proximity_m as f32;
         for p in 0..ctx.system.pairs.len() {
             let gap = &ctx.pairs.gap[ctx.pair(p)];
+            // Same length as `cost`, so the loop has no bounds checks and vectorises.
+            let gap = &gap[..cost.len()];
             for l in 0..cost.len() {
                 let g = gap[l];
                 if g < margin {

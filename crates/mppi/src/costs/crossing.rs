@@ -25,6 +25,8 @@ impl CostTerm for CrossingCost {
             let [hx, hy] = j.start_heading;
             let r = ctx.agent(c.give_way);
             let (x, y) = (&ctx.state.x[r.clone()], &ctx.state.y[r]);
+            // Same length as `cost`, so the loop has no bounds checks and vectorises.
+            let (x, y) = (&x[..cost.len()], &y[..cost.len()]);
             for l in 0..cost.len() {
                 let (ex, ey) = (x[l] - cx, y[l] - cy);
                 let d = (ex * ex + ey * ey).sqrt();

@@ -16,6 +16,7 @@ impl CostTerm for HeadOnCost {
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = ctx.config.head_on as f32;
         let radius = ctx.config.head_on_radius_m as f32;
+        let inv_radius = 1.0 / radius;
         let cos_max = (ctx.config.head_on_angle_deg as f32).to_radians().cos();
         let vmin2 = (ctx.config.rule_min_speed_mps as f32).powi(2);
         let st = ctx.state;
@@ -38,23 +39,24 @@ impl CostTerm for HeadOnCost {
                 &ctx.pairs.dy[rp.clone()],
                 &ctx.pairs.dist[rp],
             );
-            for l in 0..cost.len() {
-                // `&` rather than `&&`: no short-circuit branches, so the loop vectorises.
+            let n = cost.len();
+            let (ci, si, cj, sj) = (&ci[..n], &si[..n], &cj[..n], &sj[..n]);
+            let (vxi, vyi, vxj, vyj) = (&vxi[..n], &vyi[..n], &vxj[..n], &vyj[..n]);
+            let (dx, dy, d) = (&dx[..n], &dy[..n], &d[..n]);
+            for l in 0..n {
+                // Masks with `&` and arithmetic instead of `&&`/`if`: no branches, so the loop
+                // vectorises.
                 let oncoming = (d[l] < radius)
                     & (ci[l] * cj[l] + si[l] * sj[l] <= cos_max)
                     & (vxi[l] * vxi[l] + vyi[l] * vyi[l] >= vmin2)
                     & (vxj[l] * vxj[l] + vyj[l] * vyj[l] >= vmin2);
-                let g = if oncoming {
-                    w * (1.0 - d[l] / radius)
-                } else {
-                    0.0
-                };
                 // i's view of j: relative position (dx, dy); j's view of i: (−dx, −dy).
                 let i_sees =
                     (ci[l] * dx[l] + si[l] * dy[l] > 0.0) & (ci[l] * dy[l] - si[l] * dx[l] < 0.0);
                 let j_sees =
                     (cj[l] * dx[l] + sj[l] * dy[l] < 0.0) & (cj[l] * dy[l] - sj[l] * dx[l] > 0.0);
-                cost[l] += g * (i_sees as u8 as f32 + j_sees as u8 as f32);
+                let count = (oncoming & i_sees) as u32 + (oncoming & j_sees) as u32;
+                cost[l] += count as f32 * w * (1.0 - d[l] * inv_radius);
             }
         }
     }

@@ -21,6 +21,13 @@ impl CostTerm for HeadingCost {
                 &ctx.state.cos[r.clone()],
                 &ctx.state.sin[r],
             );
+            // Same length as `cost`, so the loop has no bounds checks and vectorises.
+            let (x, y, c, s) = (
+                &x[..cost.len()],
+                &y[..cost.len()],
+                &c[..cost.len()],
+                &s[..cost.len()],
+            );
             for l in 0..cost.len() {
                 let dx = info.goal[0] - x[l];
                 let dy = info.goal[1] - y[l];

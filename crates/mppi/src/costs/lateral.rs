@@ -13,6 +13,8 @@ impl CostTerm for LateralCost {
         let w = ctx.config.lateral as f32;
         for a in 0..ctx.system.n_agents() {
             let sw = &ctx.state.sway[ctx.agent(a)];
+            // Same length as `cost`, so the loop has no bounds checks and vectorises.
+            let sw = &sw[..cost.len()];
             for l in 0..cost.len() {
                 cost[l] += w * sw[l] * sw[l];
             }

@@ -122,6 +122,15 @@ pub fn compute_pairs(system: &SystemInfo, st: &Lanes, out: &mut PairLanes) {
             &mut out.dist[rp.clone()],
             &mut out.gap[rp],
         );
+        // Re-sliced to exactly n: the loops then have no bounds checks and vectorise.
+        let (xi, yi, ci, si) = (&xi[..n], &yi[..n], &ci[..n], &si[..n]);
+        let (xj, yj, cj, sj) = (&xj[..n], &yj[..n], &cj[..n], &sj[..n]);
+        let (odx, ody, odist, ogap) = (
+            &mut odx[..n],
+            &mut ody[..n],
+            &mut odist[..n],
+            &mut ogap[..n],
+        );
         let mut any_close = false;
         for l in 0..n {
             let dx = xj[l] - xi[l];

@@ -13,6 +13,8 @@ impl CostTerm for ReversingCost {
         let w = ctx.config.reversing as f32;
         for a in 0..ctx.system.n_agents() {
             let su = &ctx.state.surge[ctx.agent(a)];
+            // Same length as `cost`, so the loop has no bounds checks and vectorises.
+            let su = &su[..cost.len()];
             for l in 0..cost.len() {
                 let back = (-su[l]).max(0.0);
                 cost[l] += w * back * back;

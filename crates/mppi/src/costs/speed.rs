@@ -16,6 +16,8 @@ impl CostTerm for SpeedCost {
         for a in 0..ctx.system.n_agents() {
             let r = ctx.agent(a);
             let (vx, vy) = (&ctx.state.vx[r.clone()], &ctx.state.vy[r]);
+            // Same length as `cost`, so the loop has no bounds checks and vectorises.
+            let (vx, vy) = (&vx[..cost.len()], &vy[..cost.len()]);
             for l in 0..cost.len() {
                 let over = ((vx[l] * vx[l] + vy[l] * vy[l]).sqrt() - limit).max(0.0);
                 cost[l] += w * over * over;

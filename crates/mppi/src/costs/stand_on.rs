@@ -25,6 +25,8 @@ impl CostTerm for StandOnCost {
             let [hx, hy] = ctx.system.agents[c.stand_on].start_heading;
             let r = ctx.agent(c.stand_on);
             let (cs, sn) = (&ctx.state.cos[r.clone()], &ctx.state.sin[r]);
+            // Same length as `cost`, so the loop has no bounds checks and vectorises.
+            let (cs, sn) = (&cs[..cost.len()], &sn[..cost.len()]);
             for l in 0..cost.len() {
                 cost[l] += w * (1.0 - (cs[l] * hx + sn[l] * hy));
             }

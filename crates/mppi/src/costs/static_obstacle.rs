@@ -24,8 +24,15 @@ impl CostTerm for StaticObstacleCost {
         // cost (vector arithmetic, branch-free). Per-lane branches here mispredict on every other
         // sample near a quay; a per-chunk early exit does not.
         const CHUNK: usize = 64;
-        let mut idx = [0usize; 3 * CHUNK];
+        let mut idx = [0u32; 3 * CHUNK];
         let mut val = [0f32; 3 * CHUNK];
+        let load = |k: u32| {
+            field
+                .values
+                .get(k as usize)
+                .copied()
+                .unwrap_or(f32::NEG_INFINITY)
+        };
         for a in 0..ctx.system.n_agents() {
             let r = ctx.agent(a);
             let (x, y, c, s) = (
@@ -36,44 +43,38 @@ impl CostTerm for StaticObstacleCost {
             );
             for base in (0..cost.len()).step_by(CHUNK) {
                 let m = CHUNK.min(cost.len() - base);
+                let (x, y, c, s) = (
+                    &x[base..base + m],
+                    &y[base..base + m],
+                    &c[base..base + m],
+                    &s[base..base + m],
+                );
+                let cost = &mut cost[base..base + m];
                 // Centres first; a chunk whose centres are all clear of `far` is done.
+                for l in 0..m {
+                    idx[l] = field.index(x[l], y[l]);
+                }
                 let mut all_far = true;
                 for l in 0..m {
-                    idx[l] = field.index(x[base + l], y[base + l]);
-                }
-                for l in 0..m {
-                    val[l] = field
-                        .values
-                        .get(idx[l])
-                        .copied()
-                        .unwrap_or(f32::NEG_INFINITY);
+                    val[l] = load(idx[l]);
                     all_far &= val[l] >= far;
                 }
                 if all_far {
                     continue;
                 }
                 for l in 0..m {
-                    let k = base + l;
-                    let (ox, oy) = (fp.offset * c[k], fp.offset * s[k]);
-                    idx[CHUNK + l] = field.index(x[k] + ox, y[k] + oy);
-                    idx[2 * CHUNK + l] = field.index(x[k] - ox, y[k] - oy);
+                    let (ox, oy) = (fp.offset * c[l], fp.offset * s[l]);
+                    idx[CHUNK + l] = field.index(x[l] + ox, y[l] + oy);
+                    idx[2 * CHUNK + l] = field.index(x[l] - ox, y[l] - oy);
                 }
                 for l in 0..m {
-                    val[CHUNK + l] = field
-                        .values
-                        .get(idx[CHUNK + l])
-                        .copied()
-                        .unwrap_or(f32::NEG_INFINITY);
-                    val[2 * CHUNK + l] = field
-                        .values
-                        .get(idx[2 * CHUNK + l])
-                        .copied()
-                        .unwrap_or(f32::NEG_INFINITY);
+                    val[CHUNK + l] = load(idx[CHUNK + l]);
+                    val[2 * CHUNK + l] = load(idx[2 * CHUNK + l]);
                 }
                 for l in 0..m {
                     let gap = val[l].min(val[CHUNK + l]).min(val[2 * CHUNK + l]) - fp.radius;
                     let z = (1.0 - gap * inv_margin).max(0.0);
-                    cost[base + l] += if gap < 0.0 { hit } else { graded * z * z };
+                    cost[l] += if gap < 0.0 { hit } else { graded * z * z };
                 }
             }
         }

@@ -15,6 +15,8 @@ impl CostTerm for TrackingCost {
             let r = ctx.agent(a);
             let w = k / info.goal_distance0;
             let (x, y) = (&ctx.state.x[r.clone()], &ctx.state.y[r]);
+            // Same length as `cost`, so the loop has no bounds checks and vectorises.
+            let (x, y) = (&x[..cost.len()], &y[..cost.len()]);
             for l in 0..cost.len() {
                 let dx = info.goal[0] - x[l];
                 let dy = info.goal[1] - y[l];

@@ -13,6 +13,8 @@ impl CostTerm for YawRateCost {
         let w = ctx.config.yaw_rate as f32;
         for a in 0..ctx.system.n_agents() {
             let r = &ctx.state.r[ctx.agent(a)];
+            // Same length as `cost`, so the loop has no bounds checks and vectorises.
+            let r = &r[..cost.len()];
             for l in 0..cost.len() {
                 cost[l] += w * r[l] * r[l];
             }
