@@ -4,6 +4,7 @@
 
 mod bench;
 mod config;
+mod dataset;
 mod maps;
 mod run;
 
@@ -25,6 +26,9 @@ enum Command {
     Maps(maps::MapsCommand),
     /// Run one episode with the centralized IA-MPPI planner; writes the log, a picture, a summary.
     Run(run::RunArgs),
+    /// Generate, inspect, validate and merge the vessel trajectory dataset.
+    #[command(subcommand)]
+    Dataset(dataset::DatasetCommand),
     /// Measure the planner's speed.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -57,6 +61,7 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Maps(cmd) => maps::run(cmd),
         Command::Run(args) => run::run(args),
         Command::Bench(cmd) => bench::run(cmd),
+        Command::Dataset(cmd) => dataset::run(cmd),
     }
 }
 

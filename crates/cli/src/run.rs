@@ -4,12 +4,12 @@
 use crate::config::RunConfig;
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use gracht_mppi::{CentralizedController, Planner};
+use gracht_experiments::{EpisodeSetup, run_centralized};
 use gracht_viz::{RenderOptions, Scene, VesselTrack, render_map};
 use gracht_world::log::{TrajectoryRecorder, write_csv};
 use gracht_world::{
-    Observer, RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, VesselParams, VesselStatus,
-    World, resolve_map, sample_scenario,
+    RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, VesselParams, VesselStatus, resolve_map,
+    sample_scenario,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
@@ -86,60 +86,58 @@ pub fn run(args: RunArgs) -> Result<()> {
     let rp = RoutePlanner::new(&map, RouteConfig::for_beam(params.beam_m));
     let req = ScenarioRequest::new(args.vessels, args.regions, args.seed, &params);
     let scenario = sample_scenario(&map, &rp, &params, &req)?;
-    let mut world = World::new(
-        map.clone(),
-        cfg.sim.clone(),
-        scenario.sim_vessels(&params),
-        scenario.routes.clone(),
-    )?;
-    let planner = Planner::for_map(cfg.planner.clone(), cfg.cost.clone(), &params, &map)?;
-    let mut ctl = CentralizedController::new(planner);
-
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
     let resolved = cfg.to_toml()?;
     write_file(&args.out.join("config.toml"), resolved.as_bytes())?;
 
-    let total_steps = (world.timeout_s / cfg.sim.dt_s).ceil() as u64;
+    // The timeout bounds the episode's length: the progress bar's end.
+    let longest = scenario
+        .routes
+        .iter()
+        .map(|r| r.length())
+        .fold(0.0, f64::max);
+    let timeout_s = cfg.sim.timeout_for(longest / params.v_ref_mps);
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(total_steps)
+        ProgressBar::new((timeout_s / cfg.sim.dt_s).ceil() as u64)
     };
     bar.set_style(
         ProgressStyle::with_template("{spinner} {elapsed_precise} [{bar:30}] sim {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let mut recorder = TrajectoryRecorder::new(0, 0.0, 0);
-    recorder.on_start(&world);
-    let mut stats = PlannerStats { ms: Vec::new() };
+    let setup = EpisodeSetup {
+        map: map.clone(),
+        params: &params,
+        sim: &cfg.sim,
+        planner: &cfg.planner,
+        cost: &cfg.cost,
+        scenario: &scenario,
+    };
     let wall = Instant::now();
-    let mut warnings = 0usize;
-    let outcome = loop {
-        let (inputs, plan) = ctl.control(&world);
+    let result = run_centralized(&setup, TrajectoryRecorder::new(0, 0.0, 0), |world, plan| {
         if let Some(f) = &plan.failure {
-            warnings += 1;
             bar.println(format!(
                 "warning: t = {:.1} s: planning failed ({f}); thrusters off",
                 world.time_s
             ));
         }
-        stats.ms.push(plan.timings.total_ms);
-        let out = world.step(&inputs)?;
-        recorder.on_step(&world);
         bar.set_position(world.step_index);
         let active = world.vessels.iter().filter(|v| v.is_active()).count();
         bar.set_message(format!(
             "{:.1} s, {active} sailing, planner {:.0} ms",
             world.time_s, plan.timings.total_ms
         ));
-        if let Some(o) = out {
-            break o;
-        }
-    };
+    })?;
     bar.finish_and_clear();
     let wall_s = wall.elapsed().as_secs_f64();
+    let (world, outcome, recorder) = (&result.world, result.outcome, &result);
+    let warnings = result.failures;
+    let stats = PlannerStats {
+        ms: result.planner_ms.clone(),
+    };
 
     write_csv(&args.out.join("trajectory.csv"), &recorder.records)?;
 

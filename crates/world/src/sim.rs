@@ -46,6 +46,13 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
+    /// The episode timeout when the longest route takes `longest_route_s` at cruise speed:
+    /// max(min_timeout_s, timeout_route_factor · longest_route_s).
+    pub fn timeout_for(&self, longest_route_s: f64) -> f64 {
+        self.min_timeout_s
+            .max(self.timeout_route_factor * longest_route_s)
+    }
+
     pub fn validate(&self, origin: &str) -> Result<(), WorldError> {
         for (key, v) in [
             ("dt_s", self.dt_s),
@@ -271,9 +278,7 @@ impl World {
             .zip(&routes)
             .map(|(v, r)| r.length() / v.params.v_ref_mps)
             .fold(0.0, f64::max);
-        let timeout_s = config
-            .min_timeout_s
-            .max(config.timeout_route_factor * longest);
+        let timeout_s = config.timeout_for(longest);
         let followers: Vec<RouteFollower> = routes.into_iter().map(RouteFollower::new).collect();
         let best_remaining = followers.iter().map(|f| f.remaining_m()).collect();
         Ok(World {

@@ -1,0 +1,231 @@
+//! `gracht dataset generate | stats | check | merge`.
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Subcommand};
+use gracht_experiments::dataset::{self, DatasetConfig, Shard};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+#[derive(Debug, Subcommand)]
+pub enum DatasetCommand {
+    /// Generate (or resume) a dataset: experiments with 1–4 vessels in the maps' dataset regions,
+    /// sailed with the centralized planner, recorded at 10 Hz.
+    Generate(GenerateArgs),
+    /// Print the paper's Table III (experiments, frames, vessels per map) and the outcomes.
+    Stats {
+        /// Dataset folder.
+        dir: PathBuf,
+    },
+    /// Validate a dataset: files, schema, records, counts and splits.
+    Check {
+        /// Dataset folder.
+        dir: PathBuf,
+    },
+    /// Join shard folders (from `generate --shard i/n`) into one dataset.
+    Merge {
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// The shard folders.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct GenerateArgs {
+    /// paper (4696 experiments, Table III), small (≈ 10 %) or tiny (a few, for tests).
+    #[arg(long, default_value = "small")]
+    pub preset: String,
+    /// Only these maps of the preset, comma-separated (experiment ids stay those of the preset).
+    #[arg(long, value_delimiter = ',')]
+    pub maps: Option<Vec<String>>,
+    /// Run only experiments with id mod n = i (for a Slurm array or an indexed job).
+    #[arg(long, default_value = "0/1", value_parser = |s: &str| s.parse::<Shard>())]
+    pub shard: Shard,
+    /// Seed of the whole dataset.
+    #[arg(long, default_value_t = 2024)]
+    pub seed: u64,
+    /// TOML overriding the preset's configuration: any of `vessel`, `max_vessels`,
+    /// `exclude_outcomes` and the `[sim]`, `[planner]`, `[cost]` keys of configs/default.toml.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Experiments run in parallel (0 = all cores); results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Output folder (created if missing; an interrupted run resumes in it).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn run(cmd: DatasetCommand) -> Result<()> {
+    match cmd {
+        DatasetCommand::Generate(a) => generate(a),
+        DatasetCommand::Stats { dir } => {
+            print!("{}", dataset::stats_table(&dir)?);
+            Ok(())
+        }
+        DatasetCommand::Check { dir } => {
+            let problems = dataset::check(&dir)?;
+            if problems.is_empty() {
+                println!("{}: valid", dir.display());
+                Ok(())
+            } else {
+                for p in &problems {
+                    eprintln!("problem: {p}");
+                }
+                bail!("{}: {} problem(s) found", dir.display(), problems.len())
+            }
+        }
+        DatasetCommand::Merge { out, shards } => {
+            let cfg = dataset::merge(&out, &shards)?;
+            println!(
+                "merged {} shard(s): {} experiments of preset {} in {}",
+                shards.len(),
+                cfg.plan().len(),
+                cfg.preset,
+                out.display()
+            );
+            Ok(())
+        }
+    }
+}
+
+/// Deep-merges TOML table `over` into `base`.
+fn merge_toml(base: &mut toml::Value, over: toml::Value) {
+    match (base, over) {
+        (toml::Value::Table(b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(bv) if bv.is_table() && v.is_table() => merge_toml(bv, v),
+                    _ => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (b, o) => *b = o,
+    }
+}
+
+/// The preset's configuration with the user's overrides.
+pub fn resolve_config(
+    preset: &str,
+    seed: u64,
+    maps: Option<&[String]>,
+    file: Option<&Path>,
+) -> Result<DatasetConfig> {
+    let mut cfg = DatasetConfig::for_preset(preset, seed)?;
+    if let Some(m) = maps {
+        cfg.selected_maps = m.iter().map(|s| s.trim().to_string()).collect();
+    }
+    if let Some(p) = file {
+        let text = std::fs::read_to_string(p)
+            .with_context(|| format!("cannot read config {}", p.display()))?;
+        let over: toml::Value =
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+        if let Some(t) = over.as_table() {
+            for k in t.keys() {
+                if ![
+                    "vessel",
+                    "max_vessels",
+                    "exclude_outcomes",
+                    "sim",
+                    "planner",
+                    "cost",
+                ]
+                .contains(&k.as_str())
+                {
+                    bail!(
+                        "{}: unknown key `{k}` (expected vessel, max_vessels, exclude_outcomes, [sim], [planner], [cost])",
+                        p.display()
+                    );
+                }
+            }
+        }
+        let mut base = toml::Value::try_from(&cfg)?;
+        merge_toml(&mut base, over);
+        cfg = base
+            .try_into()
+            .map_err(|e: toml::de::Error| anyhow::anyhow!("{}: {e}", p.display()))?;
+    }
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+fn generate(a: GenerateArgs) -> Result<()> {
+    let cfg = resolve_config(&a.preset, a.seed, a.maps.as_deref(), a.config.as_deref())?;
+    let mine = cfg
+        .plan()
+        .into_iter()
+        .filter(|e| a.shard.contains(e.id))
+        .count();
+    let pending = cfg
+        .plan()
+        .iter()
+        .filter(|e| a.shard.contains(e.id) && !dataset::is_done(&a.out, e.id))
+        .count();
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(pending as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} {elapsed_precise} [{bar:30}] {pos}/{len} experiments, ETA {eta} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let (ok, coll, dead) = (
+        AtomicUsize::new(0),
+        AtomicUsize::new(0),
+        AtomicUsize::new(0),
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()?;
+    let t0 = Instant::now();
+    let report = pool.install(|| {
+        dataset::generate(&a.out, &cfg, a.shard, &|s| {
+            match s.outcome.as_str() {
+                "success" => &ok,
+                "collision" => &coll,
+                _ => &dead,
+            }
+            .fetch_add(1, Ordering::Relaxed);
+            bar.set_message(format!(
+                "(success {} / collision {} / deadlock {})",
+                ok.load(Ordering::Relaxed),
+                coll.load(Ordering::Relaxed),
+                dead.load(Ordering::Relaxed)
+            ));
+            bar.inc(1);
+        })
+    })?;
+    bar.finish_and_clear();
+    let wall = t0.elapsed().as_secs_f64();
+    println!(
+        "dataset {} (preset {}, shard {}/{}): {} experiments, {} already done, ran {} in {:.1} s ({:.0} frames/s){}",
+        a.out.display(),
+        cfg.preset,
+        a.shard.index,
+        a.shard.count,
+        mine,
+        report.skipped,
+        report.ran,
+        wall,
+        report.frames as f64 / wall.max(1e-9),
+        if report.finalised {
+            "; complete: trajectories.parquet, metadata.json, splits.json written"
+        } else {
+            "; incomplete (other shards): join them with `gracht dataset merge`"
+        }
+    );
+    Ok(())
+}

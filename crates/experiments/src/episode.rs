@@ -1,0 +1,77 @@
+//! One episode with the centralized IA-MPPI planner, recorded in the dataset format.
+
+use crate::error::ExperimentError;
+use gracht_mppi::{CentralizedController, CostConfig, Plan, Planner, PlannerConfig};
+use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder};
+use gracht_world::{Map, Observer, Outcome, Scenario, SimConfig, VesselParams, World};
+use std::sync::Arc;
+
+/// Everything an episode is made of.
+#[derive(Clone, Debug)]
+pub struct EpisodeSetup<'a> {
+    pub map: Arc<Map>,
+    pub params: &'a VesselParams,
+    pub sim: &'a SimConfig,
+    pub planner: &'a PlannerConfig,
+    pub cost: &'a CostConfig,
+    pub scenario: &'a Scenario,
+}
+
+/// What an episode produced.
+#[derive(Debug)]
+pub struct EpisodeResult {
+    /// The world at the end (vessel statuses, distances, routes).
+    pub world: World,
+    pub outcome: Outcome,
+    /// Every active vessel at every frame, from t = 0.
+    pub records: Vec<TrajectoryRecord>,
+    /// Planner time per step, ms.
+    pub planner_ms: Vec<f64>,
+    /// Steps at which planning failed (the vessels then coasted with thrusters off).
+    pub failures: usize,
+}
+
+/// Runs the episode to its end. `recorder` sets the experiment id and the time and id offsets of
+/// the records; `on_step` sees the world and the plan after every step (progress bars, logs).
+pub fn run_centralized(
+    setup: &EpisodeSetup<'_>,
+    mut recorder: TrajectoryRecorder,
+    mut on_step: impl FnMut(&World, &Plan),
+) -> Result<EpisodeResult, ExperimentError> {
+    let s = setup.scenario;
+    let mut world = World::new(
+        setup.map.clone(),
+        setup.sim.clone(),
+        s.sim_vessels(setup.params),
+        s.routes.clone(),
+    )?;
+    let planner = Planner::for_map(
+        setup.planner.clone(),
+        setup.cost.clone(),
+        setup.params,
+        &setup.map,
+    )?;
+    let mut ctl = CentralizedController::new(planner);
+    recorder.on_start(&world);
+    let mut planner_ms = Vec::new();
+    let mut failures = 0;
+    let outcome = loop {
+        let (inputs, plan) = ctl.control(&world);
+        failures += plan.failure.is_some() as usize;
+        planner_ms.push(plan.timings.total_ms);
+        let out = world.step(&inputs)?;
+        recorder.on_step(&world);
+        on_step(&world, &plan);
+        if let Some(o) = out {
+            recorder.on_end(&world, &o);
+            break o;
+        }
+    };
+    Ok(EpisodeResult {
+        world,
+        outcome,
+        records: recorder.records,
+        planner_ms,
+        failures,
+    })
+}
