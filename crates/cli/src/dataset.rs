@@ -23,6 +23,23 @@ pub enum DatasetCommand {
         /// Dataset folder.
         dir: PathBuf,
     },
+    /// Draw a few random experiments of each map of a dataset, one PNG per map.
+    Show {
+        /// Dataset folder.
+        dir: PathBuf,
+        /// Output folder for the pictures.
+        #[arg(long)]
+        out: PathBuf,
+        /// Experiments drawn per map.
+        #[arg(long, default_value_t = 3)]
+        per_map: usize,
+        /// Seed of the choice.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Picture width, pixels.
+        #[arg(long, default_value_t = 1600)]
+        width: u32,
+    },
     /// Join shard folders (from `generate --shard i/n`) into one dataset.
     Merge {
         /// Output folder.
@@ -82,6 +99,13 @@ pub fn run(cmd: DatasetCommand) -> Result<()> {
                 bail!("{}: {} problem(s) found", dir.display(), problems.len())
             }
         }
+        DatasetCommand::Show {
+            dir,
+            out,
+            per_map,
+            seed,
+            width,
+        } => show(&dir, &out, per_map, seed, width),
         DatasetCommand::Merge { out, shards } => {
             let cfg = dataset::merge(&out, &shards)?;
             println!(
@@ -227,5 +251,90 @@ fn generate(a: GenerateArgs) -> Result<()> {
             "; incomplete (other shards): join them with `gracht dataset merge`"
         }
     );
+    Ok(())
+}
+
+/// One PNG per map with `per_map` randomly chosen included experiments drawn over it.
+fn show(dir: &Path, out: &Path, per_map: usize, seed: u64, width: u32) -> Result<()> {
+    use gracht_viz::{RenderOptions, Scene, VesselTrack, render_map};
+    use rand::SeedableRng;
+    use rand::seq::SliceRandom;
+    let meta: dataset::Metadata = {
+        let p = dir.join("metadata.json");
+        let text = std::fs::read_to_string(&p)
+            .with_context(|| format!("cannot read {} (is the dataset complete?)", p.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{}", p.display()))?
+    };
+    let recs = dataset::parquet_io::read(&dir.join("trajectories.parquet"))?;
+    let params = gracht_world::VesselParams::preset(&meta.config.vessel)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+    for m in &meta.maps {
+        let mut ids: Vec<u64> = meta
+            .experiments
+            .iter()
+            .filter(|e| e.map == m.map && !meta.config.exclude_outcomes.contains(&e.outcome))
+            .map(|e| e.id)
+            .collect();
+        ids.shuffle(&mut rng);
+        ids.truncate(per_map);
+        ids.sort_unstable();
+        if ids.is_empty() {
+            continue;
+        }
+        let map = gracht_world::load_shipped(&m.map, None)?;
+        let mut scene = Scene {
+            caption: Some(format!(
+                "dataset {} (preset {}): experiments {}",
+                dir.display(),
+                meta.config.preset,
+                ids.iter()
+                    .map(|i| i.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+            ..Scene::default()
+        };
+        for id in &ids {
+            let mut vessel_ids: Vec<u32> = recs
+                .iter()
+                .filter(|r| r.experiment_id == *id)
+                .map(|r| r.vessel_id)
+                .collect();
+            vessel_ids.sort_unstable();
+            vessel_ids.dedup();
+            for v in vessel_ids {
+                let rows: Vec<_> = recs.iter().filter(|r| r.vessel_id == v).collect();
+                let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
+                    continue;
+                };
+                let goal = gracht_world::Vec2::new(last.goal_x, last.goal_y);
+                let mut track = VesselTrack::new(
+                    v,
+                    format!("exp {id} / vessel {}", v % dataset::VESSEL_ID_STRIDE),
+                    &params,
+                    first.state().position(),
+                    goal,
+                );
+                for r in &rows {
+                    track.push(r.timestamp - first.timestamp, r.state());
+                }
+                scene.vessels.push(track);
+            }
+        }
+        let path = out.join(format!("{}.png", m.map));
+        render_map(
+            &map,
+            Some(&scene),
+            &RenderOptions {
+                width_px: width,
+                show_regions: false,
+                hull_every_s: 10.0,
+                ..RenderOptions::default()
+            },
+            &path,
+        )?;
+        println!("{}", path.display());
+    }
     Ok(())
 }

@@ -338,3 +338,67 @@ fn bench_planner_prints_ms_per_iteration() {
         "{s}"
     );
 }
+
+#[test]
+fn dataset_generate_stats_check_show() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ds");
+    let o = gracht(&[
+        "dataset",
+        "generate",
+        "--preset",
+        "tiny",
+        "--maps",
+        "open-crossing",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("complete"), "{}", stdout(&o));
+    let o = gracht(&["dataset", "stats", out.to_str().unwrap()]);
+    assert!(
+        o.status.success() && stdout(&o).contains("| open-crossing | 2 |"),
+        "{}",
+        stdout(&o)
+    );
+    let o = gracht(&["dataset", "check", out.to_str().unwrap()]);
+    assert!(
+        o.status.success() && stdout(&o).contains("valid"),
+        "{}",
+        stderr(&o)
+    );
+    let pics = dir.path().join("pics");
+    let o = gracht(&[
+        "dataset",
+        "show",
+        out.to_str().unwrap(),
+        "--out",
+        pics.to_str().unwrap(),
+        "--width",
+        "400",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(pics.join("open-crossing.png").metadata().unwrap().len() > 0);
+    // Bad input: unknown preset, malformed shard, a folder that is no dataset.
+    let e = assert_error(&gracht(&[
+        "dataset",
+        "generate",
+        "--preset",
+        "huge",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("huge"), "{e}");
+    let e = assert_error(&gracht(&[
+        "dataset",
+        "generate",
+        "--shard",
+        "2/2",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("2/2"), "{e}");
+    let e = assert_error(&gracht(&["dataset", "check", dir.path().to_str().unwrap()]));
+    assert!(e.contains("metadata.json"), "{e}");
+}
