@@ -6,6 +6,7 @@ mod bench;
 mod config;
 mod dataset;
 mod maps;
+mod replay;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -26,6 +27,10 @@ enum Command {
     Maps(maps::MapsCommand),
     /// Run one episode with the centralized IA-MPPI planner; writes the log, a picture, a summary.
     Run(run::RunArgs),
+    /// Animate a recorded run (a `gracht run` folder) as a GIF.
+    Animate(replay::AnimateArgs),
+    /// Write a self-contained HTML replay viewer of a recorded run.
+    View(replay::ViewArgs),
     /// Generate, inspect, validate and merge the vessel trajectory dataset.
     #[command(subcommand)]
     Dataset(dataset::DatasetCommand),
@@ -62,6 +67,8 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::Bench(cmd) => bench::run(cmd),
         Command::Dataset(cmd) => dataset::run(cmd),
+        Command::Animate(a) => replay::animate(a),
+        Command::View(a) => replay::view(a),
     }
 }
 

@@ -5,7 +5,8 @@ use crate::config::RunConfig;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use gracht_experiments::{EpisodeSetup, run_centralized};
-use gracht_viz::{RenderOptions, Scene, VesselTrack, render_map};
+use gracht_viz::replay::{PlanFrame, PlansFile, VesselPlan};
+use gracht_viz::{RenderOptions, Replay, Scene, VesselTrack, render_map, write_replay_html};
 use gracht_world::log::{TrajectoryRecorder, write_csv};
 use gracht_world::{
     RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, VesselParams, VesselStatus, resolve_map,
@@ -117,7 +118,25 @@ pub fn run(args: RunArgs) -> Result<()> {
         scenario: &scenario,
     };
     let wall = Instant::now();
+    let mut plans = PlansFile::default();
     let result = run_centralized(&setup, TrajectoryRecorder::new(0, 0.0, 0), |world, plan| {
+        // Recorded for the replay: each vessel's local goal and planned trajectory (every 5th
+        // point), at the time of the state the plan started from.
+        if plan.failure.is_none() {
+            plans.frames.push(PlanFrame {
+                t: ((world.step_index - 1) as f64 * world.config.dt_s * 1e6).round() / 1e6,
+                vessels: plan
+                    .agents
+                    .iter()
+                    .map(|a| VesselPlan {
+                        id: a.id,
+                        goal: [a.goal.x, a.goal.y],
+                        planned: a.trajectory.iter().step_by(5).map(|q| [q.x, q.y]).collect(),
+                        estimated: Vec::new(),
+                    })
+                    .collect(),
+            });
+        }
         if let Some(f) = &plan.failure {
             bar.println(format!(
                 "warning: t = {:.1} s: planning failed ({f}); thrusters off",
@@ -166,6 +185,10 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
     let png = args.out.join("run.png");
     render_map(&map, Some(&scene), &RenderOptions::default(), &png)?;
+    write_file(
+        &args.out.join("plans.json"),
+        serde_json::to_string(&plans)?.as_bytes(),
+    )?;
 
     let mut sorted = stats.ms.clone();
     sorted.sort_by(f64::total_cmp);
@@ -196,6 +219,8 @@ pub fn run(args: RunArgs) -> Result<()> {
         .collect();
     let summary = json!({
         "map": map.name,
+        "map_source": args.map,
+        "goal_tolerance_m": cfg.sim.goal_tolerance_m,
         "regions": args.regions.as_str(),
         "seed": args.seed,
         "n_vessels": args.vessels,
@@ -211,12 +236,15 @@ pub fn run(args: RunArgs) -> Result<()> {
         "n_samples": cfg.planner.n_samples,
         "n_steps": cfg.planner.n_steps,
         "vessels": vessels,
-        "files": { "trajectory": "trajectory.csv", "picture": "run.png", "config": "config.toml" },
+        "files": { "trajectory": "trajectory.csv", "picture": "run.png", "replay": "run.html", "plans": "plans.json", "config": "config.toml" },
     });
     write_file(
         &args.out.join("summary.json"),
         serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
+    // The HTML replay, from the files just written (the same reader `gracht view` uses).
+    let replay = Replay::load(&args.out)?;
+    write_replay_html(&map, &replay, &args.out.join("run.html"))?;
 
     println!(
         "{} ({}), {} vessels, {} regions, seed {}: {outcome}; planner {:.1} ms/step (median), {:.1} s wall; wrote {}",

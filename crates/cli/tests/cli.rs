@@ -402,3 +402,191 @@ fn dataset_generate_stats_check_show() {
     let e = assert_error(&gracht(&["dataset", "check", dir.path().to_str().unwrap()]));
     assert!(e.contains("metadata.json"), "{e}");
 }
+
+/// A tiny recorded run (2 vessels on the open crossing, the tiny planner).
+fn tiny_run(dir: &Path) -> std::path::PathBuf {
+    let out = dir.join("run");
+    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/tiny.toml");
+    let o = gracht(&[
+        "run",
+        "--map",
+        "open-crossing",
+        "--vessels",
+        "2",
+        "--regions",
+        "low",
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+        "--config",
+        cfg,
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    out
+}
+
+fn find_browser() -> Option<std::path::PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    ["chromium", "chromium-browser", "google-chrome"]
+        .iter()
+        .flat_map(|b| std::env::split_paths(&path).map(move |d| d.join(b)))
+        .find(|p| p.is_file())
+}
+
+#[test]
+fn html_replay_plays_in_a_real_browser() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = tiny_run(dir.path());
+    // `gracht run` writes the viewer next to the picture; `gracht view` writes it anywhere.
+    assert!(run.join("run.html").metadata().unwrap().len() > 0);
+    let html = dir.path().join("view/replay.html");
+    let o = gracht(&[
+        "view",
+        run.to_str().unwrap(),
+        "--out",
+        html.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let page = std::fs::read_to_string(&html).unwrap();
+    assert!(
+        !page.contains("http://") && !page.contains("https://"),
+        "the page must not load anything"
+    );
+    let Some(browser) = find_browser() else {
+        assert!(
+            std::env::var_os("GRACHT_REQUIRE_BROWSER").is_none(),
+            "GRACHT_REQUIRE_BROWSER is set but no chromium is on PATH"
+        );
+        eprintln!(
+            "SKIPPED html_replay_plays_in_a_real_browser: no chromium on PATH (Debian: apt-get install chromium)"
+        );
+        return;
+    };
+    let url = format!("file://{}#selftest", html.display());
+    let out = Command::new(&browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--virtual-time-budget=10000",
+            "--dump-dom",
+            &url,
+        ])
+        .output()
+        .expect("chromium runs");
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let start = dom
+        .find("<pre id=\"selftest\">")
+        .expect("selftest block in the DOM")
+        + "<pre id=\"selftest\">".len();
+    let end = start + dom[start..].find("</pre>").unwrap();
+    let text = dom[start..end]
+        .replace("&amp;", "&")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">");
+    let r: serde_json::Value =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+    assert_eq!(r["done"], true, "{r}");
+    assert_eq!(r["errors"], serde_json::json!([]), "JavaScript errors: {r}");
+    // Play: the clock advanced and vessel 0 moved; pause; the slider jumps; step ±1.
+    assert_eq!(r["playing"], true, "{r}");
+    assert!(r["frame1"].as_u64().unwrap() > 0, "{r}");
+    assert_ne!(r["clock1"], r["clock0"], "{r}");
+    assert_ne!(r["pos1"], r["pos0"], "{r}");
+    assert_eq!(r["paused"], true, "{r}");
+    let frames = r["frames"].as_u64().unwrap();
+    let f2 = r["frame2"].as_u64().unwrap();
+    assert_eq!(f2, (frames - 1) * 3 / 4, "{r}");
+    assert_eq!(r["clock2"], format!("t = {:.1} s", f2 as f64 * 0.1), "{r}");
+    assert_eq!(r["frame3"].as_u64().unwrap(), f2 + 1);
+    assert_eq!(r["frame4"].as_u64().unwrap(), f2 - 1);
+    assert!(r["info"].as_str().unwrap().starts_with("vessel 0"), "{r}");
+    // A screenshot, kept as a test artifact.
+    let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("replay-screenshot.png");
+    let _ = std::fs::remove_file(&shot);
+    let o = Command::new(&browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--virtual-time-budget=4000",
+            "--window-size=1280,800",
+        ])
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(&url)
+        .output()
+        .expect("chromium runs");
+    assert!(
+        shot.metadata().map(|m| m.len() > 10_000).unwrap_or(false),
+        "no screenshot: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    eprintln!("screenshot kept at {}", shot.display());
+}
+
+#[test]
+fn animate_writes_a_gif_whose_frames_differ() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = tiny_run(dir.path());
+    let gif_path = dir.path().join("anim/run.gif");
+    let o = gracht(&[
+        "animate",
+        run.to_str().unwrap(),
+        "--out",
+        gif_path.to_str().unwrap(),
+        "--width",
+        "400",
+        "--fps",
+        "5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let expected = (summary["sim_time_s"].as_f64().unwrap() * 5.0).floor() as usize + 1;
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::Indexed);
+    let mut dec = opts
+        .read_info(std::fs::File::open(&gif_path).unwrap())
+        .unwrap();
+    let (w, h) = (dec.width(), dec.height());
+    assert_eq!(w, 400);
+    let mut frames = 0;
+    let mut changed_later = 0;
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        if frames == 0 {
+            assert_eq!((f.width, f.height), (w, h), "the first frame is whole");
+        } else if f.buffer.iter().any(|i| Some(*i) != f.transparent) {
+            changed_later += 1;
+        }
+        frames += 1;
+    }
+    assert_eq!(frames, expected);
+    // Every later frame changes something (the clock at least, and the vessels while they move).
+    assert!(
+        changed_later >= frames - 1,
+        "{changed_later} of {} later frames changed",
+        frames - 1
+    );
+    // A run without recorded plans still animates.
+    std::fs::remove_file(run.join("plans.json")).unwrap();
+    let o = gracht(&[
+        "animate",
+        run.to_str().unwrap(),
+        "--out",
+        gif_path.to_str().unwrap(),
+        "--width",
+        "300",
+        "--fps",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = assert_error(&gracht(&[
+        "animate",
+        dir.path().to_str().unwrap(),
+        "--out",
+        gif_path.to_str().unwrap(),
+    ]));
+    assert!(e.contains("summary.json"), "{e}");
+}

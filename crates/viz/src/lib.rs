@@ -11,17 +11,26 @@
 //!   goal at the scene's moment). Animations and the HTML replay build on the same description.
 //! - [`style`] holds the colours, so every view gives a vessel the same colour.
 //!
+//! - [`replay`] reads a recorded run folder; [`animate`] turns it into a GIF and [`html`] into a
+//!   self-contained HTML replay viewer.
+//!
 //! Text uses the embedded DejaVu Sans (no system fonts needed).
 
+pub mod animate;
 mod error;
 mod font;
+pub mod html;
 mod layout;
 mod render;
+pub mod replay;
 mod scene;
 pub mod style;
 
+pub use animate::{AnimateOptions, AnimationReport, write_gif};
 pub use error::VizError;
-pub use render::{RenderOptions, render_map};
+pub use html::write_replay_html;
+pub use render::{RenderOptions, render_map, render_rgb};
+pub use replay::Replay;
 pub use scene::{DEFAULT_GOAL_TOLERANCE_M, Scene, VesselTrack};
 
 #[cfg(test)]

@@ -185,6 +185,33 @@ fn validate(
     Ok(())
 }
 
+/// Renders `map` (and `scene`) to an RGB buffer, as the PNG would look: `(width, height, rgb)`.
+/// For animations, which encode the frames themselves.
+pub fn render_rgb(
+    map: &Map,
+    scene: Option<&Scene>,
+    opts: &RenderOptions,
+) -> Result<(u32, u32, Vec<u8>), VizError> {
+    let path = Path::new("<frame>");
+    validate(map, scene, opts, path)?;
+    let ss = opts.supersample.max(1);
+    let pic = Picture::new(map, scene, opts, ss)?;
+    let (w, h) = (pic.layout.width, pic.layout.height);
+    if w as u64 * h as u64 > MAX_CANVAS_PX {
+        return Err(VizError::invalid(
+            path,
+            format!("the picture would be {w} × {h} px; use a smaller width"),
+        ));
+    }
+    let mut buf = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        pic.draw(&root).map_err(|e| VizError::draw(path, e))?;
+        root.present().map_err(|e| VizError::draw(path, e))?;
+    }
+    Ok(downsample(&buf, w, h, ss))
+}
+
 fn write_png(pic: &Picture<'_>, ss: u32, path: &Path) -> Result<(), VizError> {
     let (w, h) = (pic.layout.width, pic.layout.height);
     let mut buf = vec![255u8; w as usize * h as usize * 3];

@@ -124,7 +124,8 @@ fn csv_err(path: &Path, e: csv::Error) -> WorldError {
     }
 }
 
-/// An [`Observer`] that records every active vessel at every frame (including the initial one).
+/// An [`Observer`] that records every active vessel at every frame (including the initial one and
+/// the one in which it arrives).
 #[derive(Clone, Debug, Default)]
 pub struct TrajectoryRecorder {
     pub experiment_id: u64,
@@ -146,7 +147,15 @@ impl TrajectoryRecorder {
     }
 
     fn record(&mut self, world: &World) {
-        for v in world.vessels.iter().filter(|v| v.is_active()) {
+        // Active vessels, and those that arrived or collided at this very step: a vessel's last
+        // row is the state in which it reached its goal (or touched).
+        let now = world.time_s;
+        let recorded = |v: &&crate::sim::SimVessel| match v.status {
+            crate::sim::VesselStatus::Active => true,
+            crate::sim::VesselStatus::Done { time_s } => (time_s - now).abs() < 1e-9,
+            crate::sim::VesselStatus::Collided => world.is_over(),
+        };
+        for v in world.vessels.iter().filter(recorded) {
             self.records.push(TrajectoryRecord {
                 timestamp: self.time_offset_s + world.time_s,
                 vessel_id: self.id_offset + v.id,

@@ -1,0 +1,84 @@
+//! `gracht animate` and `gracht view`: a recorded run (a `gracht run` folder) as a GIF or as a
+//! self-contained HTML replay.
+
+use anyhow::{Context, Result};
+use clap::Args;
+use gracht_viz::{AnimateOptions, Replay, write_gif, write_replay_html};
+use gracht_world::resolve_map;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Debug, Args)]
+pub struct AnimateArgs {
+    /// A folder written by `gracht run`.
+    pub run_dir: PathBuf,
+    /// The GIF to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Frame width, pixels.
+    #[arg(long, default_value_t = 800)]
+    pub width: u32,
+    /// Frames per second (the recording has 10).
+    #[arg(long, default_value_t = 10.0)]
+    pub fps: f64,
+    /// Simulated seconds per second of animation.
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// A folder written by `gracht run`.
+    pub run_dir: PathBuf,
+    /// The HTML file to write.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+fn load(dir: &std::path::Path) -> Result<(gracht_world::Map, Replay)> {
+    let replay = Replay::load(dir)?;
+    let map =
+        resolve_map(&replay.map, None).with_context(|| format!("the map of {}", dir.display()))?;
+    Ok((map, replay))
+}
+
+fn ensure_parent(p: &std::path::Path) -> Result<()> {
+    if let Some(d) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
+    }
+    Ok(())
+}
+
+pub fn animate(a: AnimateArgs) -> Result<()> {
+    let (map, replay) = load(&a.run_dir)?;
+    ensure_parent(&a.out)?;
+    let t = Instant::now();
+    let r = write_gif(
+        &map,
+        &replay,
+        &AnimateOptions {
+            width_px: a.width,
+            fps: a.fps,
+            speed: a.speed,
+        },
+        &a.out,
+    )?;
+    println!(
+        "{}: {} frames of {} × {} px, {:.1} MB, in {:.1} s",
+        a.out.display(),
+        r.frames,
+        r.width,
+        r.height,
+        r.bytes as f64 / 1e6,
+        t.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+pub fn view(a: ViewArgs) -> Result<()> {
+    let (map, replay) = load(&a.run_dir)?;
+    ensure_parent(&a.out)?;
+    write_replay_html(&map, &replay, &a.out)?;
+    println!("{}", a.out.display());
+    Ok(())
+}

@@ -1,0 +1,146 @@
+//! The self-contained HTML replay viewer: one file with the run's data as JSON and a small canvas
+//! player (no network, no external scripts or fonts). Controls: play/pause, speed, a timeline
+//! slider, step back/forward, toggles for trails, planned trajectories, estimated goals and
+//! regions; hovering or clicking a vessel shows its state.
+//!
+//! Opened with `#selftest` in the address, the page drives its own controls (play, pause, slider,
+//! step) and writes what it saw, with any JavaScript errors, into `#selftest` — how the browser
+//! test checks it.
+
+use crate::error::VizError;
+use crate::replay::Replay;
+use crate::style;
+use gracht_world::Map;
+use serde_json::{Value, json};
+use std::path::Path;
+
+const TEMPLATE: &str = include_str!("viewer.html");
+
+fn round2(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
+
+fn hex(c: [u8; 3]) -> String {
+    format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+}
+
+fn map_json(map: &Map) -> Value {
+    let poly = |p: &gracht_world::Polygon| -> Vec<[f64; 2]> {
+        p.points
+            .iter()
+            .map(|q| [round2(q.x), round2(q.y)])
+            .collect()
+    };
+    let b = map.bounds();
+    // A map without polygons (map_server) is sent as its occupancy grid, one string per row of
+    // '1' (obstacle) and '0' (water), run-length-free but small at the map's resolution / 4.
+    let raster = if map.water.is_empty() {
+        let g = &map.grid;
+        let step = ((0.4 / g.resolution_m).round() as usize).max(1);
+        let rows: Vec<String> = (0..g.height)
+            .step_by(step)
+            .map(|j| {
+                (0..g.width)
+                    .step_by(step)
+                    .map(|i| if g.occupied[g.index(i, j)] { '1' } else { '0' })
+                    .collect()
+            })
+            .collect();
+        json!({ "cell_m": g.resolution_m * step as f64, "rows": rows })
+    } else {
+        Value::Null
+    };
+    json!({
+        "name": map.name,
+        "title": map.title,
+        "code": map.code,
+        "min": [b.min.x, b.min.y],
+        "max": [b.max.x, b.max.y],
+        "water": map.water.iter().map(|w| poly(&w.polygon)).collect::<Vec<_>>(),
+        "obstacles": map.obstacles.iter().map(|o| json!({
+            "name": o.name, "colour": hex(style::obstacle_colour(o.kind)), "points": poly(&o.polygon)
+        })).collect::<Vec<_>>(),
+        "regions": map.regions.iter().map(|r| json!({
+            "name": r.name,
+            "tags": r.tags.iter().map(|t| t.as_str()).collect::<Vec<_>>(),
+            "colour": hex(style::primary_tag(&r.tags).map(style::region_colour).unwrap_or(style::MUTED)),
+            "min": [r.bounds.min.x, r.bounds.min.y], "max": [r.bounds.max.x, r.bounds.max.y],
+        })).collect::<Vec<_>>(),
+        "raster": raster,
+    })
+}
+
+/// The viewer's data: the map, the vessels' states per frame and the plans.
+pub fn replay_json(map: &Map, replay: &Replay) -> Value {
+    let vessels: Vec<Value> = replay
+        .vessels
+        .iter()
+        .enumerate()
+        .map(|(i, v)| {
+            json!({
+                "id": v.id,
+                "label": v.label,
+                "colour": hex(style::vessel_colour(i)),
+                "length": v.length_m,
+                "beam": v.beam_m,
+                "start": [v.start.x, v.start.y],
+                "goal": [v.goal.x, v.goal.y],
+                "status": v.status,
+                "done_time": v.done_time_s,
+                "t0": v.states.first().map(|s| s.0).unwrap_or(0.0),
+                // x, y, heading, vx, vy, yaw rate per frame.
+                "states": v.states.iter().map(|(_, q)| [round2(q.x), round2(q.y), (q.heading * 1e4).round() / 1e4, round2(q.vx), round2(q.vy), (q.yaw_rate * 1e4).round() / 1e4]).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let plans: Vec<Value> = replay
+        .plans
+        .iter()
+        .map(|f| {
+            json!({
+                "t": f.t,
+                "vessels": f.vessels.iter().map(|p| json!({
+                    "id": p.id,
+                    "goal": [round2(p.goal[0]), round2(p.goal[1])],
+                    "planned": p.planned.iter().map(|q| [round2(q[0]), round2(q[1])]).collect::<Vec<_>>(),
+                    "estimated": p.estimated.iter().map(|(o, g)| json!({"of": o, "goal": [round2(g[0]), round2(g[1])]})).collect::<Vec<_>>(),
+                })).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    json!({
+        "map": map_json(map),
+        "colours": { "land": hex(style::LAND), "water": hex(style::WATER), "ink": hex(style::INK) },
+        "caption": replay.caption,
+        "outcome": replay.outcome,
+        "dt": replay.dt_s,
+        "goal_tolerance": replay.goal_tolerance_m,
+        "duration": replay.duration_s(),
+        "vessels": vessels,
+        "plans": plans,
+    })
+}
+
+/// The whole page.
+pub fn replay_html(map: &Map, replay: &Replay) -> String {
+    // `</` inside a <script> block would end it: JSON allows `<\/`.
+    let data = replay_json(map, replay).to_string().replace("</", "<\\/");
+    let title = format!("gracht replay — {} ({})", map.title, replay.caption);
+    TEMPLATE
+        .replace("__TITLE__", &html_escape(&title))
+        .replace("__DATA__", &data)
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Writes the viewer for `replay` to `path`.
+pub fn write_replay_html(map: &Map, replay: &Replay, path: &Path) -> Result<(), VizError> {
+    std::fs::write(path, replay_html(map, replay)).map_err(|source| VizError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
