@@ -56,10 +56,6 @@ pub fn parse_tag(s: &str) -> Result<RegionTag, String> {
     s.parse()
 }
 
-struct PlannerStats {
-    ms: Vec<f64>,
-}
-
 pub fn run(args: RunArgs) -> Result<()> {
     let mut cfg = RunConfig::load(args.config.as_deref())?;
     cfg.planner.seed = args.seed;
@@ -152,13 +148,10 @@ pub fn run(args: RunArgs) -> Result<()> {
     })?;
     bar.finish_and_clear();
     let wall_s = wall.elapsed().as_secs_f64();
-    let (world, outcome, recorder) = (&result.world, result.outcome, &result);
+    let (world, outcome) = (&result.world, result.outcome);
     let warnings = result.failures;
-    let stats = PlannerStats {
-        ms: result.planner_ms.clone(),
-    };
 
-    write_csv(&args.out.join("trajectory.csv"), &recorder.records)?;
+    write_csv(&args.out.join("trajectory.csv"), &result.records)?;
 
     // The picture: every vessel's whole track.
     let mut scene = Scene {
@@ -178,7 +171,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             v.start.position(),
             v.goal,
         );
-        for r in recorder.records.iter().filter(|r| r.vessel_id == v.id) {
+        for r in result.records.iter().filter(|r| r.vessel_id == v.id) {
             track.push(r.timestamp, r.state());
         }
         scene.vessels.push(track);
@@ -190,7 +183,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         serde_json::to_string(&plans)?.as_bytes(),
     )?;
 
-    let mut sorted = stats.ms.clone();
+    let mut sorted = result.planner_ms.clone();
     sorted.sort_by(f64::total_cmp);
     let pct = |q: f64| {
         sorted
