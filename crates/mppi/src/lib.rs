@@ -16,6 +16,7 @@
 //! - [`rules`]: crossing encounters decided at the start of the horizon.
 //! - [`optimizer`]: the iteration itself ([`Planner`]), deterministic for any thread count.
 //! - [`centralized`]: one planner for all vessels.
+//! - [`goals`]: local goals extracted from forecast trajectories (paper §III-D).
 
 pub mod centralized;
 pub mod config;
@@ -24,6 +25,7 @@ pub mod dynamics;
 pub mod error;
 pub mod fastmath;
 pub mod fixtures;
+pub mod goals;
 pub mod noise;
 pub mod optimizer;
 pub mod rules;

@@ -4,7 +4,8 @@
 //! `M ν̇ = B u − C(ν) ν − D ν` stepped at dt = 0.1 s, canal maps (water polygons minus obstacles,
 //! rasterised into an occupancy grid and a signed Euclidean distance field), global routes,
 //! start/goal regions and scenario sampling, the multi-vessel simulator with its episode outcomes,
-//! and trajectory logs in the dataset format.
+//! trajectory logs in the dataset format, and the `Predictor` trait with the constant-velocity
+//! model.
 //!
 //! Conventions: metres, seconds, radians; ENU world frame (x east, y north), headings counter-
 //! clockwise from +x, world-frame velocities. State `q = [x, y, ψ, vx, vy, r]`, input
@@ -16,6 +17,7 @@ pub mod grid;
 pub mod log;
 pub mod map;
 pub mod map_server;
+pub mod predict;
 pub mod route;
 pub mod scenario;
 pub mod shipped;
@@ -25,6 +27,7 @@ pub mod vessel;
 pub use error::WorldError;
 pub use geometry::{OrientedRect, Polygon, Vec2, wrap_angle};
 pub use map::{Map, Region, RegionTag};
+pub use predict::{AgentHistory, ConstantVelocity, Forecast, PredictionScene, Predictor};
 pub use route::{Route, RouteConfig, RouteFollower, RoutePlanner};
 pub use scenario::{Scenario, ScenarioRequest, ScenarioVessel, sample_scenario};
 pub use shipped::{load_shipped, resolve_map, shipped_names};

@@ -1,0 +1,132 @@
+//! Local-goal extraction from a forecast trajectory (paper §III-D).
+//!
+//! Walk the forecast backwards to the last position within `r_pg` of the vessel. If that point is
+//! in (or too close to) a static obstacle, take the circle around the vessel through it and the
+//! point on that circle nearest to it (by angle, searching both ways) that is free. A forecast that
+//! leaves the radius at once gives the point at `r_pg` towards its first position; a vessel with no
+//! free point on the circle keeps its own position as its goal.
+
+use gracht_world::{Map, Vec2};
+
+/// Settings of the extraction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExtractionConfig {
+    /// r_pg, m.
+    pub radius_m: f64,
+    /// A goal needs at least this clearance from obstacles to count as free, m (default: hull
+    /// half-beam).
+    pub min_clearance_m: f64,
+    /// Angular step of the search on the circle, rad (default: 1°).
+    pub angle_step_rad: f64,
+}
+
+impl ExtractionConfig {
+    pub fn new(radius_m: f64, min_clearance_m: f64) -> Self {
+        Self {
+            radius_m,
+            min_clearance_m,
+            angle_step_rad: 1f64.to_radians(),
+        }
+    }
+}
+
+/// The local goal of a vessel at `position` whose forecast is `forecast` (positions after now).
+pub fn extract_local_goal(
+    map: &Map,
+    position: Vec2,
+    forecast: &[Vec2],
+    cfg: &ExtractionConfig,
+) -> Vec2 {
+    let within = forecast
+        .iter()
+        .rposition(|p| p.distance(position) <= cfg.radius_m);
+    let candidate = match (within, forecast.first()) {
+        (Some(i), _) => forecast[i],
+        (None, Some(first)) => {
+            let d = *first - position;
+            position + d * (cfg.radius_m / d.norm())
+        }
+        (None, None) => return position,
+    };
+    let free = |p: Vec2| map.clearance(p) >= cfg.min_clearance_m;
+    if free(candidate) {
+        return candidate;
+    }
+    let r = candidate.distance(position);
+    if r < 1e-9 {
+        return position;
+    }
+    let base = (candidate - position).angle();
+    let steps = (std::f64::consts::PI / cfg.angle_step_rad).ceil() as usize;
+    for k in 1..=steps {
+        for sign in [1.0, -1.0] {
+            let p = position + Vec2::from_angle(base + sign * k as f64 * cfg.angle_step_rad) * r;
+            if free(p) {
+                return p;
+            }
+        }
+    }
+    position
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A straight 24 m canal along x (water for 8 ≤ y ≤ 32), 100 m long.
+    fn canal() -> Map {
+        Map::from_toml_str(
+            r#"
+code = "T"
+name = "t"
+description = "test canal"
+width_m = 100.0
+height_m = 40.0
+[[water]]
+name = "canal"
+points = [[0.0, 8.0], [100.0, 8.0], [100.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
+"#,
+            "t.toml",
+            Some(0.2),
+        )
+        .unwrap()
+    }
+
+    fn line(from: Vec2, step: Vec2, n: usize) -> Vec<Vec2> {
+        (1..=n).map(|k| from + step * k as f64).collect()
+    }
+
+    #[test]
+    fn last_point_within_the_radius() {
+        let map = canal();
+        let cfg = ExtractionConfig::new(15.0, 1.0);
+        let p = Vec2::new(20.0, 20.0);
+        // 1 m per point along the canal: the 15th point is exactly 15 m away.
+        let g = extract_local_goal(&map, p, &line(p, Vec2::new(1.0, 0.0), 30), &cfg);
+        assert!((g - Vec2::new(35.0, 20.0)).norm() < 1e-9, "{g:?}");
+        // A short forecast: its last point.
+        let g = extract_local_goal(&map, p, &line(p, Vec2::new(1.0, 0.0), 5), &cfg);
+        assert!((g - Vec2::new(25.0, 20.0)).norm() < 1e-9);
+        // One that leaves the radius at once: r_pg towards its first point.
+        let g = extract_local_goal(&map, p, &[Vec2::new(60.0, 20.0)], &cfg);
+        assert!((g - Vec2::new(35.0, 20.0)).norm() < 1e-9);
+        assert_eq!(extract_local_goal(&map, p, &[], &cfg), p);
+    }
+
+    #[test]
+    fn forecast_into_a_quay_is_moved_along_the_circle() {
+        let map = canal();
+        let cfg = ExtractionConfig::new(15.0, 1.0);
+        // Heading straight for the south quay (y = 8) from 6 m away: the point 15 m out is on land.
+        let p = Vec2::new(50.0, 14.0);
+        let forecast = line(p, Vec2::new(0.0, -1.0), 20);
+        let g = extract_local_goal(&map, p, &forecast, &cfg);
+        // The nearest free point on the 15 m circle, with 1 m clearance: y = 9 on the circle.
+        assert!((g.distance(p) - 15.0).abs() < 1e-6, "{g:?}");
+        assert!(map.clearance(g) >= 1.0, "{g:?}");
+        assert!((g.y - 9.0).abs() < 0.3, "{g:?}");
+        // Of the two equally near free points, the search found one of them, close to the quay.
+        let alt = Vec2::new(2.0 * p.x - g.x, g.y);
+        assert!(map.clearance(alt) >= 1.0);
+    }
+}
