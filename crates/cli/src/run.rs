@@ -4,7 +4,8 @@
 use crate::config::RunConfig;
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use gracht_experiments::{EpisodeSetup, run_centralized};
+use gracht_experiments::{EpisodeSetup, run_centralized, run_decentralized};
+use gracht_mppi::navigator::GoalEstimator;
 use gracht_viz::replay::{PlanFrame, PlansFile, VesselPlan};
 use gracht_viz::{RenderOptions, Replay, Scene, VesselTrack, render_map, write_replay_html};
 use gracht_world::log::{TrajectoryRecorder, write_csv};
@@ -47,6 +48,10 @@ pub struct RunArgs {
     /// Override planner.n_threads.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// centralized (one planner for all, true goals), or decentralized: ia-mppi-comm
+    /// (communicated goals) or ia-mppi-cvm (goals from constant-velocity forecasts).
+    #[arg(long, default_value = "centralized")]
+    pub method: String,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -115,25 +120,11 @@ pub fn run(args: RunArgs) -> Result<()> {
     };
     let wall = Instant::now();
     let mut plans = PlansFile::default();
-    let result = run_centralized(&setup, TrajectoryRecorder::new(0, 0.0, 0), |world, plan| {
-        // Recorded for the replay: each vessel's local goal and planned trajectory (every 5th
-        // point), at the time of the state the plan started from.
-        if plan.failure.is_none() {
-            plans.frames.push(PlanFrame {
-                t: ((world.step_index - 1) as f64 * world.config.dt_s * 1e6).round() / 1e6,
-                vessels: plan
-                    .agents
-                    .iter()
-                    .map(|a| VesselPlan {
-                        id: a.id,
-                        goal: [a.goal.x, a.goal.y],
-                        planned: a.trajectory.iter().step_by(5).map(|q| [q.x, q.y]).collect(),
-                        estimated: Vec::new(),
-                    })
-                    .collect(),
-            });
-        }
-        if let Some(f) = &plan.failure {
+    let t_of = |world: &gracht_world::World| {
+        ((world.step_index - 1) as f64 * world.config.dt_s * 1e6).round() / 1e6
+    };
+    let progress = |world: &gracht_world::World, ms: f64, failed: Option<String>| {
+        if let Some(f) = failed {
             bar.println(format!(
                 "warning: t = {:.1} s: planning failed ({f}); thrusters off",
                 world.time_s
@@ -142,10 +133,96 @@ pub fn run(args: RunArgs) -> Result<()> {
         bar.set_position(world.step_index);
         let active = world.vessels.iter().filter(|v| v.is_active()).count();
         bar.set_message(format!(
-            "{:.1} s, {active} sailing, planner {:.0} ms",
-            world.time_s, plan.timings.total_ms
+            "{:.1} s, {active} sailing, planner {ms:.0} ms",
+            world.time_s
         ));
-    })?;
+    };
+    // Recorded for the replay: each vessel's local goal, planned trajectory (every 5th point) and,
+    // decentralized, the goals it estimated for the others — at the time the plan started from.
+    let thin = |traj: &[gracht_world::VesselState]| {
+        traj.iter()
+            .step_by(5)
+            .map(|q| [q.x, q.y])
+            .collect::<Vec<_>>()
+    };
+    let result = match args.method.as_str() {
+        "centralized" => {
+            run_centralized(&setup, TrajectoryRecorder::new(0, 0.0, 0), |world, plan| {
+                if plan.failure.is_none() {
+                    plans.frames.push(PlanFrame {
+                        t: t_of(world),
+                        vessels: plan
+                            .agents
+                            .iter()
+                            .map(|a| VesselPlan {
+                                id: a.id,
+                                goal: [a.goal.x, a.goal.y],
+                                planned: thin(&a.trajectory),
+                                estimated: Vec::new(),
+                            })
+                            .collect(),
+                    });
+                }
+                progress(
+                    world,
+                    plan.timings.total_ms,
+                    plan.failure.as_ref().map(|f| f.to_string()),
+                );
+            })?
+        }
+        method => {
+            let estimator = method
+                .strip_prefix("ia-mppi-")
+                .ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "unknown method `{method}` (known: centralized, ia-mppi-comm, ia-mppi-cvm)"
+                    )
+                })
+                .and_then(|e| {
+                    GoalEstimator::parse(e).map_err(|e| anyhow::anyhow!("method `{method}`: {e}"))
+                })?;
+            run_decentralized(
+                &setup,
+                &estimator,
+                TrajectoryRecorder::new(0, 0.0, 0),
+                |world, steps| {
+                    plans.frames.push(PlanFrame {
+                        t: t_of(world),
+                        vessels: steps
+                            .iter()
+                            .filter(|s| s.plan.failure.is_none())
+                            .map(|s| VesselPlan {
+                                id: s.id,
+                                goal: [s.goal.x, s.goal.y],
+                                planned: s
+                                    .plan
+                                    .agents
+                                    .first()
+                                    .map(|a| thin(&a.trajectory))
+                                    .unwrap_or_default(),
+                                estimated: s
+                                    .estimated
+                                    .iter()
+                                    .map(|(o, g)| (*o, [g.x, g.y]))
+                                    .collect(),
+                            })
+                            .collect(),
+                    });
+                    let failed = steps.iter().find_map(|s| {
+                        s.plan
+                            .failure
+                            .as_ref()
+                            .map(|f| format!("vessel {}: {f}", s.id))
+                    });
+                    progress(
+                        world,
+                        steps.iter().map(|s| s.plan.timings.total_ms).sum(),
+                        failed,
+                    );
+                },
+            )?
+        }
+    };
     bar.finish_and_clear();
     let wall_s = wall.elapsed().as_secs_f64();
     let (world, outcome) = (&result.world, result.outcome);
@@ -156,7 +233,8 @@ pub fn run(args: RunArgs) -> Result<()> {
     // The picture: every vessel's whole track.
     let mut scene = Scene {
         caption: Some(format!(
-            "centralized IA-MPPI, {} regions, seed {}: {outcome}",
+            "{}, {} regions, seed {}: {outcome}",
+            method_label(&args.method),
             args.regions.as_str(),
             args.seed
         )),
@@ -218,7 +296,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         "seed": args.seed,
         "n_vessels": args.vessels,
         "vessel": vessel_name,
-        "method": "centralized",
+        "method": args.method,
         "outcome": outcome,
         "outcome_label": outcome.label(),
         "sim_time_s": world.time_s,
@@ -259,4 +337,13 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
+}
+
+/// How a method is named in captions.
+pub fn method_label(method: &str) -> &str {
+    if method == "centralized" {
+        "centralized IA-MPPI"
+    } else {
+        method
+    }
 }

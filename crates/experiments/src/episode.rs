@@ -1,8 +1,10 @@
 //! One episode with the centralized IA-MPPI planner, recorded in the dataset format.
 
 use crate::error::ExperimentError;
+use gracht_mppi::navigator::{GoalEstimator, NavStep, Navigator};
 use gracht_mppi::{CentralizedController, CostConfig, Plan, Planner, PlannerConfig};
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder};
+use gracht_world::predict::AgentHistory;
 use gracht_world::{Map, Observer, Outcome, Scenario, SimConfig, VesselParams, World};
 use std::sync::Arc;
 
@@ -62,6 +64,90 @@ pub fn run_centralized(
         let out = world.step(&inputs)?;
         recorder.on_step(&world);
         on_step(&world, &plan);
+        if let Some(o) = out {
+            recorder.on_end(&world, &o);
+            break o;
+        }
+    };
+    Ok(EpisodeResult {
+        world,
+        outcome,
+        records: recorder.records,
+        planner_ms,
+        failures,
+    })
+}
+
+/// How much history the navigators' predictors see, s.
+pub const HISTORY_S: f64 = 6.0;
+
+/// Runs the episode with every vessel navigating on its own (decentralized IA-MPPI), each with the
+/// same goal estimator; `on_step` sees the world after each step and every vessel's planning.
+pub fn run_decentralized(
+    setup: &EpisodeSetup<'_>,
+    estimator: &GoalEstimator,
+    mut recorder: TrajectoryRecorder,
+    mut on_step: impl FnMut(&World, &[NavStep]),
+) -> Result<EpisodeResult, ExperimentError> {
+    let s = setup.scenario;
+    let mut world = World::new(
+        setup.map.clone(),
+        setup.sim.clone(),
+        s.sim_vessels(setup.params),
+        s.routes.clone(),
+    )?;
+    let mut navigators = Vec::with_capacity(world.vessels.len());
+    for v in &world.vessels {
+        // Each vessel samples its own noise.
+        let cfg = PlannerConfig {
+            seed: setup.planner.seed ^ (0x9E37_79B9 * (v.id as u64 + 1)),
+            ..setup.planner.clone()
+        };
+        navigators.push(Navigator {
+            id: v.id,
+            planner: Planner::for_map(cfg, setup.cost.clone(), setup.params, &setup.map)?,
+            estimator: estimator.clone(),
+        });
+    }
+    let keep = (HISTORY_S / setup.sim.dt_s).round() as usize + 1;
+    let mut histories: Vec<AgentHistory> = world
+        .vessels
+        .iter()
+        .map(|v| AgentHistory {
+            id: v.id,
+            states: vec![(0.0, v.state)],
+        })
+        .collect();
+    recorder.on_start(&world);
+    let mut planner_ms = Vec::new();
+    let mut failures = 0;
+    let outcome = loop {
+        let steps: Vec<NavStep> = navigators
+            .iter_mut()
+            .filter_map(|n| n.step(&world, &histories))
+            .collect();
+        let inputs: Vec<_> = world
+            .vessels
+            .iter()
+            .map(|v| {
+                steps
+                    .iter()
+                    .find(|s| s.id == v.id)
+                    .map(|s| s.command)
+                    .unwrap_or([0.0; 4])
+            })
+            .collect();
+        failures += steps.iter().filter(|s| s.plan.failure.is_some()).count();
+        planner_ms.push(steps.iter().map(|s| s.plan.timings.total_ms).sum::<f64>());
+        let out = world.step(&inputs)?;
+        for (h, v) in histories.iter_mut().zip(&world.vessels) {
+            h.states.push((world.time_s, v.state));
+            if h.states.len() > keep {
+                h.states.remove(0);
+            }
+        }
+        recorder.on_step(&world);
+        on_step(&world, &steps);
         if let Some(o) = out {
             recorder.on_end(&world, &o);
             break o;

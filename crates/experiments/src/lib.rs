@@ -9,5 +9,5 @@ pub mod dataset;
 pub mod episode;
 pub mod error;
 
-pub use episode::{EpisodeResult, EpisodeSetup, run_centralized};
+pub use episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralized};
 pub use error::ExperimentError;

@@ -17,6 +17,7 @@
 //! - [`optimizer`]: the iteration itself ([`Planner`]), deterministic for any thread count.
 //! - [`centralized`]: one planner for all vessels.
 //! - [`goals`]: local goals extracted from forecast trajectories (paper §III-D).
+//! - [`navigator`]: decentralized navigation, one planner per vessel with estimated goals.
 
 pub mod centralized;
 pub mod config;
@@ -26,6 +27,7 @@ pub mod error;
 pub mod fastmath;
 pub mod fixtures;
 pub mod goals;
+pub mod navigator;
 pub mod noise;
 pub mod optimizer;
 pub mod rules;

@@ -103,11 +103,17 @@ impl Replay {
         let params =
             VesselParams::preset(&preset).map_err(|e| VizError::invalid(&sp, e.to_string()))?;
         let outcome = str_of("outcome_label")?;
+        let method = s
+            .get("method")
+            .and_then(|v| v.as_str())
+            .unwrap_or("centralized");
         let caption = format!(
-            "{} IA-MPPI, {} regions, seed {}: {}",
-            s.get("method")
-                .and_then(|v| v.as_str())
-                .unwrap_or("centralized"),
+            "{}, {} regions, seed {}: {}",
+            if method == "centralized" {
+                "centralized IA-MPPI"
+            } else {
+                method
+            },
             s.get("regions").and_then(|v| v.as_str()).unwrap_or("?"),
             s.get("seed").and_then(|v| v.as_u64()).unwrap_or(0),
             outcome

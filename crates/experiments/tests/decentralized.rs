@@ -1,0 +1,103 @@
+//! Decentralized navigation: every vessel plans on its own, with communicated or CVM-estimated
+//! goals for the other, on the head-on encounter of the planner's behaviour tests.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use gracht_experiments::{EpisodeSetup, run_decentralized};
+use gracht_mppi::navigator::GoalEstimator;
+use gracht_mppi::{CostConfig, PlannerConfig};
+use gracht_world::log::TrajectoryRecorder;
+use gracht_world::*;
+use std::sync::Arc;
+
+const STRAIGHT_CANAL: &str = r#"
+code = "SC"
+name = "straight-canal"
+description = "A straight 24 m canal, 120 m long (test fixture)"
+width_m = 120.0
+height_m = 40.0
+[[water]]
+name = "canal"
+points = [[0.0, 8.0], [120.0, 8.0], [120.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
+"#;
+
+fn head_on(estimator: &str) -> (Outcome, Option<bool>, usize) {
+    let map = Arc::new(Map::from_toml_str(STRAIGHT_CANAL, "straight.toml", Some(0.1)).unwrap());
+    let p = VesselParams::preset("roboat-full").unwrap();
+    let rp = RoutePlanner::new(&map, RouteConfig::for_beam(p.beam_m));
+    let pairs = [
+        (Vec2::new(12.0, 20.0), Vec2::new(108.0, 20.0)),
+        (Vec2::new(108.0, 20.0), Vec2::new(12.0, 20.0)),
+    ];
+    let mut vessels = Vec::new();
+    let mut routes = Vec::new();
+    for (i, (s, g)) in pairs.iter().enumerate() {
+        let route = rp.plan(*s, *g).unwrap();
+        let heading = (route.point_at(3.0) - *s).angle();
+        vessels.push(ScenarioVessel {
+            id: i as AgentId,
+            start: VesselState::at_rest(*s, heading),
+            goal: *g,
+            start_region: String::new(),
+            goal_region: String::new(),
+        });
+        routes.push(route);
+    }
+    let scenario = Scenario {
+        map: map.name.clone(),
+        tag: RegionTag::Low,
+        seed: 0,
+        vessels,
+        routes,
+    };
+    let planner = PlannerConfig {
+        n_samples: 768,
+        seed: 7,
+        ..PlannerConfig::default()
+    };
+    let (sim, cost) = (SimConfig::default(), CostConfig::default());
+    let setup = EpisodeSetup {
+        map: map.clone(),
+        params: &p,
+        sim: &sim,
+        planner: &planner,
+        cost: &cost,
+        scenario: &scenario,
+    };
+    let mut estimated = 0;
+    let r = run_decentralized(
+        &setup,
+        &GoalEstimator::parse(estimator).unwrap(),
+        TrajectoryRecorder::default(),
+        |_, steps| {
+            estimated += steps.iter().map(|s| s.estimated.len()).sum::<usize>();
+        },
+    )
+    .unwrap();
+    // Which side vessel 1 is on, seen from vessel 0, when they are abeam.
+    let mut side = None;
+    let rows = |id| r.records.iter().filter(move |x| x.vessel_id == id);
+    for (a, b) in rows(0).zip(rows(1)) {
+        if a.x >= b.x {
+            side = Some(Vec2::from_angle(a.heading).cross(Vec2::new(b.x - a.x, b.y - a.y)) > 0.0);
+            break;
+        }
+    }
+    (r.outcome, side, estimated)
+}
+
+#[test]
+fn decentralized_head_on_with_communicated_and_estimated_goals() {
+    for est in ["comm", "cvm"] {
+        let (outcome, port, estimated) = head_on(est);
+        assert!(
+            matches!(outcome, Outcome::Success { .. }),
+            "{est}: {outcome}"
+        );
+        assert_eq!(port, Some(true), "{est}: must pass port to port");
+        assert!(
+            estimated > 100,
+            "{est}: each vessel estimated the other's goal every step"
+        );
+    }
+    assert!(GoalEstimator::parse("lbm").is_err());
+}

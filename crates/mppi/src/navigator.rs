@@ -1,0 +1,115 @@
+//! Decentralized navigation: every vessel runs its own IA-MPPI over itself and its neighbours,
+//! with its own local goal from its route and *estimated* local goals for the others — either
+//! communicated (their true local goals) or extracted from a forecast of any [`Predictor`].
+
+use crate::goals::{ExtractionConfig, extract_local_goal};
+use crate::optimizer::{Plan, Planner, select_system};
+use crate::system::PlanAgent;
+use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
+use gracht_world::{AgentId, ConstantVelocity, Thrust, Vec2, World};
+use std::sync::Arc;
+
+/// How a vessel learns the others' local goals.
+#[derive(Clone, Debug)]
+pub enum GoalEstimator {
+    /// Each neighbour's true local goal (`ia-mppi-comm`).
+    Communication,
+    /// A forecast from the predictor, then the extraction heuristic (`ia-mppi-cvm`, …).
+    Forecast(Arc<dyn Predictor>),
+}
+
+impl GoalEstimator {
+    /// `comm`, or a predictor name (`cvm`).
+    pub fn parse(name: &str) -> Result<Self, String> {
+        match name {
+            "comm" => Ok(GoalEstimator::Communication),
+            "cvm" => Ok(GoalEstimator::Forecast(Arc::new(
+                ConstantVelocity::default(),
+            ))),
+            other => Err(format!(
+                "unknown goal estimator `{other}` (known: comm, cvm)"
+            )),
+        }
+    }
+}
+
+/// One vessel's planning at one step.
+#[derive(Clone, Debug)]
+pub struct NavStep {
+    pub id: AgentId,
+    pub command: Thrust,
+    /// Its own local goal.
+    pub goal: Vec2,
+    /// The local goals it assumed for the neighbours it planned with.
+    pub estimated: Vec<(AgentId, Vec2)>,
+    pub plan: Plan,
+}
+
+/// A vessel's navigator: its planner and its goal estimator.
+#[derive(Debug)]
+pub struct Navigator {
+    pub id: AgentId,
+    pub planner: Planner,
+    pub estimator: GoalEstimator,
+}
+
+impl Navigator {
+    /// Plans for vessel `self.id` in `world`; `histories` holds every vessel's recent states (the
+    /// predictor's input), in the world's vessel order.
+    pub fn step(&mut self, world: &World, histories: &[AgentHistory]) -> Option<NavStep> {
+        let k = world
+            .vessels
+            .iter()
+            .position(|v| v.id == self.id && v.is_active())?;
+        let ego_v = &world.vessels[k];
+        let r_pg = ego_v.params.local_goal_radius_m;
+        let own =
+            |i: usize| world.followers[i].goal_ahead(world.vessels[i].params.local_goal_radius_m);
+        let ego = PlanAgent {
+            id: ego_v.id,
+            state: ego_v.state,
+            goal: own(k),
+        };
+        let horizon_s = self.planner.config().n_steps as f64 * self.planner.config().dt_s;
+        let extraction = ExtractionConfig::new(r_pg, 0.5 * ego_v.params.beam_m);
+        let scene = PredictionScene {
+            map: &world.map,
+            agents: histories,
+        };
+        let others: Vec<PlanAgent> = world
+            .vessels
+            .iter()
+            .enumerate()
+            .filter(|(i, v)| *i != k && v.is_active())
+            .map(|(i, v)| {
+                let goal = match &self.estimator {
+                    GoalEstimator::Communication => own(i),
+                    GoalEstimator::Forecast(p) => match p.predict(&scene, i, horizon_s) {
+                        Ok(f) => extract_local_goal(
+                            &world.map,
+                            v.state.position(),
+                            &f.positions,
+                            &extraction,
+                        ),
+                        // No forecast: assume it holds its position.
+                        Err(_) => v.state.position(),
+                    },
+                };
+                PlanAgent {
+                    id: v.id,
+                    state: v.state,
+                    goal,
+                }
+            })
+            .collect();
+        let system = select_system(&ego, &others, self.planner.config().sensing_radius_m);
+        let plan = self.planner.plan(&system);
+        Some(NavStep {
+            id: self.id,
+            command: plan.command,
+            goal: ego.goal,
+            estimated: system[1..].iter().map(|a| (a.id, a.goal)).collect(),
+            plan,
+        })
+    }
+}
