@@ -590,3 +590,49 @@ fn animate_writes_a_gif_whose_frames_differ() {
     ]));
     assert!(e.contains("summary.json"), "{e}");
 }
+
+#[test]
+fn run_decentralized_methods_record_estimated_goals() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("dec");
+    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/tiny.toml");
+    let o = gracht(&[
+        "run",
+        "--map",
+        "open-crossing",
+        "--vessels",
+        "2",
+        "--regions",
+        "low",
+        "--seed",
+        "3",
+        "--method",
+        "ia-mppi-cvm",
+        "--out",
+        out.to_str().unwrap(),
+        "--config",
+        cfg,
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let plans: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plans.json")).unwrap()).unwrap();
+    let first = &plans["frames"][0]["vessels"][0];
+    assert_eq!(first["estimated"].as_array().unwrap().len(), 1, "{first}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["method"], "ia-mppi-cvm");
+    let e = assert_error(&gracht(&[
+        "run",
+        "--map",
+        "oc",
+        "--regions",
+        "low",
+        "--method",
+        "ia-mppi-lbm",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]));
+    assert!(e.contains("lbm"), "{e}");
+}
