@@ -5,7 +5,7 @@ use gracht_mppi::navigator::{GoalEstimator, NavStep, Navigator};
 use gracht_mppi::{CentralizedController, CostConfig, Plan, Planner, PlannerConfig};
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder};
 use gracht_world::predict::AgentHistory;
-use gracht_world::{Map, Observer, Outcome, Scenario, SimConfig, VesselParams, World};
+use gracht_world::{Map, Observer, Outcome, Scenario, SimConfig, Thrust, VesselParams, World};
 use std::sync::Arc;
 
 /// Everything an episode is made of.
@@ -33,12 +33,22 @@ pub struct EpisodeResult {
     pub failures: usize,
 }
 
-/// Runs the episode to its end. `recorder` sets the experiment id and the time and id offsets of
-/// the records; `on_step` sees the world and the plan after every step (progress bars, logs).
-pub fn run_centralized(
+/// What one control step produced, for the episode loop.
+struct Control<S> {
+    inputs: Vec<Thrust>,
+    /// Planner time of the step (summed over planners), ms.
+    ms: f64,
+    failures: usize,
+    /// What the caller's `on_step` sees (the plan, or every vessel's navigation step).
+    detail: S,
+}
+
+/// The episode loop shared by both modes: control, step, record, report, until an outcome.
+fn drive<S>(
     setup: &EpisodeSetup<'_>,
     mut recorder: TrajectoryRecorder,
-    mut on_step: impl FnMut(&World, &Plan),
+    mut control: impl FnMut(&World) -> Control<S>,
+    mut on_step: impl FnMut(&World, &S),
 ) -> Result<EpisodeResult, ExperimentError> {
     let s = setup.scenario;
     let mut world = World::new(
@@ -47,23 +57,16 @@ pub fn run_centralized(
         s.sim_vessels(setup.params),
         s.routes.clone(),
     )?;
-    let planner = Planner::for_map(
-        setup.planner.clone(),
-        setup.cost.clone(),
-        setup.params,
-        &setup.map,
-    )?;
-    let mut ctl = CentralizedController::new(planner);
     recorder.on_start(&world);
     let mut planner_ms = Vec::new();
     let mut failures = 0;
     let outcome = loop {
-        let (inputs, plan) = ctl.control(&world);
-        failures += plan.failure.is_some() as usize;
-        planner_ms.push(plan.timings.total_ms);
-        let out = world.step(&inputs)?;
+        let c = control(&world);
+        failures += c.failures;
+        planner_ms.push(c.ms);
+        let out = world.step(&c.inputs)?;
         recorder.on_step(&world);
-        on_step(&world, &plan);
+        on_step(&world, &c.detail);
         if let Some(o) = out {
             recorder.on_end(&world, &o);
             break o;
@@ -78,6 +81,37 @@ pub fn run_centralized(
     })
 }
 
+/// Runs the episode to its end with one planner for every vessel (their true local goals).
+/// `recorder` sets the experiment id and the time and id offsets of the records; `on_step` sees
+/// the world and the plan after every step (progress bars, logs).
+pub fn run_centralized(
+    setup: &EpisodeSetup<'_>,
+    recorder: TrajectoryRecorder,
+    on_step: impl FnMut(&World, &Plan),
+) -> Result<EpisodeResult, ExperimentError> {
+    let planner = Planner::for_map(
+        setup.planner.clone(),
+        setup.cost.clone(),
+        setup.params,
+        &setup.map,
+    )?;
+    let mut ctl = CentralizedController::new(planner);
+    drive(
+        setup,
+        recorder,
+        |world| {
+            let (inputs, plan) = ctl.control(world);
+            Control {
+                inputs,
+                ms: plan.timings.total_ms,
+                failures: plan.failure.is_some() as usize,
+                detail: plan,
+            }
+        },
+        on_step,
+    )
+}
+
 /// How much history the navigators' predictors see, s.
 pub const HISTORY_S: f64 = 6.0;
 
@@ -86,18 +120,11 @@ pub const HISTORY_S: f64 = 6.0;
 pub fn run_decentralized(
     setup: &EpisodeSetup<'_>,
     estimator: &GoalEstimator,
-    mut recorder: TrajectoryRecorder,
-    mut on_step: impl FnMut(&World, &[NavStep]),
+    recorder: TrajectoryRecorder,
+    on_step: impl FnMut(&World, &[NavStep]),
 ) -> Result<EpisodeResult, ExperimentError> {
-    let s = setup.scenario;
-    let mut world = World::new(
-        setup.map.clone(),
-        setup.sim.clone(),
-        s.sim_vessels(setup.params),
-        s.routes.clone(),
-    )?;
-    let mut navigators = Vec::with_capacity(world.vessels.len());
-    for v in &world.vessels {
+    let mut navigators = Vec::with_capacity(setup.scenario.vessels.len());
+    for v in &setup.scenario.vessels {
         // Each vessel samples its own noise.
         let cfg = PlannerConfig {
             seed: setup.planner.seed ^ (0x9E37_79B9 * (v.id as u64 + 1)),
@@ -110,54 +137,51 @@ pub fn run_decentralized(
         });
     }
     let keep = (HISTORY_S / setup.sim.dt_s).round() as usize + 1;
-    let mut histories: Vec<AgentHistory> = world
-        .vessels
-        .iter()
-        .map(|v| AgentHistory {
-            id: v.id,
-            states: vec![(0.0, v.state)],
-        })
-        .collect();
-    recorder.on_start(&world);
-    let mut planner_ms = Vec::new();
-    let mut failures = 0;
-    let outcome = loop {
-        let steps: Vec<NavStep> = navigators
-            .iter_mut()
-            .filter_map(|n| n.step(&world, &histories))
-            .collect();
-        let inputs: Vec<_> = world
-            .vessels
-            .iter()
-            .map(|v| {
-                steps
+    let mut histories: Vec<AgentHistory> = Vec::new();
+    let mut on_step = on_step;
+    drive(
+        setup,
+        recorder,
+        |world| {
+            // Every vessel's recent states, for the predictors.
+            if histories.is_empty() {
+                histories = world
+                    .vessels
                     .iter()
-                    .find(|s| s.id == v.id)
-                    .map(|s| s.command)
-                    .unwrap_or([0.0; 4])
-            })
-            .collect();
-        failures += steps.iter().filter(|s| s.plan.failure.is_some()).count();
-        planner_ms.push(steps.iter().map(|s| s.plan.timings.total_ms).sum::<f64>());
-        let out = world.step(&inputs)?;
-        for (h, v) in histories.iter_mut().zip(&world.vessels) {
-            h.states.push((world.time_s, v.state));
-            if h.states.len() > keep {
-                h.states.remove(0);
+                    .map(|v| AgentHistory {
+                        id: v.id,
+                        states: Vec::new(),
+                    })
+                    .collect();
             }
-        }
-        recorder.on_step(&world);
-        on_step(&world, &steps);
-        if let Some(o) = out {
-            recorder.on_end(&world, &o);
-            break o;
-        }
-    };
-    Ok(EpisodeResult {
-        world,
-        outcome,
-        records: recorder.records,
-        planner_ms,
-        failures,
-    })
+            for (h, v) in histories.iter_mut().zip(&world.vessels) {
+                h.states.push((world.time_s, v.state));
+                if h.states.len() > keep {
+                    h.states.remove(0);
+                }
+            }
+            let steps: Vec<NavStep> = navigators
+                .iter_mut()
+                .filter_map(|n| n.step(world, &histories))
+                .collect();
+            let inputs = world
+                .vessels
+                .iter()
+                .map(|v| {
+                    steps
+                        .iter()
+                        .find(|s| s.id == v.id)
+                        .map(|s| s.command)
+                        .unwrap_or([0.0; 4])
+                })
+                .collect();
+            Control {
+                inputs,
+                ms: steps.iter().map(|s| s.plan.timings.total_ms).sum(),
+                failures: steps.iter().filter(|s| s.plan.failure.is_some()).count(),
+                detail: steps,
+            }
+        },
+        |world, steps: &Vec<NavStep>| on_step(world, steps),
+    )
 }
