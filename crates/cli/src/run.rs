@@ -4,6 +4,7 @@
 use crate::config::RunConfig;
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use gracht_experiments::metrics::{GoalDe, RuleMonitor};
 use gracht_experiments::{EpisodeSetup, run_centralized, run_decentralized};
 use gracht_mppi::navigator::GoalEstimator;
 use gracht_viz::replay::{PlanFrame, PlansFile, VesselPlan};
@@ -145,9 +146,22 @@ pub fn run(args: RunArgs) -> Result<()> {
             .map(|q| [q.x, q.y])
             .collect::<Vec<_>>()
     };
+    // Metrics: rule violations from the states, Goal DE from the navigators' estimates.
+    let mut rules = RuleMonitor::default();
+    let mut goal_de = GoalDe::default();
+    let states =
+        |world: &gracht_world::World| -> Vec<(gracht_world::AgentId, gracht_world::VesselState)> {
+            world
+                .vessels
+                .iter()
+                .filter(|v| v.is_active())
+                .map(|v| (v.id, v.state))
+                .collect()
+        };
     let result = match args.method.as_str() {
         "centralized" => {
             run_centralized(&setup, TrajectoryRecorder::new(0, 0.0, 0), |world, plan| {
+                rules.observe(&states(world));
                 if plan.failure.is_none() {
                     plans.frames.push(PlanFrame {
                         t: t_of(world),
@@ -186,6 +200,12 @@ pub fn run(args: RunArgs) -> Result<()> {
                 &estimator,
                 TrajectoryRecorder::new(0, 0.0, 0),
                 |world, steps| {
+                    rules.observe(&states(world));
+                    for s in steps {
+                        for ((_, est), (_, truth)) in s.estimated.iter().zip(&s.truth) {
+                            goal_de.add(*est, *truth);
+                        }
+                    }
                     plans.frames.push(PlanFrame {
                         t: t_of(world),
                         vessels: steps
@@ -304,6 +324,13 @@ pub fn run(args: RunArgs) -> Result<()> {
         "wall_time_s": wall_s,
         "planner_ms_per_step": { "mean": mean, "median": pct(0.5), "p95": pct(0.95), "max": pct(1.0) },
         "planner_failures": warnings,
+        "rule_violations": {
+            "head_on": rules.head_on_count(),
+            "crossing": rules.crossing_count(),
+            "head_on_pairs": rules.head_on_violations.iter().collect::<Vec<_>>(),
+            "crossing_pairs": rules.crossing_violations.iter().collect::<Vec<_>>(),
+        },
+        "goal_de_m": goal_de.mean_m(),
         "n_samples": cfg.planner.n_samples,
         "n_steps": cfg.planner.n_steps,
         "vessels": vessels,

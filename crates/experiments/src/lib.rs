@@ -8,6 +8,7 @@
 pub mod dataset;
 pub mod episode;
 pub mod error;
+pub mod metrics;
 
 pub use episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralized};
 pub use error::ExperimentError;

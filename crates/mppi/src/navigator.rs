@@ -42,6 +42,8 @@ pub struct NavStep {
     pub goal: Vec2,
     /// The local goals it assumed for the neighbours it planned with.
     pub estimated: Vec<(AgentId, Vec2)>,
+    /// Those neighbours' true local goals (for the Goal DE metric; never used for planning).
+    pub truth: Vec<(AgentId, Vec2)>,
     pub plan: Plan,
 }
 
@@ -103,12 +105,23 @@ impl Navigator {
             })
             .collect();
         let system = select_system(&ego, &others, self.planner.config().sensing_radius_m);
+        let truth = system[1..]
+            .iter()
+            .filter_map(|a| {
+                world
+                    .vessels
+                    .iter()
+                    .position(|v| v.id == a.id)
+                    .map(|i| (a.id, own(i)))
+            })
+            .collect();
         let plan = self.planner.plan(&system);
         Some(NavStep {
             id: self.id,
             command: plan.command,
             goal: ego.goal,
             estimated: system[1..].iter().map(|a| (a.id, a.goal)).collect(),
+            truth,
             plan,
         })
     }

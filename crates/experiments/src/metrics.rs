@@ -1,0 +1,216 @@
+//! Episode metrics (SPEC §8): navigation-rule violations, the goal displacement error (Goal DE),
+//! and travelled distance and time per vessel.
+//!
+//! Rule violations, counted at most once per ordered pair of vessels and encounter:
+//! - **head-on**: vessels i and j are *oncoming* while both move faster than 0.2 m/s, their headings
+//!   are at least 135° apart and j is ahead of i within 15 m. The encounter ends when j comes abeam
+//!   of i (j's position along i's heading changes from ahead to behind). If j is then on i's
+//!   starboard side (`ĥ_i × (p_j − p_i) < 0`), i passed starboard to starboard: a violation for i.
+//!   Port to port is none.
+//! - **crossing**: when i first has j on its starboard bow (forward of 22.5° abaft the beam) within
+//!   30 m, both moving, closing, headings 22.5°–135° apart, i is the give-way vessel of the
+//!   encounter. If i then crosses j's course line ahead of j's bow (the side of j's heading that i
+//!   is on flips while i is ahead of j, within 30 m), that is a violation for i.
+
+use gracht_world::{AgentId, Vec2, VesselState};
+use std::collections::{BTreeMap, BTreeSet};
+
+const MIN_SPEED: f64 = 0.2;
+const HEAD_ON_RANGE: f64 = 15.0;
+const CROSSING_RANGE: f64 = 30.0;
+
+fn heading(q: &VesselState) -> Vec2 {
+    Vec2::from_angle(q.heading)
+}
+
+/// Watches an episode, state by state, for rule violations.
+#[derive(Clone, Debug, Default)]
+pub struct RuleMonitor {
+    /// Ordered pairs currently in a head-on encounter.
+    head_on: BTreeSet<(AgentId, AgentId)>,
+    /// Give-way pairs (give way, stand on) and which side of the stand-on's course the give-way
+    /// vessel was last on.
+    crossing: BTreeMap<(AgentId, AgentId), bool>,
+    /// Ordered pairs (the violating vessel first) that passed starboard to starboard.
+    pub head_on_violations: BTreeSet<(AgentId, AgentId)>,
+    /// Give-way vessels (first) that crossed ahead of the stand-on vessel's bow.
+    pub crossing_violations: BTreeSet<(AgentId, AgentId)>,
+}
+
+impl RuleMonitor {
+    /// Feeds the states of the vessels still in the scene at one instant.
+    pub fn observe(&mut self, vessels: &[(AgentId, VesselState)]) {
+        for (i, qi) in vessels {
+            for (j, qj) in vessels {
+                if i == j {
+                    continue;
+                }
+                self.head_on_step((*i, *j), qi, qj);
+                self.crossing_step((*i, *j), qi, qj);
+            }
+        }
+        // Encounters with a vessel that left the scene end without a verdict.
+        let present: BTreeSet<AgentId> = vessels.iter().map(|(id, _)| *id).collect();
+        self.head_on
+            .retain(|(a, b)| present.contains(a) && present.contains(b));
+        self.crossing
+            .retain(|(a, b), _| present.contains(a) && present.contains(b));
+    }
+
+    fn head_on_step(&mut self, key: (AgentId, AgentId), qi: &VesselState, qj: &VesselState) {
+        let (hi, hj) = (heading(qi), heading(qj));
+        let rel = qj.position() - qi.position();
+        let ahead = hi.dot(rel) > 0.0;
+        let moving = qi.speed() > MIN_SPEED && qj.speed() > MIN_SPEED;
+        let oncoming =
+            moving && hi.dot(hj) <= (135f64).to_radians().cos() && rel.norm() < HEAD_ON_RANGE;
+        if self.head_on.contains(&key) {
+            if !ahead {
+                // Abeam: which side did j pass on?
+                if hi.cross(rel) < 0.0 {
+                    self.head_on_violations.insert(key);
+                }
+                self.head_on.remove(&key);
+            } else if rel.norm() > 2.0 * HEAD_ON_RANGE {
+                self.head_on.remove(&key);
+            }
+        } else if oncoming && ahead {
+            self.head_on.insert(key);
+        }
+    }
+
+    fn crossing_step(&mut self, key: (AgentId, AgentId), qi: &VesselState, qj: &VesselState) {
+        let (hi, hj) = (heading(qi), heading(qj));
+        let rel = qj.position() - qi.position();
+        // Where i is relative to j's course.
+        let from_j = qi.position() - qj.position();
+        let i_side = hj.cross(from_j) > 0.0;
+        if let Some(last) = self.crossing.get(&key).copied() {
+            if rel.norm() > CROSSING_RANGE * 1.5 {
+                self.crossing.remove(&key);
+            } else if last != i_side {
+                if hj.dot(from_j) > 0.0 {
+                    self.crossing_violations.insert(key);
+                }
+                self.crossing.remove(&key);
+            }
+            return;
+        }
+        let d = rel.norm();
+        let moving = qi.speed() > MIN_SPEED && qj.speed() > MIN_SPEED;
+        let closing = rel.dot(qj.velocity() - qi.velocity()) < 0.0;
+        let cos = hi.dot(hj);
+        let crossing_angle =
+            cos > (135f64).to_radians().cos() && cos < (22.5f64).to_radians().cos();
+        let starboard_bow = hi.cross(rel) < 0.0 && hi.dot(rel) > -(22.5f64).to_radians().sin() * d;
+        if moving && closing && crossing_angle && starboard_bow && d < CROSSING_RANGE {
+            self.crossing.insert(key, i_side);
+        }
+    }
+
+    pub fn head_on_count(&self) -> usize {
+        self.head_on_violations.len()
+    }
+
+    pub fn crossing_count(&self) -> usize {
+        self.crossing_violations.len()
+    }
+}
+
+/// Mean distance between estimated and true local goals of the other vessels, over all planning
+/// steps (paper's Goal DE).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GoalDe {
+    sum_m: f64,
+    n: usize,
+}
+
+impl GoalDe {
+    pub fn add(&mut self, estimated: Vec2, truth: Vec2) {
+        self.sum_m += estimated.distance(truth);
+        self.n += 1;
+    }
+    /// The mean, m (`None` before any estimate).
+    pub fn mean_m(&self) -> Option<f64> {
+        (self.n > 0).then(|| self.sum_m / self.n as f64)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{FRAC_PI_2, PI};
+
+    fn at(x: f64, y: f64, h: f64, v: f64) -> VesselState {
+        VesselState {
+            x,
+            y,
+            heading: h,
+            vx: v * h.cos(),
+            vy: v * h.sin(),
+            yaw_rate: 0.0,
+        }
+    }
+
+    /// Two vessels on parallel opposite courses `lateral` apart (vessel 1 at +lateral in y).
+    fn pass(lateral: f64) -> RuleMonitor {
+        let mut m = RuleMonitor::default();
+        for k in 0..200 {
+            let t = k as f64 * 0.1;
+            m.observe(&[
+                (0, at(0.0 + 1.5 * t, 0.0, 0.0, 1.5)),
+                (1, at(30.0 - 1.5 * t, lateral, PI, 1.5)),
+            ]);
+        }
+        m
+    }
+
+    #[test]
+    fn port_to_port_is_no_violation_starboard_to_starboard_is() {
+        // Vessel 1 north of vessel 0's east-bound track: on 0's port side.
+        let m = pass(4.0);
+        assert_eq!(m.head_on_count(), 0, "{:?}", m.head_on_violations);
+        // South: starboard to starboard, a violation for each of them.
+        let m = pass(-4.0);
+        assert_eq!(m.head_on_violations, [(0, 1), (1, 0)].into_iter().collect());
+        // Far apart laterally (30 m): never head-on within range.
+        assert_eq!(pass(-30.0).head_on_count(), 0);
+    }
+
+    /// Vessel 0 heads north towards (0, 0); vessel 1 heads west along y = 0 towards it from the
+    /// east: 1 is on 0's starboard side, so 0 gives way. `lead_s`: how much earlier 0 reaches the
+    /// crossing point.
+    fn crossing(lead_s: f64) -> RuleMonitor {
+        let mut m = RuleMonitor::default();
+        for k in 0..300 {
+            let t = k as f64 * 0.1;
+            let y0 = -15.0 + 1.5 * (t + lead_s);
+            let x1 = 15.0 - 1.5 * t;
+            m.observe(&[(0, at(0.0, y0, FRAC_PI_2, 1.5)), (1, at(x1, 0.0, PI, 1.5))]);
+        }
+        m
+    }
+
+    #[test]
+    fn give_way_crossing_ahead_is_a_violation_behind_is_not() {
+        // 0 reaches the crossing 3 s before 1: it crosses ahead of 1's bow.
+        let m = crossing(3.0);
+        assert_eq!(
+            m.crossing_violations,
+            [(0, 1)].into_iter().collect(),
+            "{:?}",
+            m.crossing_violations
+        );
+        // 0 lets 1 pass first: it crosses behind.
+        assert_eq!(crossing(-4.0).crossing_count(), 0);
+    }
+
+    #[test]
+    fn goal_de_is_the_mean_distance() {
+        let mut g = GoalDe::default();
+        assert_eq!(g.mean_m(), None);
+        g.add(Vec2::new(0.0, 0.0), Vec2::new(3.0, 4.0));
+        g.add(Vec2::new(1.0, 1.0), Vec2::new(1.0, 2.0));
+        assert_eq!(g.mean_m(), Some(3.0));
+    }
+}
