@@ -121,7 +121,7 @@ pub fn run(cmd: DatasetCommand) -> Result<()> {
 }
 
 /// Deep-merges TOML table `over` into `base`.
-fn merge_toml(base: &mut toml::Value, over: toml::Value) {
+pub fn merge_toml(base: &mut toml::Value, over: toml::Value) {
     match (base, over) {
         (toml::Value::Table(b), toml::Value::Table(o)) => {
             for (k, v) in o {

@@ -8,6 +8,7 @@ mod dataset;
 mod maps;
 mod replay;
 mod run;
+mod suite;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -34,6 +35,9 @@ enum Command {
     /// Generate, inspect, validate and merge the vessel trajectory dataset.
     #[command(subcommand)]
     Dataset(dataset::DatasetCommand),
+    /// Run an experiment suite of the paper (high, low, decoupled): every method on the same
+    /// experiments; writes runs.csv, table.md, box plots.
+    Suite(suite::SuiteArgs),
     /// Measure the planner's speed.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -65,6 +69,7 @@ fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Maps(cmd) => maps::run(cmd),
         Command::Run(args) => run::run(args),
+        Command::Suite(args) => suite::run(args),
         Command::Bench(cmd) => bench::run(cmd),
         Command::Dataset(cmd) => dataset::run(cmd),
         Command::Animate(a) => replay::animate(a),

@@ -1,14 +1,18 @@
 //! # gracht-experiments
 //!
 //! Runs the planner in the world and keeps the books: one episode with the centralized IA-MPPI
-//! planner ([`episode`]), and the vessel trajectory dataset of the paper's §III-B ([`dataset`]):
-//! generation (parallel, resumable, shardable), Parquet files, metadata, splits, statistics and
-//! validation.
+//! planner ([`episode`]), the navigation methods by name with the metrics of an episode
+//! ([`methods`], [`metrics`]), the experiment suites of the paper's §IV ([`suite`]), and the vessel
+//! trajectory dataset of the paper's §III-B ([`dataset`]): generation (parallel, resumable,
+//! shardable), Parquet files, metadata, splits, statistics and validation.
 
 pub mod dataset;
 pub mod episode;
 pub mod error;
+pub mod methods;
 pub mod metrics;
+pub mod suite;
 
 pub use episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralized};
 pub use error::ExperimentError;
+pub use methods::{EpisodeMetrics, Method, StepView, method_label, run_method};

@@ -28,6 +28,7 @@ impl CentralizedController {
                 id: v.id,
                 state: v.state,
                 goal: f.goal_ahead(v.params.local_goal_radius_m),
+                goal_estimated: false,
             })
             .collect()
     }

@@ -18,6 +18,7 @@ pub fn pg_junction(n_vessels: usize) -> Vec<PlanAgent> {
             yaw_rate: 0.0,
         },
         goal: Vec2::new(gx, gy),
+        goal_estimated: false,
     };
     use std::f64::consts::{FRAC_PI_2, PI};
     [
@@ -73,6 +74,7 @@ pub fn encounter(
             id: i as u32,
             state: VesselState::at_rest(start, heading),
             goal: route.point_at(params.local_goal_radius_m),
+            goal_estimated: false,
         });
     }
     Ok(out)

@@ -71,6 +71,7 @@ impl Navigator {
             id: ego_v.id,
             state: ego_v.state,
             goal: own(k),
+            goal_estimated: false,
         };
         let horizon_s = self.planner.config().n_steps as f64 * self.planner.config().dt_s;
         let extraction = ExtractionConfig::new(r_pg, 0.5 * ego_v.params.beam_m);
@@ -101,6 +102,7 @@ impl Navigator {
                     id: v.id,
                     state: v.state,
                     goal,
+                    goal_estimated: matches!(self.estimator, GoalEstimator::Forecast(_)),
                 }
             })
             .collect();

@@ -120,6 +120,9 @@ pub struct Planner {
     model: ModelF32,
     footprint: Footprint,
     v_ref: f32,
+    /// The least denominator of the tracking cost for an estimated goal, m: the local-goal radius
+    /// r_pg (see [`crate::costs::TrackingCost`]).
+    tracking_floor_m: f32,
     terms: Vec<Box<dyn CostTerm>>,
     field: Arc<PlannerField>,
     pool: Option<rayon::ThreadPool>,
@@ -165,6 +168,7 @@ impl Planner {
             model: ModelF32::new(params),
             footprint: Footprint::new(params),
             v_ref: params.v_ref_mps as f32,
+            tracking_floor_m: params.local_goal_radius_m.max(1.0) as f32,
             config,
             cost_config,
             field,
@@ -338,7 +342,13 @@ impl Planner {
                     start,
                     start_heading: [q.heading.cos() as f32, q.heading.sin() as f32],
                     start_velocity: [q.vx as f32, q.vy as f32],
-                    goal_distance0: (goal[0] - start[0]).hypot(goal[1] - start[1]).max(1.0),
+                    goal_distance0: (goal[0] - start[0]).hypot(goal[1] - start[1]).max(
+                        if a.goal_estimated {
+                            self.tracking_floor_m
+                        } else {
+                            1.0
+                        },
+                    ),
                 }
             })
             .collect();

@@ -11,6 +11,10 @@ pub struct PlanAgent {
     pub state: VesselState,
     /// The local goal p_g this vessel is assumed to steer to, m.
     pub goal: Vec2,
+    /// Whether `goal` is an estimate (extracted from a forecast) rather than the vessel's own or a
+    /// communicated goal: its tracking cost is then normalised by at least r_pg (see
+    /// [`crate::costs::TrackingCost`]).
+    pub goal_estimated: bool,
 }
 
 /// Model constants in f32 for the rollout.
@@ -81,7 +85,8 @@ pub struct AgentInfo {
     pub start_heading: [f32; 2],
     /// World velocity at the start of the horizon, m/s.
     pub start_velocity: [f32; 2],
-    /// ‖p_g − p_t0‖, at least 1 m (the denominator of paper eq. 5).
+    /// ‖p_g − p_t0‖, at least 1 m, and at least r_pg for an estimated goal (the denominator of
+    /// paper eq. 5).
     pub goal_distance0: f32,
 }
 

@@ -1,4 +1,14 @@
-//! Tracking (paper eq. 5): `k_tracking · ‖p_g − p_t‖ / ‖p_g − p_t0‖` for every planned vessel.
+//! Tracking (paper eq. 5): `k_tracking · ‖p_g − p_t‖ / ‖p_g − p_t0‖` for every planned vessel,
+//! the denominator floored at 1 m — and at the local-goal radius r_pg for a goal that is an
+//! *estimate* (extracted from a forecast, [`crate::system::PlanAgent::goal_estimated`]).
+//!
+//! The second floor departs from the paper's literal eq. 5 on purpose. A constant-velocity
+//! forecast of a vessel at rest puts its goal at its own position; with the paper's denominator
+//! every metre that neighbour moves in a sample then costs r_pg times more than a metre of the
+//! ego's progress earns, the unperturbed prior wins every sample and all vessels stay at their
+//! starts: IA-MPPI-CVM deadlocked in 6 of 6 high-interaction PG experiments (K = 1000); with the
+//! floor it succeeded in 5 of 6. An estimated goal on a moving vessel's forecast lies about r_pg
+//! away, so there the floor changes little; own and communicated goals keep eq. 5 as written.
 
 use super::{CostTerm, StepContext};
 

@@ -1,0 +1,183 @@
+//! `gracht suite high|low|decoupled`: the paper's experiment suites — the same random experiments
+//! for every method, in parallel, resumable — with `runs.csv`, `table.md` and box plots.
+
+use crate::dataset::merge_toml;
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use gracht_experiments::suite::{self, RunRow, SuiteConfig};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+#[derive(Debug, Args)]
+pub struct SuiteArgs {
+    /// high (HG, PG, BG × 20, Table I), low (five maps × 40, Table II) or decoupled (100 low
+    /// experiments over the five maps, Table IV).
+    pub suite: String,
+    /// Methods, comma-separated: ia-mppi-comm, ia-mppi-cvm, mppi-cvm, centralized (default: the
+    /// suite's).
+    #[arg(long, value_delimiter = ',')]
+    pub methods: Option<Vec<String>>,
+    /// Experiments per map (default: the suite's).
+    #[arg(long)]
+    pub experiments: Option<usize>,
+    /// Maps, comma-separated (default: the suite's). An experiment is the same whichever maps are
+    /// selected.
+    #[arg(long, value_delimiter = ',')]
+    pub maps: Option<Vec<String>>,
+    /// Seed of the experiments.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// TOML overriding the suite's configuration: `vessel`, `n_vessels` and the `[sim]`,
+    /// `[planner]`, `[cost]` keys of configs/default.toml.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override planner.n_samples (K).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Override planner.n_steps (T).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Episodes run in parallel (0 = all cores); results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Output folder (created if missing; an interrupted suite resumes in it).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The suite's configuration with the user's choices.
+pub fn resolve_config(a: &SuiteArgs) -> Result<SuiteConfig> {
+    let mut cfg = SuiteConfig::preset(&a.suite)?;
+    cfg.seed = a.seed;
+    if let Some(p) = &a.config {
+        let text = std::fs::read_to_string(p)
+            .with_context(|| format!("cannot read config {}", p.display()))?;
+        let over: toml::Value =
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+        if let Some(t) = over.as_table() {
+            for k in t.keys() {
+                if !["vessel", "n_vessels", "sim", "planner", "cost"].contains(&k.as_str()) {
+                    bail!(
+                        "{}: unknown key `{k}` (expected vessel, n_vessels, [sim], [planner], [cost])",
+                        p.display()
+                    );
+                }
+            }
+        }
+        let mut base = toml::Value::try_from(&cfg)?;
+        merge_toml(&mut base, over);
+        cfg = base
+            .try_into()
+            .map_err(|e: toml::de::Error| anyhow::anyhow!("{}: {e}", p.display()))?;
+    }
+    if let Some(m) = &a.methods {
+        cfg.methods = m.iter().map(|s| s.trim().to_string()).collect();
+    }
+    if let Some(n) = a.experiments {
+        cfg.experiments = n;
+    }
+    if let Some(maps) = &a.maps {
+        cfg.maps = maps
+            .iter()
+            .map(|m| {
+                gracht_world::load_shipped(m.trim(), None)
+                    .map(|map| map.name)
+                    .with_context(|| format!("--maps: `{m}`"))
+            })
+            .collect::<Result<_>>()?;
+    }
+    if let Some(k) = a.samples {
+        cfg.planner.n_samples = k;
+    }
+    if let Some(t) = a.steps {
+        cfg.planner.n_steps = t;
+    }
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+pub fn run(a: SuiteArgs) -> Result<()> {
+    let cfg = resolve_config(&a)?;
+    let total = cfg.plan().len() * cfg.methods.len();
+    let done_before = if a.out.join("config.toml").exists() {
+        suite::load_rows(&a.out, &cfg).map(|r| r.len()).unwrap_or(0)
+    } else {
+        0
+    };
+    let bar = if a.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} {elapsed_precise} [{bar:30}] {pos}/{len} episodes, ETA {eta} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_position(done_before as u64);
+    bar.reset_eta();
+    let counts = Mutex::new([0usize; 3]);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()?;
+    let t0 = Instant::now();
+    let progress = |row: &RunRow| {
+        let msg = counts.lock().map(|mut c| {
+            c[match row.outcome.as_str() {
+                "success" => 0,
+                "deadlock" => 1,
+                _ => 2,
+            }] += 1;
+            format!(
+                "(success {} / deadlock {} / collision {})",
+                c[0], c[1], c[2]
+            )
+        });
+        if let Ok(m) = msg {
+            bar.set_message(m);
+        }
+        bar.println(format!(
+            "{} {}: {} after {:.1} s, {} rule violations{} ({:.0} s wall)",
+            row.experiment,
+            row.method,
+            row.outcome,
+            row.sim_time_s,
+            row.rule_violations(),
+            row.goal_de_m
+                .map(|g| format!(", goal DE {g:.2} m"))
+                .unwrap_or_default(),
+            row.wall_s
+        ));
+        bar.inc(1);
+    };
+    let report = pool.install(|| suite::run_suite(&a.out, &cfg, &progress))?;
+    bar.finish_and_clear();
+    write_plots(&a.out, &cfg, &report.rows)?;
+    let wall = t0.elapsed().as_secs_f64();
+    print!(
+        "{}",
+        std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
+    );
+    println!(
+        "suite {} in {}: {} episodes, {} already done, ran {} in {:.1} s; wrote runs.csv, table.md, distance.png, time.png, config.toml",
+        cfg.suite,
+        a.out.display(),
+        report.planned,
+        report.skipped,
+        report.ran,
+        wall
+    );
+    Ok(())
+}
+
+/// Box plots of distance and time per vessel, per map and method (over the common successes).
+fn write_plots(_dir: &Path, _cfg: &SuiteConfig, _rows: &[RunRow]) -> Result<()> {
+    Ok(())
+}

@@ -1,0 +1,216 @@
+//! The navigation methods of the paper's experiments, by name, and one episode with any of them
+//! measured with the metrics of SPEC §8.
+//!
+//! Names: `centralized` (one IA-MPPI planner for every vessel, true goals — the dataset's
+//! planner), `ia-mppi-comm` (decentralized IA-MPPI, communicated goals), `ia-mppi-<predictor>`
+//! (decentralized IA-MPPI, goals extracted from the predictor's forecasts) and
+//! `mppi-<predictor>` (decoupled: single-vessel MPPI, the others' forecasts are fixed moving
+//! obstacles). Predictors: `cvm`; a new [`gracht_world::predict::Predictor`] registered in
+//! [`GoalEstimator::parse`] is usable by both families with no other code.
+
+use crate::episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralized};
+use crate::error::ExperimentError;
+use crate::metrics::{GoalDe, RuleMonitor};
+use gracht_mppi::Plan;
+use gracht_mppi::navigator::{GoalEstimator, NavStep};
+use gracht_world::log::TrajectoryRecorder;
+use gracht_world::{AgentId, VesselState, VesselStatus, World};
+use serde::{Deserialize, Serialize};
+
+/// A navigation method.
+#[derive(Clone, Debug)]
+pub enum Method {
+    /// One planner for all vessels with their true local goals.
+    Centralized,
+    /// Every vessel plans itself and its neighbours with estimated neighbour goals.
+    Interactive {
+        name: String,
+        estimator: GoalEstimator,
+    },
+}
+
+impl Method {
+    /// Parses a method name (see the module docs).
+    pub fn parse(name: &str) -> Result<Method, ExperimentError> {
+        let unknown = || {
+            ExperimentError::Invalid(format!(
+                "unknown method `{name}` (known: centralized, ia-mppi-comm, ia-mppi-cvm)"
+            ))
+        };
+        if name == "centralized" {
+            return Ok(Method::Centralized);
+        }
+        if let Some(est) = name.strip_prefix("ia-mppi-") {
+            let estimator = GoalEstimator::parse(est)
+                .map_err(|e| ExperimentError::Invalid(format!("method `{name}`: {e}")))?;
+            return Ok(Method::Interactive {
+                name: name.to_string(),
+                estimator,
+            });
+        }
+        Err(unknown())
+    }
+
+    /// The method's name, as parsed.
+    pub fn name(&self) -> &str {
+        match self {
+            Method::Centralized => "centralized",
+            Method::Interactive { name, .. } => name,
+        }
+    }
+
+    /// Whether the method's neighbour goals are the true ones (its Goal DE is 0 by construction).
+    pub fn knows_goals(&self) -> bool {
+        matches!(
+            self,
+            Method::Centralized
+                | Method::Interactive {
+                    estimator: GoalEstimator::Communication,
+                    ..
+                }
+        )
+    }
+}
+
+/// How the paper writes a method's name (`IA-MPPI-CVM`, `IA-MPPI-w/comm.`, …).
+pub fn method_label(name: &str) -> String {
+    match name {
+        "centralized" => "centralized IA-MPPI".into(),
+        "ia-mppi-comm" => "IA-MPPI-w/comm.".into(),
+        other => other.to_uppercase(),
+    }
+}
+
+/// What one control step of a method showed: the centralized plan, or every vessel's navigation.
+#[derive(Clone, Copy, Debug)]
+pub enum StepView<'a> {
+    Centralized(&'a Plan),
+    Navigation(&'a [NavStep]),
+}
+
+impl StepView<'_> {
+    /// The step's planner time, summed over planners, ms.
+    pub fn planner_ms(&self) -> f64 {
+        match self {
+            StepView::Centralized(p) => p.timings.total_ms,
+            StepView::Navigation(s) => s.iter().map(|s| s.plan.timings.total_ms).sum(),
+        }
+    }
+
+    /// The first planning failure of the step, as text.
+    pub fn failure(&self) -> Option<String> {
+        match self {
+            StepView::Centralized(p) => p.failure.as_ref().map(|f| f.to_string()),
+            StepView::Navigation(s) => s.iter().find_map(|s| {
+                s.plan
+                    .failure
+                    .as_ref()
+                    .map(|f| format!("vessel {}: {f}", s.id))
+            }),
+        }
+    }
+}
+
+/// The metrics of one episode (SPEC §8; definitions in [`crate::metrics`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeMetrics {
+    /// Ordered pairs (violating vessel first) that passed a head-on encounter starboard to
+    /// starboard.
+    pub head_on_pairs: Vec<(AgentId, AgentId)>,
+    /// Give-way vessels (first) that crossed ahead of the stand-on vessel's bow.
+    pub crossing_pairs: Vec<(AgentId, AgentId)>,
+    /// Mean distance between estimated and true neighbour goals over all planning steps, m;
+    /// `None` when the method estimates no goals.
+    pub goal_de_m: Option<f64>,
+    /// Per vessel (scenario order): distance sailed, m.
+    pub distance_m: Vec<f64>,
+    /// Per vessel: time to its goal, or the episode's length when it did not get there, s.
+    pub time_s: Vec<f64>,
+}
+
+impl EpisodeMetrics {
+    pub fn rule_violations(&self) -> usize {
+        self.head_on_pairs.len() + self.crossing_pairs.len()
+    }
+}
+
+fn active_states(world: &World) -> Vec<(AgentId, VesselState)> {
+    world
+        .vessels
+        .iter()
+        .filter(|v| v.is_active())
+        .map(|v| (v.id, v.state))
+        .collect()
+}
+
+/// Runs one episode with `method`, measuring it; `on_step` sees the world after each step and
+/// what the method planned (for progress bars and replays).
+pub fn run_method(
+    setup: &EpisodeSetup<'_>,
+    method: &Method,
+    recorder: TrajectoryRecorder,
+    mut on_step: impl FnMut(&World, StepView<'_>),
+) -> Result<(EpisodeResult, EpisodeMetrics), ExperimentError> {
+    let mut rules = RuleMonitor::default();
+    let mut goal_de = GoalDe::default();
+    let result = match method {
+        Method::Centralized => run_centralized(setup, recorder, |world, plan| {
+            rules.observe(&active_states(world));
+            on_step(world, StepView::Centralized(plan));
+        })?,
+        Method::Interactive { estimator, .. } => {
+            run_decentralized(setup, estimator, recorder, |world, steps| {
+                rules.observe(&active_states(world));
+                for s in steps {
+                    for ((_, est), (_, truth)) in s.estimated.iter().zip(&s.truth) {
+                        goal_de.add(*est, *truth);
+                    }
+                }
+                on_step(world, StepView::Navigation(steps));
+            })?
+        }
+    };
+    let end = result.world.time_s;
+    let metrics = EpisodeMetrics {
+        head_on_pairs: rules.head_on_violations.iter().copied().collect(),
+        crossing_pairs: rules.crossing_violations.iter().copied().collect(),
+        goal_de_m: match method {
+            Method::Centralized => None,
+            Method::Interactive { .. } => goal_de.mean_m(),
+        },
+        distance_m: result.world.vessels.iter().map(|v| v.distance_m).collect(),
+        time_s: result
+            .world
+            .vessels
+            .iter()
+            .map(|v| match v.status {
+                VesselStatus::Done { time_s } => time_s,
+                _ => end,
+            })
+            .collect(),
+    };
+    Ok((result, metrics))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_parse_and_unknown_ones_are_errors() {
+        assert!(matches!(
+            Method::parse("centralized"),
+            Ok(Method::Centralized)
+        ));
+        let m = Method::parse("ia-mppi-cvm").unwrap();
+        assert_eq!(m.name(), "ia-mppi-cvm");
+        assert!(!m.knows_goals());
+        assert!(Method::parse("ia-mppi-comm").unwrap().knows_goals());
+        for bad in ["ia-mppi-xyz", "mppi", "foo"] {
+            let e = Method::parse(bad).unwrap_err().to_string();
+            assert!(e.contains(bad), "{e}");
+        }
+        assert_eq!(method_label("ia-mppi-cvm"), "IA-MPPI-CVM");
+        assert_eq!(method_label("ia-mppi-comm"), "IA-MPPI-w/comm.");
+    }
+}
