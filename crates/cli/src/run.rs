@@ -1,12 +1,10 @@
-//! `gracht run`: one episode end to end with the centralized IA-MPPI planner. Writes the trajectory
-//! log (CSV), a picture of the run, `summary.json` and the resolved config.
+//! `gracht run`: one episode end to end with any method (centralized IA-MPPI by default). Writes the
+//! trajectory log (CSV), a picture of the run, `summary.json`, the replay and the resolved config.
 
 use crate::config::RunConfig;
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use gracht_experiments::metrics::{GoalDe, RuleMonitor};
-use gracht_experiments::{EpisodeSetup, run_centralized, run_decentralized};
-use gracht_mppi::navigator::GoalEstimator;
+use gracht_experiments::{EpisodeSetup, Method, StepView, method_label, run_method};
 use gracht_viz::replay::{PlanFrame, PlansFile, VesselPlan};
 use gracht_viz::{RenderOptions, Replay, Scene, VesselTrack, render_map, write_replay_html};
 use gracht_world::log::{TrajectoryRecorder, write_csv};
@@ -50,7 +48,8 @@ pub struct RunArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// centralized (one planner for all, true goals), or decentralized: ia-mppi-comm
-    /// (communicated goals) or ia-mppi-cvm (goals from constant-velocity forecasts).
+    /// (communicated goals), ia-mppi-cvm (goals from constant-velocity forecasts) or mppi-cvm
+    /// (decoupled: single-vessel MPPI among the others' forecasts).
     #[arg(long, default_value = "centralized")]
     pub method: String,
     /// No progress bar.
@@ -146,103 +145,48 @@ pub fn run(args: RunArgs) -> Result<()> {
             .map(|q| [q.x, q.y])
             .collect::<Vec<_>>()
     };
-    // Metrics: rule violations from the states, Goal DE from the navigators' estimates.
-    let mut rules = RuleMonitor::default();
-    let mut goal_de = GoalDe::default();
-    let states =
-        |world: &gracht_world::World| -> Vec<(gracht_world::AgentId, gracht_world::VesselState)> {
-            world
-                .vessels
-                .iter()
-                .filter(|v| v.is_active())
-                .map(|v| (v.id, v.state))
-                .collect()
-        };
-    let result = match args.method.as_str() {
-        "centralized" => {
-            run_centralized(&setup, TrajectoryRecorder::new(0, 0.0, 0), |world, plan| {
-                rules.observe(&states(world));
-                if plan.failure.is_none() {
-                    plans.frames.push(PlanFrame {
-                        t: t_of(world),
-                        vessels: plan
+    let method = Method::parse(&args.method)?;
+    let on_step = |world: &gracht_world::World, view: StepView<'_>| {
+        let frame = match view {
+            StepView::Centralized(plan) => (plan.failure.is_none()).then(|| PlanFrame {
+                t: t_of(world),
+                vessels: plan
+                    .agents
+                    .iter()
+                    .map(|a| VesselPlan {
+                        id: a.id,
+                        goal: [a.goal.x, a.goal.y],
+                        planned: thin(&a.trajectory),
+                        estimated: Vec::new(),
+                    })
+                    .collect(),
+            }),
+            StepView::Navigation(steps) => Some(PlanFrame {
+                t: t_of(world),
+                vessels: steps
+                    .iter()
+                    .filter(|s| s.plan.failure.is_none())
+                    .map(|s| VesselPlan {
+                        id: s.id,
+                        goal: [s.goal.x, s.goal.y],
+                        planned: s
+                            .plan
                             .agents
-                            .iter()
-                            .map(|a| VesselPlan {
-                                id: a.id,
-                                goal: [a.goal.x, a.goal.y],
-                                planned: thin(&a.trajectory),
-                                estimated: Vec::new(),
-                            })
-                            .collect(),
-                    });
-                }
-                progress(
-                    world,
-                    plan.timings.total_ms,
-                    plan.failure.as_ref().map(|f| f.to_string()),
-                );
-            })?
+                            .first()
+                            .map(|a| thin(&a.trajectory))
+                            .unwrap_or_default(),
+                        estimated: s.estimated.iter().map(|(o, g)| (*o, [g.x, g.y])).collect(),
+                    })
+                    .collect(),
+            }),
+        };
+        if let Some(f) = frame {
+            plans.frames.push(f);
         }
-        method => {
-            let estimator = method
-                .strip_prefix("ia-mppi-")
-                .ok_or_else(|| {
-                    anyhow::anyhow!(
-                        "unknown method `{method}` (known: centralized, ia-mppi-comm, ia-mppi-cvm)"
-                    )
-                })
-                .and_then(|e| {
-                    GoalEstimator::parse(e).map_err(|e| anyhow::anyhow!("method `{method}`: {e}"))
-                })?;
-            run_decentralized(
-                &setup,
-                &estimator,
-                TrajectoryRecorder::new(0, 0.0, 0),
-                |world, steps| {
-                    rules.observe(&states(world));
-                    for s in steps {
-                        for ((_, est), (_, truth)) in s.estimated.iter().zip(&s.truth) {
-                            goal_de.add(*est, *truth);
-                        }
-                    }
-                    plans.frames.push(PlanFrame {
-                        t: t_of(world),
-                        vessels: steps
-                            .iter()
-                            .filter(|s| s.plan.failure.is_none())
-                            .map(|s| VesselPlan {
-                                id: s.id,
-                                goal: [s.goal.x, s.goal.y],
-                                planned: s
-                                    .plan
-                                    .agents
-                                    .first()
-                                    .map(|a| thin(&a.trajectory))
-                                    .unwrap_or_default(),
-                                estimated: s
-                                    .estimated
-                                    .iter()
-                                    .map(|(o, g)| (*o, [g.x, g.y]))
-                                    .collect(),
-                            })
-                            .collect(),
-                    });
-                    let failed = steps.iter().find_map(|s| {
-                        s.plan
-                            .failure
-                            .as_ref()
-                            .map(|f| format!("vessel {}: {f}", s.id))
-                    });
-                    progress(
-                        world,
-                        steps.iter().map(|s| s.plan.timings.total_ms).sum(),
-                        failed,
-                    );
-                },
-            )?
-        }
+        progress(world, view.planner_ms(), view.failure());
     };
+    let (result, metrics) =
+        run_method(&setup, &method, TrajectoryRecorder::new(0, 0.0, 0), on_step)?;
     bar.finish_and_clear();
     let wall_s = wall.elapsed().as_secs_f64();
     let (world, outcome) = (&result.world, result.outcome);
@@ -325,12 +269,12 @@ pub fn run(args: RunArgs) -> Result<()> {
         "planner_ms_per_step": { "mean": mean, "median": pct(0.5), "p95": pct(0.95), "max": pct(1.0) },
         "planner_failures": warnings,
         "rule_violations": {
-            "head_on": rules.head_on_count(),
-            "crossing": rules.crossing_count(),
-            "head_on_pairs": rules.head_on_violations.iter().collect::<Vec<_>>(),
-            "crossing_pairs": rules.crossing_violations.iter().collect::<Vec<_>>(),
+            "head_on": metrics.head_on_pairs.len(),
+            "crossing": metrics.crossing_pairs.len(),
+            "head_on_pairs": metrics.head_on_pairs,
+            "crossing_pairs": metrics.crossing_pairs,
         },
-        "goal_de_m": goal_de.mean_m(),
+        "goal_de_m": metrics.goal_de_m,
         "n_samples": cfg.planner.n_samples,
         "n_steps": cfg.planner.n_steps,
         "vessels": vessels,
@@ -364,13 +308,4 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
-}
-
-/// How a method is named in captions.
-pub fn method_label(method: &str) -> &str {
-    if method == "centralized" {
-        "centralized IA-MPPI"
-    } else {
-        method
-    }
 }

@@ -4,7 +4,9 @@
 use crate::dataset::merge_toml;
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use gracht_experiments::method_label;
 use gracht_experiments::suite::{self, RunRow, SuiteConfig};
+use gracht_viz::{BoxGroup, write_box_plot};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -177,7 +179,46 @@ pub fn run(a: SuiteArgs) -> Result<()> {
     Ok(())
 }
 
-/// Box plots of distance and time per vessel, per map and method (over the common successes).
-fn write_plots(_dir: &Path, _cfg: &SuiteConfig, _rows: &[RunRow]) -> Result<()> {
+/// Box plots of distance and time per vessel, per map and method, over the experiments that
+/// succeeded with every method (as the table's aggregates).
+fn write_plots(dir: &Path, cfg: &SuiteConfig, rows: &[RunRow]) -> Result<()> {
+    let labels: Vec<String> = cfg.methods.iter().map(|m| method_label(m)).collect();
+    for (file, title, unit, pick) in [
+        (
+            "distance.png",
+            "Travelled distance per vessel",
+            "distance (m)",
+            (|r: &RunRow| r.distance_m.clone()) as fn(&RunRow) -> Vec<f64>,
+        ),
+        (
+            "time.png",
+            "Travel time per vessel",
+            "time (s)",
+            |r: &RunRow| r.time_s.clone(),
+        ),
+    ] {
+        let groups: Vec<BoxGroup> = cfg
+            .maps
+            .iter()
+            .map(|map| {
+                let common = suite::common_successes(cfg, rows, map);
+                BoxGroup {
+                    label: format!("{} ({})", suite::map_code(map), common.len()),
+                    values: cfg
+                        .methods
+                        .iter()
+                        .map(|m| {
+                            rows.iter()
+                                .filter(|r| &r.method == m && common.contains(&r.experiment))
+                                .flat_map(pick)
+                                .collect()
+                        })
+                        .collect(),
+                }
+            })
+            .collect();
+        let title = format!("{title}, suite {} (common successes)", cfg.suite);
+        write_box_plot(&dir.join(file), &title, unit, &labels, &groups)?;
+    }
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! One episode with the centralized IA-MPPI planner, recorded in the dataset format.
 
 use crate::error::ExperimentError;
-use gracht_mppi::navigator::{GoalEstimator, NavStep, Navigator};
+use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep, Navigator};
 use gracht_mppi::{CentralizedController, CostConfig, Plan, Planner, PlannerConfig};
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder};
 use gracht_world::predict::AgentHistory;
@@ -115,11 +115,13 @@ pub fn run_centralized(
 /// How much history the navigators' predictors see, s.
 pub const HISTORY_S: f64 = 6.0;
 
-/// Runs the episode with every vessel navigating on its own (decentralized IA-MPPI), each with the
-/// same goal estimator; `on_step` sees the world after each step and every vessel's planning.
+/// Runs the episode with every vessel navigating on its own (decentralized IA-MPPI, or decoupled
+/// MPPI), each with the same goal estimator; `on_step` sees the world after each step and every
+/// vessel's planning.
 pub fn run_decentralized(
     setup: &EpisodeSetup<'_>,
     estimator: &GoalEstimator,
+    coupling: Coupling,
     recorder: TrajectoryRecorder,
     on_step: impl FnMut(&World, &[NavStep]),
 ) -> Result<EpisodeResult, ExperimentError> {
@@ -134,6 +136,7 @@ pub fn run_decentralized(
             id: v.id,
             planner: Planner::for_map(cfg, setup.cost.clone(), setup.params, &setup.map)?,
             estimator: estimator.clone(),
+            coupling,
         });
     }
     let keep = (HISTORY_S / setup.sim.dt_s).round() as usize + 1;

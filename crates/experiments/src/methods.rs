@@ -12,7 +12,7 @@ use crate::episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentral
 use crate::error::ExperimentError;
 use crate::metrics::{GoalDe, RuleMonitor};
 use gracht_mppi::Plan;
-use gracht_mppi::navigator::{GoalEstimator, NavStep};
+use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep};
 use gracht_world::log::TrajectoryRecorder;
 use gracht_world::{AgentId, VesselState, VesselStatus, World};
 use serde::{Deserialize, Serialize};
@@ -22,10 +22,12 @@ use serde::{Deserialize, Serialize};
 pub enum Method {
     /// One planner for all vessels with their true local goals.
     Centralized,
-    /// Every vessel plans itself and its neighbours with estimated neighbour goals.
-    Interactive {
+    /// Every vessel plans on its own: jointly with its neighbours and their estimated goals
+    /// (`ia-mppi-*`), or alone among their forecasts (`mppi-*`).
+    Decentralized {
         name: String,
         estimator: GoalEstimator,
+        coupling: Coupling,
     },
 }
 
@@ -34,28 +36,38 @@ impl Method {
     pub fn parse(name: &str) -> Result<Method, ExperimentError> {
         let unknown = || {
             ExperimentError::Invalid(format!(
-                "unknown method `{name}` (known: centralized, ia-mppi-comm, ia-mppi-cvm)"
+                "unknown method `{name}` (known: centralized, ia-mppi-comm, ia-mppi-cvm, mppi-cvm)"
             ))
         };
         if name == "centralized" {
             return Ok(Method::Centralized);
         }
-        if let Some(est) = name.strip_prefix("ia-mppi-") {
-            let estimator = GoalEstimator::parse(est)
-                .map_err(|e| ExperimentError::Invalid(format!("method `{name}`: {e}")))?;
-            return Ok(Method::Interactive {
-                name: name.to_string(),
-                estimator,
-            });
+        let (est, coupling) = if let Some(est) = name.strip_prefix("ia-mppi-") {
+            (est, Coupling::Interactive)
+        } else if let Some(est) = name.strip_prefix("mppi-") {
+            (est, Coupling::Decoupled)
+        } else {
+            return Err(unknown());
+        };
+        let estimator = GoalEstimator::parse(est)
+            .map_err(|e| ExperimentError::Invalid(format!("method `{name}`: {e}")))?;
+        if coupling == Coupling::Decoupled && matches!(estimator, GoalEstimator::Communication) {
+            return Err(ExperimentError::Invalid(format!(
+                "method `{name}`: decoupled planning needs forecast trajectories, and communication gives only goals (use mppi-cvm)"
+            )));
         }
-        Err(unknown())
+        Ok(Method::Decentralized {
+            name: name.to_string(),
+            estimator,
+            coupling,
+        })
     }
 
     /// The method's name, as parsed.
     pub fn name(&self) -> &str {
         match self {
             Method::Centralized => "centralized",
-            Method::Interactive { name, .. } => name,
+            Method::Decentralized { name, .. } => name,
         }
     }
 
@@ -64,7 +76,7 @@ impl Method {
         matches!(
             self,
             Method::Centralized
-                | Method::Interactive {
+                | Method::Decentralized {
                     estimator: GoalEstimator::Communication,
                     ..
                 }
@@ -158,17 +170,19 @@ pub fn run_method(
             rules.observe(&active_states(world));
             on_step(world, StepView::Centralized(plan));
         })?,
-        Method::Interactive { estimator, .. } => {
-            run_decentralized(setup, estimator, recorder, |world, steps| {
-                rules.observe(&active_states(world));
-                for s in steps {
-                    for ((_, est), (_, truth)) in s.estimated.iter().zip(&s.truth) {
-                        goal_de.add(*est, *truth);
-                    }
+        Method::Decentralized {
+            estimator,
+            coupling,
+            ..
+        } => run_decentralized(setup, estimator, *coupling, recorder, |world, steps| {
+            rules.observe(&active_states(world));
+            for s in steps {
+                for ((_, est), (_, truth)) in s.estimated.iter().zip(&s.truth) {
+                    goal_de.add(*est, *truth);
                 }
-                on_step(world, StepView::Navigation(steps));
-            })?
-        }
+            }
+            on_step(world, StepView::Navigation(steps));
+        })?,
     };
     let end = result.world.time_s;
     let metrics = EpisodeMetrics {
@@ -176,7 +190,7 @@ pub fn run_method(
         crossing_pairs: rules.crossing_violations.iter().copied().collect(),
         goal_de_m: match method {
             Method::Centralized => None,
-            Method::Interactive { .. } => goal_de.mean_m(),
+            Method::Decentralized { .. } => goal_de.mean_m(),
         },
         distance_m: result.world.vessels.iter().map(|v| v.distance_m).collect(),
         time_s: result
@@ -206,7 +220,21 @@ mod tests {
         assert_eq!(m.name(), "ia-mppi-cvm");
         assert!(!m.knows_goals());
         assert!(Method::parse("ia-mppi-comm").unwrap().knows_goals());
-        for bad in ["ia-mppi-xyz", "mppi", "foo"] {
+        let d = Method::parse("mppi-cvm").unwrap();
+        assert!(matches!(
+            d,
+            Method::Decentralized {
+                coupling: Coupling::Decoupled,
+                ..
+            }
+        ));
+        assert!(
+            Method::parse("mppi-comm")
+                .unwrap_err()
+                .to_string()
+                .contains("forecast")
+        );
+        for bad in ["ia-mppi-xyz", "mppi", "foo", "mppi-xyz"] {
             let e = Method::parse(bad).unwrap_err().to_string();
             assert!(e.contains(bad), "{e}");
         }

@@ -1,8 +1,9 @@
-//! Decentralized navigation: every vessel plans on its own, with communicated or CVM-estimated
-//! goals for the other, on the head-on encounter of the planner's behaviour tests.
+//! Decentralized navigation: every vessel plans on its own — IA-MPPI with communicated or
+//! CVM-estimated goals for the other, or decoupled MPPI among its forecast — on the head-on
+//! encounter of the planner's behaviour tests.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use gracht_experiments::{EpisodeSetup, run_decentralized};
+use gracht_experiments::{EpisodeSetup, Method, StepView, run_method};
 use gracht_mppi::navigator::GoalEstimator;
 use gracht_mppi::{CostConfig, PlannerConfig};
 use gracht_world::log::TrajectoryRecorder;
@@ -20,7 +21,7 @@ name = "canal"
 points = [[0.0, 8.0], [120.0, 8.0], [120.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
 "#;
 
-fn head_on(estimator: &str) -> (Outcome, Option<bool>, usize) {
+fn head_on(method: &str) -> (Outcome, Option<bool>, usize) {
     let map = Arc::new(Map::from_toml_str(STRAIGHT_CANAL, "straight.toml", Some(0.1)).unwrap());
     let p = VesselParams::preset("roboat-full").unwrap();
     let rp = RoutePlanner::new(&map, RouteConfig::for_beam(p.beam_m));
@@ -64,12 +65,14 @@ fn head_on(estimator: &str) -> (Outcome, Option<bool>, usize) {
         scenario: &scenario,
     };
     let mut estimated = 0;
-    let r = run_decentralized(
+    let (r, _) = run_method(
         &setup,
-        &GoalEstimator::parse(estimator).unwrap(),
+        &Method::parse(method).unwrap(),
         TrajectoryRecorder::default(),
-        |_, steps| {
-            estimated += steps.iter().map(|s| s.estimated.len()).sum::<usize>();
+        |_, view| {
+            if let StepView::Navigation(steps) = view {
+                estimated += steps.iter().map(|s| s.estimated.len()).sum::<usize>();
+            }
         },
     )
     .unwrap();
@@ -86,8 +89,8 @@ fn head_on(estimator: &str) -> (Outcome, Option<bool>, usize) {
 }
 
 #[test]
-fn decentralized_head_on_with_communicated_and_estimated_goals() {
-    for est in ["comm", "cvm"] {
+fn decentralized_head_on_with_communicated_and_estimated_goals_and_decoupled() {
+    for est in ["ia-mppi-comm", "ia-mppi-cvm", "mppi-cvm"] {
         let (outcome, port, estimated) = head_on(est);
         assert!(
             matches!(outcome, Outcome::Success { .. }),

@@ -12,7 +12,13 @@ pub type InputLanes = [Vec<f32>; 4];
 /// Advances every lane of every agent by one step of `dt` seconds with inputs `u` (already
 /// clamped). Refreshes cos/sin of the new heading and the body velocities.
 pub fn step_lanes(m: &ModelF32, st: &mut Lanes, u: &InputLanes, dt: f32) {
-    let n = st.x.len();
+    step_first_lanes(m, st, u, dt, st.x.len());
+}
+
+/// [`step_lanes`] for the first `n` lanes only (the first `n / lanes` agents): the agents after
+/// them are moved by someone else (the fixed, forecast vessels of decoupled planning).
+pub fn step_first_lanes(m: &ModelF32, st: &mut Lanes, u: &InputLanes, dt: f32, n: usize) {
+    let n = n.min(st.x.len());
     let (inv11, inv22, inv33) = (1.0 / m.m11, 1.0 / m.m22, 1.0 / m.m33);
     let dm = m.m22 - m.m11;
     let (x, y, psi, cs, sn) = (

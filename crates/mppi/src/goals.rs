@@ -6,7 +6,7 @@
 //! leaves the radius at once gives the point at `r_pg` towards its first position; a vessel with no
 //! free point on the circle keeps its own position as its goal.
 
-use gracht_world::{Map, Vec2};
+use gracht_world::{Map, Vec2, VesselState};
 
 /// Settings of the extraction.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -69,6 +69,57 @@ pub fn extract_local_goal(
     position
 }
 
+/// A forecast (positions every `forecast_dt_s` after now) resampled at the planner's step: the
+/// current state, then `n_steps` states at `dt_s` intervals, linearly interpolated (held after the
+/// forecast ends). Velocity is the forecast's slope; heading follows the motion above 0.2 m/s and
+/// is otherwise the current one. For decoupled planning, where forecasts are moving obstacles.
+pub fn forecast_states(
+    current: &VesselState,
+    forecast: &[Vec2],
+    forecast_dt_s: f64,
+    dt_s: f64,
+    n_steps: usize,
+) -> Vec<VesselState> {
+    let mut out = Vec::with_capacity(n_steps + 1);
+    out.push(*current);
+    let at = |k: usize| {
+        if k == 0 {
+            current.position()
+        } else {
+            forecast
+                .get(k - 1)
+                .or(forecast.last())
+                .copied()
+                .unwrap_or(current.position())
+        }
+    };
+    let mut heading = current.heading;
+    for t in 1..=n_steps {
+        let time = t as f64 * dt_s;
+        let seg = (time / forecast_dt_s).floor() as usize;
+        let alpha = time / forecast_dt_s - seg as f64;
+        let (p0, p1) = (at(seg), at(seg + 1));
+        let p = p0 + (p1 - p0) * alpha;
+        let v = if seg < forecast.len() && forecast_dt_s > 0.0 {
+            (p1 - p0) * (1.0 / forecast_dt_s)
+        } else {
+            Vec2::new(0.0, 0.0)
+        };
+        if v.norm() > 0.2 {
+            heading = v.y.atan2(v.x);
+        }
+        out.push(VesselState {
+            x: p.x,
+            y: p.y,
+            heading,
+            vx: v.x,
+            vy: v.y,
+            yaw_rate: 0.0,
+        });
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -128,5 +179,30 @@ points = [[0.0, 8.0], [100.0, 8.0], [100.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
         // Of the two equally near free points, the search found one of them, close to the quay.
         let alt = Vec2::new(2.0 * p.x - g.x, g.y);
         assert!(map.clearance(alt) >= 1.0);
+    }
+
+    #[test]
+    fn forecasts_resample_at_the_planner_step() {
+        let q = VesselState {
+            x: 0.0,
+            y: 0.0,
+            heading: 0.3,
+            vx: 1.0,
+            vy: 0.0,
+            yaw_rate: 0.0,
+        };
+        // 1 m/s east, every 0.4 s, for 2 s.
+        let f: Vec<Vec2> = (1..=5).map(|k| Vec2::new(0.4 * k as f64, 0.0)).collect();
+        let s = forecast_states(&q, &f, 0.4, 0.1, 30);
+        assert_eq!(s.len(), 31);
+        assert_eq!(s[0], q);
+        assert!((s[3].x - 0.3).abs() < 1e-12 && s[3].y.abs() < 1e-12);
+        assert!((s[3].vx - 1.0).abs() < 1e-12 && s[3].heading.abs() < 1e-12);
+        // Held at the last forecast point after 2 s, at rest, heading kept.
+        assert!((s[30].x - 2.0).abs() < 1e-12 && s[30].vx == 0.0);
+        assert!(s[30].heading.abs() < 1e-12);
+        // An empty forecast holds the current position and heading.
+        let s = forecast_states(&q, &[], 0.4, 0.1, 5);
+        assert!(s.iter().all(|x| x.x == 0.0 && x.heading == 0.3));
     }
 }

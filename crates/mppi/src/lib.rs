@@ -36,5 +36,7 @@ pub mod system;
 pub use centralized::CentralizedController;
 pub use config::{CostConfig, PlannerConfig};
 pub use error::PlanError;
-pub use optimizer::{AgentPlan, Plan, PlanTimings, Planner, TermCost, select_system};
+pub use optimizer::{
+    AgentPlan, MovingObstacle, Plan, PlanTimings, Planner, TermCost, select_system,
+};
 pub use system::{PlanAgent, PlannerField};

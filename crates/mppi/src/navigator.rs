@@ -1,9 +1,11 @@
 //! Decentralized navigation: every vessel runs its own IA-MPPI over itself and its neighbours,
 //! with its own local goal from its route and *estimated* local goals for the others — either
-//! communicated (their true local goals) or extracted from a forecast of any [`Predictor`].
+//! communicated (their true local goals) or extracted from a forecast of any [`Predictor`]. Or,
+//! decoupled (the paper's MPPI-LBM baseline), its own single-vessel MPPI among the neighbours'
+//! forecast trajectories as fixed moving obstacles ([`Planner::plan_among`]).
 
-use crate::goals::{ExtractionConfig, extract_local_goal};
-use crate::optimizer::{Plan, Planner, select_system};
+use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states};
+use crate::optimizer::{MovingObstacle, Plan, Planner, select_system};
 use crate::system::PlanAgent;
 use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
 use gracht_world::{AgentId, ConstantVelocity, Thrust, Vec2, World};
@@ -47,12 +49,23 @@ pub struct NavStep {
     pub plan: Plan,
 }
 
-/// A vessel's navigator: its planner and its goal estimator.
+/// How a navigator plans with its neighbours.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Coupling {
+    /// IA-MPPI: the neighbours are planned jointly with the ego, towards their estimated goals.
+    Interactive,
+    /// MPPI: only the ego is sampled; the neighbours follow their forecasts whatever it does
+    /// (needs a forecasting estimator).
+    Decoupled,
+}
+
+/// A vessel's navigator: its planner, its goal estimator and how it couples to the others.
 #[derive(Debug)]
 pub struct Navigator {
     pub id: AgentId,
     pub planner: Planner,
     pub estimator: GoalEstimator,
+    pub coupling: Coupling,
 }
 
 impl Navigator {
@@ -79,6 +92,9 @@ impl Navigator {
             map: &world.map,
             agents: histories,
         };
+        let (dt, n_steps) = (self.planner.config().dt_s, self.planner.config().n_steps);
+        // Every other vessel: its estimated goal and, for decoupled planning, its forecast states.
+        let mut tracks: Vec<(AgentId, Vec<gracht_world::VesselState>)> = Vec::new();
         let others: Vec<PlanAgent> = world
             .vessels
             .iter()
@@ -87,16 +103,19 @@ impl Navigator {
             .map(|(i, v)| {
                 let goal = match &self.estimator {
                     GoalEstimator::Communication => own(i),
-                    GoalEstimator::Forecast(p) => match p.predict(&scene, i, horizon_s) {
-                        Ok(f) => extract_local_goal(
-                            &world.map,
-                            v.state.position(),
-                            &f.positions,
-                            &extraction,
-                        ),
+                    GoalEstimator::Forecast(p) => {
                         // No forecast: assume it holds its position.
-                        Err(_) => v.state.position(),
-                    },
+                        let f = p.predict(&scene, i, horizon_s).ok();
+                        let positions = f.as_ref().map(|f| f.positions.as_slice()).unwrap_or(&[]);
+                        if self.coupling == Coupling::Decoupled {
+                            let fdt = f.as_ref().map(|f| f.dt_s).unwrap_or(dt);
+                            tracks.push((
+                                v.id,
+                                forecast_states(&v.state, positions, fdt, dt, n_steps),
+                            ));
+                        }
+                        extract_local_goal(&world.map, v.state.position(), positions, &extraction)
+                    }
                 };
                 PlanAgent {
                     id: v.id,
@@ -117,7 +136,25 @@ impl Navigator {
                     .map(|i| (a.id, own(i)))
             })
             .collect();
-        let plan = self.planner.plan(&system);
+        let plan = match self.coupling {
+            Coupling::Interactive => self.planner.plan(&system),
+            Coupling::Decoupled => {
+                let obstacles: Vec<MovingObstacle> = system[1..]
+                    .iter()
+                    .filter_map(|a| {
+                        tracks
+                            .iter()
+                            .find(|(id, _)| *id == a.id)
+                            .map(|(_, states)| MovingObstacle {
+                                id: a.id,
+                                goal: a.goal,
+                                states: states.clone(),
+                            })
+                    })
+                    .collect();
+                self.planner.plan_among(&ego, &obstacles)
+            }
+        };
         Some(NavStep {
             id: self.id,
             command: plan.command,

@@ -11,7 +11,7 @@
 
 use crate::config::{CostConfig, PlannerConfig};
 use crate::costs::{CostTerm, StepContext, all_terms, compute_pairs};
-use crate::dynamics::{InputLanes, step_lanes};
+use crate::dynamics::{InputLanes, step_first_lanes};
 use crate::error::PlanError;
 use crate::noise::fill_lanes;
 use crate::rules::find_crossings;
@@ -25,6 +25,16 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
+
+/// A vessel that decoupled planning does not steer: it follows `states` (its current state, then
+/// one per planner step; the last is held beyond the end) whatever the ego does.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MovingObstacle {
+    pub id: AgentId,
+    /// Its estimated local goal (reported in the plan; costs nothing).
+    pub goal: Vec2,
+    pub states: Vec<VesselState>,
+}
 
 /// One planned vessel's part of a plan.
 #[derive(Clone, Debug, PartialEq)]
@@ -239,8 +249,34 @@ impl Planner {
     /// One IA-MPPI iteration for `agents` (the ego first). Never panics on bad input: a failure is
     /// reported in [`Plan::failure`] with a safe command.
     pub fn plan(&mut self, agents: &[PlanAgent]) -> Plan {
+        self.plan_with_fixed(agents, Vec::new())
+    }
+
+    /// Decoupled MPPI (the paper's MPPI-LBM baseline): only `ego` is sampled; every obstacle
+    /// moves along its given trajectory whatever the ego does, and the pair terms (collision and
+    /// the navigation rules) are evaluated against those trajectories. The plan lists the ego,
+    /// then the obstacles with their given trajectories.
+    pub fn plan_among(&mut self, ego: &PlanAgent, obstacles: &[MovingObstacle]) -> Plan {
+        let mut agents = vec![ego.clone()];
+        let mut fixed = Vec::with_capacity(obstacles.len());
+        for o in obstacles {
+            let Some(first) = o.states.first() else {
+                continue;
+            };
+            agents.push(PlanAgent {
+                id: o.id,
+                state: *first,
+                goal: o.goal,
+                goal_estimated: true,
+            });
+            fixed.push(o.states.clone());
+        }
+        self.plan_with_fixed(&agents, fixed)
+    }
+
+    fn plan_with_fixed(&mut self, agents: &[PlanAgent], fixed: Vec<Vec<VesselState>>) -> Plan {
         let t0 = Instant::now();
-        match self.try_plan(agents, t0) {
+        match self.try_plan(agents, fixed, t0) {
             Ok(p) => p,
             Err(e) => {
                 self.priors.clear();
@@ -269,7 +305,12 @@ impl Planner {
         }
     }
 
-    fn try_plan(&mut self, agents: &[PlanAgent], t_start: Instant) -> Result<Plan, PlanError> {
+    fn try_plan(
+        &mut self,
+        agents: &[PlanAgent],
+        fixed: Vec<Vec<VesselState>>,
+        t_start: Instant,
+    ) -> Result<Plan, PlanError> {
         if agents.is_empty() {
             return Err(PlanError::NoAgents);
         }
@@ -286,7 +327,18 @@ impl Planner {
         }
         let n = agents.len();
         self.ensure_buffers(n);
-        let system = self.system_info(agents);
+        let mut system = self.system_info(agents);
+        let n_free = n - fixed.len().min(n - 1);
+        for (track, a) in fixed.iter().zip(&agents[n_free..]) {
+            if let Some(q) = track.iter().find(|q| !q.is_finite()) {
+                return Err(PlanError::NonFiniteState {
+                    agent: a.id,
+                    state: q.as_array(),
+                });
+            }
+        }
+        system.n_free = n_free;
+        system.fixed = fixed;
         let starts: Vec<VesselState> = agents.iter().map(|a| a.state).collect();
         self.load_prior(agents);
         self.iteration += 1;
@@ -364,6 +416,8 @@ impl Planner {
             footprint: self.footprint,
             v_ref: self.v_ref,
             dt: self.config.dt_s as f32,
+            n_free: n,
+            fixed: Vec::new(),
         }
     }
 
@@ -397,8 +451,15 @@ impl Planner {
         // thread's scratch, so it stays in cache), then the rollouts and costs.
         let std_scale = cfg.nu.sqrt();
         let per_sample = n_knots * nc;
+        // Fixed agents' channels get no noise (their states are overwritten anyway).
         let sigma: Vec<f32> = (0..per_sample)
-            .map(|i| (cfg.sigma_n[(i % nc) % 4] * std_scale) as f32)
+            .map(|i| {
+                if (i % nc) / 4 < system.n_free {
+                    (cfg.sigma_n[(i % nc) % 4] * std_scale) as f32
+                } else {
+                    0.0
+                }
+            })
             .collect();
         let iter_seed = splitmix(cfg.seed ^ splitmix(self.iteration));
         let noise_for = NoiseSource {
@@ -613,7 +674,19 @@ impl Shared<'_> {
     /// Steps a block whose inputs for step `t` are set, fills the pair intermediates, and hands the
     /// step's context to `score`.
     fn advance(&self, sc: &mut BlockScratch, t: usize, score: impl FnOnce(&StepContext<'_>)) {
-        step_lanes(self.model, &mut sc.lanes, &sc.inputs, self.dt);
+        let lanes = sc.lanes.lanes;
+        step_first_lanes(
+            self.model,
+            &mut sc.lanes,
+            &sc.inputs,
+            self.dt,
+            self.system.n_free * lanes,
+        );
+        for a in self.system.n_free..self.system.n_agents() {
+            if let Some(q) = self.system.fixed_state(a, t + 1) {
+                sc.lanes.set_agent(a, q);
+            }
+        }
         compute_pairs(self.system, &sc.lanes, &mut sc.pairs);
         score(&StepContext {
             t,

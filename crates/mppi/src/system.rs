@@ -108,11 +108,22 @@ pub struct SystemInfo {
     pub footprint: Footprint,
     pub v_ref: f32,
     pub dt: f32,
+    /// Decoupled planning: agents from `n_free` on are not sampled; their states over the horizon
+    /// are given, `fixed[a − n_free][t]` being the state after t steps (the last one held).
+    /// Interaction-aware planning has `n_free = n_agents` and no fixed tracks.
+    pub n_free: usize,
+    pub fixed: Vec<Vec<VesselState>>,
 }
 
 impl SystemInfo {
     pub fn n_agents(&self) -> usize {
         self.agents.len()
+    }
+
+    /// The given state of fixed agent `a` after `t` steps.
+    pub fn fixed_state(&self, a: usize, t: usize) -> Option<&VesselState> {
+        let track = self.fixed.get(a.checked_sub(self.n_free)?)?;
+        track.get(t.min(track.len().saturating_sub(1)))
     }
 }
 
@@ -266,22 +277,27 @@ impl Lanes {
 
     /// Sets every lane of every agent to the agents' start states.
     pub fn reset(&mut self, starts: &[VesselState]) {
-        let n = self.lanes;
         for (a, q) in starts.iter().enumerate() {
-            let (s, c) = q.heading.sin_cos();
-            let (su, sw) = q.body_velocity();
-            let r = a * n..(a + 1) * n;
-            self.x[r.clone()].fill(q.x as f32);
-            self.y[r.clone()].fill(q.y as f32);
-            self.psi[r.clone()].fill(q.heading as f32);
-            self.cos[r.clone()].fill(c as f32);
-            self.sin[r.clone()].fill(s as f32);
-            self.vx[r.clone()].fill(q.vx as f32);
-            self.vy[r.clone()].fill(q.vy as f32);
-            self.r[r.clone()].fill(q.yaw_rate as f32);
-            self.surge[r.clone()].fill(su as f32);
-            self.sway[r].fill(sw as f32);
+            self.set_agent(a, q);
         }
+    }
+
+    /// Sets every lane of agent `a` to state `q`.
+    pub fn set_agent(&mut self, a: usize, q: &VesselState) {
+        let n = self.lanes;
+        let (s, c) = q.heading.sin_cos();
+        let (su, sw) = q.body_velocity();
+        let r = a * n..(a + 1) * n;
+        self.x[r.clone()].fill(q.x as f32);
+        self.y[r.clone()].fill(q.y as f32);
+        self.psi[r.clone()].fill(q.heading as f32);
+        self.cos[r.clone()].fill(c as f32);
+        self.sin[r.clone()].fill(s as f32);
+        self.vx[r.clone()].fill(q.vx as f32);
+        self.vy[r.clone()].fill(q.vy as f32);
+        self.r[r.clone()].fill(q.yaw_rate as f32);
+        self.surge[r.clone()].fill(su as f32);
+        self.sway[r].fill(sw as f32);
     }
 
     pub fn agent(&self, v: &[f32], a: usize) -> std::ops::Range<usize> {

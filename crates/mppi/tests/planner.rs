@@ -190,3 +190,43 @@ fn warm_start_carries_the_plan_forward() {
     assert_eq!(b.agents[0].inputs[0], a.agents[0].inputs[1]);
     assert!(first.failure.is_none());
 }
+
+#[test]
+fn decoupled_planning_avoids_a_fixed_moving_obstacle() {
+    let (map, agents) = agents_pg();
+    let ego = agents[0];
+    // A vessel lying across the ego's course, 7 m ahead, that stays there whatever the ego does.
+    let blocker = VesselState::at_rest(Vec2::new(ego.state.x, ego.state.y + 7.0), 0.0);
+    let obstacle = MovingObstacle {
+        id: 9,
+        goal: blocker.position(),
+        states: vec![blocker; 61],
+    };
+    let closest = |plan: &Plan| {
+        plan.agents[0]
+            .trajectory
+            .iter()
+            .map(|q| q.position().distance(blocker.position()))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut alone = planner(&map, 1);
+    let mut among = planner(&map, 1);
+    let (mut free, mut avoid) = (
+        alone.plan(&[ego]),
+        among.plan_among(&ego, &[obstacle.clone()]),
+    );
+    for _ in 0..15 {
+        free = alone.plan(&[ego]);
+        avoid = among.plan_among(&ego, &[obstacle.clone()]);
+    }
+    assert!(free.failure.is_none() && avoid.failure.is_none());
+    // Negative control: without the obstacle the ego's plan runs through where it lies.
+    assert!(closest(&free) < 1.5, "alone: {}", closest(&free));
+    assert!(closest(&avoid) > 3.0, "among: {}", closest(&avoid));
+    // The obstacle is reported with exactly the trajectory it was given.
+    assert_eq!(avoid.agents.len(), 2);
+    assert_eq!(avoid.agents[1].id, 9);
+    for q in &avoid.agents[1].trajectory {
+        assert!(q.position().distance(blocker.position()) < 1e-5, "{q:?}");
+    }
+}

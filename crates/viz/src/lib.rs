@@ -11,12 +11,14 @@
 //!   goal at the scene's moment). Animations and the HTML replay build on the same description.
 //! - [`style`] holds the colours, so every view gives a vessel the same colour.
 //!
+//! - [`boxplot`] draws distributions per group and series (distance and time per map and method).
 //! - [`replay`] reads a recorded run folder; [`animate`] turns it into a GIF and [`html`] into a
 //!   self-contained HTML replay viewer.
 //!
 //! Text uses the embedded DejaVu Sans (no system fonts needed).
 
 pub mod animate;
+pub mod boxplot;
 mod error;
 mod font;
 pub mod html;
@@ -27,6 +29,7 @@ mod scene;
 pub mod style;
 
 pub use animate::{AnimateOptions, AnimationReport, write_gif};
+pub use boxplot::{BoxGroup, write_box_plot};
 pub use error::VizError;
 pub use html::write_replay_html;
 pub use render::{RenderOptions, render_map, render_rgb};

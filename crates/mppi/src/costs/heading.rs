@@ -13,7 +13,7 @@ impl CostTerm for HeadingCost {
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = ctx.config.heading as f32;
         let dmin = ctx.config.heading_min_distance_m as f32;
-        for (a, info) in ctx.system.agents.iter().enumerate() {
+        for (a, info) in ctx.system.agents[..ctx.system.n_free].iter().enumerate() {
             let r = ctx.agent(a);
             let (x, y, c, s) = (
                 &ctx.state.x[r.clone()],

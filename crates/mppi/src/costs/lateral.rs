@@ -11,7 +11,7 @@ impl CostTerm for LateralCost {
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = ctx.config.lateral as f32;
-        for a in 0..ctx.system.n_agents() {
+        for a in 0..ctx.system.n_free {
             let sw = &ctx.state.sway[ctx.agent(a)];
             // Same length as `cost`, so the loop has no bounds checks and vectorises.
             let sw = &sw[..cost.len()];

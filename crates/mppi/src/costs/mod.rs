@@ -3,8 +3,10 @@
 //! only the read-only [`StepContext`]. One dynamic call per term per block and step, never per
 //! sample; inner loops run over contiguous lanes.
 //!
-//! Agent-centric terms apply to every planned vessel with its own local goal; system-wide terms to
-//! every pair (collision) or ordered pair (navigation rules).
+//! Agent-centric terms apply to every planned vessel with its own local goal (the sampled ones:
+//! the first `n_free`; the fixed vessels of decoupled planning cost the same in every sample);
+//! system-wide terms to every pair (collision) or ordered pair (navigation rules), fixed vessels
+//! included.
 
 use crate::config::CostConfig;
 use crate::system::{Lanes, PairLanes, PlannerField, SystemInfo};
@@ -207,6 +209,8 @@ pub(crate) mod test_support {
                 footprint: Footprint::new(&p),
                 v_ref: 1.5,
                 dt: 0.1,
+                n_free: n,
+                fixed: Vec::new(),
             };
             let mut state = Lanes::new(n, 1);
             state.reset(states);

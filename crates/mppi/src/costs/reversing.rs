@@ -11,7 +11,7 @@ impl CostTerm for ReversingCost {
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = ctx.config.reversing as f32;
-        for a in 0..ctx.system.n_agents() {
+        for a in 0..ctx.system.n_free {
             let su = &ctx.state.surge[ctx.agent(a)];
             // Same length as `cost`, so the loop has no bounds checks and vectorises.
             let su = &su[..cost.len()];

@@ -13,7 +13,7 @@ impl CostTerm for SpeedCost {
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = ctx.config.speed as f32;
         let limit = ctx.system.v_ref + ctx.config.speed_margin_mps as f32;
-        for a in 0..ctx.system.n_agents() {
+        for a in 0..ctx.system.n_free {
             let r = ctx.agent(a);
             let (vx, vy) = (&ctx.state.vx[r.clone()], &ctx.state.vy[r]);
             // Same length as `cost`, so the loop has no bounds checks and vectorises.

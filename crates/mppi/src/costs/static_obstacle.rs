@@ -33,7 +33,7 @@ impl CostTerm for StaticObstacleCost {
                 .copied()
                 .unwrap_or(f32::NEG_INFINITY)
         };
-        for a in 0..ctx.system.n_agents() {
+        for a in 0..ctx.system.n_free {
             let r = ctx.agent(a);
             let (x, y, c, s) = (
                 &ctx.state.x[r.clone()],

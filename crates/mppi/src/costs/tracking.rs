@@ -21,7 +21,7 @@ impl CostTerm for TrackingCost {
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
         let k = ctx.config.tracking as f32;
-        for (a, info) in ctx.system.agents.iter().enumerate() {
+        for (a, info) in ctx.system.agents[..ctx.system.n_free].iter().enumerate() {
             let r = ctx.agent(a);
             let w = k / info.goal_distance0;
             let (x, y) = (&ctx.state.x[r.clone()], &ctx.state.y[r]);
