@@ -636,3 +636,83 @@ fn run_decentralized_methods_record_estimated_goals() {
     ]));
     assert!(e.contains("lbm"), "{e}");
 }
+
+#[test]
+fn suite_writes_rows_table_plots_and_config_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("two.toml");
+    std::fs::write(
+        &cfg,
+        "n_vessels = 2\n[planner]\nn_samples = 64\nn_steps = 30\n",
+    )
+    .unwrap();
+    let out = dir.path().join("suite");
+    let args = [
+        "suite",
+        "decoupled",
+        "--maps",
+        "OC",
+        "--experiments",
+        "1",
+        "--methods",
+        "mppi-cvm,ia-mppi-comm",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = gracht(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("| OC | MPPI-CVM |"), "{}", stdout(&o));
+    for f in [
+        "runs.csv",
+        "table.md",
+        "distance.png",
+        "time.png",
+        "config.toml",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    let resolved = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(resolved.contains("n_samples = 64") && resolved.contains("open-crossing"));
+    // Run again: nothing left to do.
+    let o = gracht(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("2 already done, ran 0"),
+        "{}",
+        stdout(&o)
+    );
+
+    // Bad input names what is wrong.
+    let e = assert_error(&gracht(&[
+        "suite",
+        "medium",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("medium"), "{e}");
+    let e = assert_error(&gracht(&[
+        "suite",
+        "high",
+        "--methods",
+        "mppi-comm",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("mppi-comm"), "{e}");
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "n_vesels = 2\n").unwrap();
+    let e = assert_error(&gracht(&[
+        "suite",
+        "high",
+        "--config",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("bad.toml") && e.contains("n_vesels"), "{e}");
+}

@@ -620,3 +620,112 @@ fn fnv(s: &str) -> u64 {
         (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(e: &str, method: &str, outcome: &str, viol: usize, de: Option<f64>, d: f64) -> RunRow {
+        RunRow {
+            experiment: e.into(),
+            map: "prinsengracht".into(),
+            index: e[e.len() - 1..].parse().unwrap_or(0),
+            seed: 0,
+            method: method.into(),
+            outcome: outcome.into(),
+            sim_time_s: 50.0,
+            n_vessels: 2,
+            head_on_violations: viol,
+            crossing_violations: 0,
+            goal_de_m: de,
+            distance_m: vec![d, d],
+            time_s: vec![40.0, 50.0],
+            planner_failures: 0,
+            planner_ms: 1.0,
+            wall_s: 1.0,
+        }
+    }
+
+    #[test]
+    fn aggregates_are_over_experiments_that_succeeded_with_every_method() {
+        let mut cfg = SuiteConfig::preset("high").unwrap_or_else(|e| panic!("{e}"));
+        cfg.maps = vec!["prinsengracht".into()];
+        cfg.experiments = 3;
+        cfg.methods = vec!["ia-mppi-cvm".into(), "ia-mppi-comm".into()];
+        let rows = vec![
+            row(
+                "prinsengracht-000",
+                "ia-mppi-cvm",
+                "success",
+                2,
+                Some(4.0),
+                60.0,
+            ),
+            row(
+                "prinsengracht-000",
+                "ia-mppi-comm",
+                "success",
+                1,
+                Some(0.0),
+                50.0,
+            ),
+            // Collided with CVM: left out of every method's aggregates.
+            row(
+                "prinsengracht-001",
+                "ia-mppi-cvm",
+                "collision",
+                9,
+                Some(20.0),
+                10.0,
+            ),
+            row(
+                "prinsengracht-001",
+                "ia-mppi-comm",
+                "success",
+                7,
+                Some(0.0),
+                99.0,
+            ),
+            row(
+                "prinsengracht-002",
+                "ia-mppi-cvm",
+                "success",
+                0,
+                Some(6.0),
+                80.0,
+            ),
+            row(
+                "prinsengracht-002",
+                "ia-mppi-comm",
+                "deadlock",
+                5,
+                Some(0.0),
+                99.0,
+            ),
+        ];
+        assert_eq!(
+            common_successes(&cfg, &rows, "prinsengracht"),
+            vec!["prinsengracht-000"]
+        );
+        let a = aggregate(&cfg, &rows);
+        assert_eq!((a[0].success, a[0].deadlock, a[0].collision), (2, 0, 1));
+        assert_eq!((a[1].success, a[1].deadlock, a[1].collision), (2, 1, 0));
+        assert_eq!((a[0].common, a[0].rule_violations), (1, 2));
+        assert_eq!(a[1].rule_violations, 1);
+        assert_eq!(a[0].goal_de_m, Some(4.0));
+        assert_eq!(a[0].mean_distance_m, Some(60.0));
+        assert_eq!(a[1].mean_time_s, Some(45.0));
+        let t = table_markdown(&cfg, &rows);
+        assert!(
+            t.contains("| PG | IA-MPPI-CVM | 2 / 0 / 1 | 2 | 4.00 m | 60.0 m | 45.0 s | 1 |"),
+            "{t}"
+        );
+        // Communication knows the goals: no Goal DE.
+        assert!(
+            t.contains("| PG | IA-MPPI-w/comm. | 2 / 1 / 0 | 1 | — |"),
+            "{t}"
+        );
+        assert!(!t.contains("Incomplete"));
+        assert!(table_markdown(&cfg, &rows[..5]).contains("Incomplete: 1 episodes"));
+    }
+}

@@ -257,7 +257,7 @@ impl Planner {
     /// the navigation rules) are evaluated against those trajectories. The plan lists the ego,
     /// then the obstacles with their given trajectories.
     pub fn plan_among(&mut self, ego: &PlanAgent, obstacles: &[MovingObstacle]) -> Plan {
-        let mut agents = vec![ego.clone()];
+        let mut agents = vec![*ego];
         let mut fixed = Vec::with_capacity(obstacles.len());
         for o in obstacles {
             let Some(first) = o.states.first() else {

@@ -213,11 +213,11 @@ fn decoupled_planning_avoids_a_fixed_moving_obstacle() {
     let mut among = planner(&map, 1);
     let (mut free, mut avoid) = (
         alone.plan(&[ego]),
-        among.plan_among(&ego, &[obstacle.clone()]),
+        among.plan_among(&ego, std::slice::from_ref(&obstacle)),
     );
     for _ in 0..15 {
         free = alone.plan(&[ego]);
-        avoid = among.plan_among(&ego, &[obstacle.clone()]);
+        avoid = among.plan_among(&ego, std::slice::from_ref(&obstacle));
     }
     assert!(free.failure.is_none() && avoid.failure.is_none());
     // Negative control: without the obstacle the ego's plan runs through where it lies.

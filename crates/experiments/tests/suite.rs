@@ -1,0 +1,147 @@
+//! Experiment suites on a tiny configuration: the same experiments for every method, rows that do
+//! not depend on the number of worker threads, resume after an interruption, and refusal to mix
+//! configurations in one folder.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use gracht_experiments::suite::{RunRow, SuiteConfig, load_rows, run_suite, trajectory_path};
+use gracht_world::log::read_csv;
+use std::path::Path;
+
+fn tiny() -> SuiteConfig {
+    let mut c = SuiteConfig::preset("decoupled").unwrap();
+    c.maps = vec!["open-crossing".into()];
+    c.experiments = 2;
+    c.methods = vec!["ia-mppi-comm".into(), "mppi-cvm".into()];
+    c.n_vessels = 2;
+    c.planner.n_samples = 64;
+    c.planner.n_steps = 30;
+    c
+}
+
+fn run(dir: &Path, cfg: &SuiteConfig, threads: usize) -> gracht_experiments::suite::SuiteReport {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| run_suite(dir, cfg, &|_| {}))
+        .unwrap()
+}
+
+/// A row without its timings (which differ from run to run).
+fn untimed(r: &RunRow) -> RunRow {
+    RunRow {
+        planner_ms: 0.0,
+        wall_s: 0.0,
+        ..r.clone()
+    }
+}
+
+#[test]
+fn suites_are_paired_deterministic_and_resumable() {
+    let cfg = tiny();
+    let a = tempfile::tempdir().unwrap();
+    let report = run(a.path(), &cfg, 1);
+    assert_eq!((report.planned, report.ran, report.skipped), (4, 4, 0));
+    let rows = report.rows.clone();
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        assert!(["success", "deadlock", "collision"].contains(&r.outcome.as_str()));
+        assert_eq!(r.distance_m.len(), 2);
+        assert!(r.distance_m.iter().all(|d| *d > 0.0), "{r:?}");
+    }
+
+    // Every method sailed the same experiment: same seed, same starts and goals.
+    for e in ["open-crossing-000", "open-crossing-001"] {
+        let of: Vec<&RunRow> = rows.iter().filter(|r| r.experiment == e).collect();
+        assert_eq!(of.len(), 2);
+        assert_eq!(of[0].seed, of[1].seed);
+        let plan = cfg.plan();
+        let ex = plan.iter().find(|x| x.key() == e).unwrap();
+        let starts = |m: &str| {
+            let recs = read_csv(&trajectory_path(a.path(), ex, m)).unwrap();
+            recs.iter()
+                .filter(|r| r.timestamp == 0.0)
+                .map(|r| (r.x, r.y, r.goal_x, r.goal_y))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(starts("ia-mppi-comm"), starts("mppi-cvm"));
+        assert_eq!(starts("mppi-cvm").len(), 2);
+    }
+
+    // runs.csv: a header and a line per row; table.md in the paper's layout.
+    let csv = std::fs::read_to_string(a.path().join("runs.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5);
+    assert!(csv.starts_with("experiment,map,index,seed,method,outcome"));
+    let table = std::fs::read_to_string(a.path().join("table.md")).unwrap();
+    assert!(table.contains("| OC | MPPI-CVM |"), "{table}");
+    assert!(table.contains("| OC | IA-MPPI-w/comm. |"), "{table}");
+    assert!(!table.contains("Incomplete"));
+
+    // Two worker threads: the same rows.
+    let b = tempfile::tempdir().unwrap();
+    let rows2 = run(b.path(), &cfg, 2).rows;
+    assert_eq!(
+        rows.iter().map(untimed).collect::<Vec<_>>(),
+        rows2.iter().map(untimed).collect::<Vec<_>>()
+    );
+
+    // Interrupted: one row lost (and runs.csv with it). Resuming runs only that one, identically.
+    let lost = a
+        .path()
+        .join("rows")
+        .join("open-crossing-001.mppi-cvm.json");
+    std::fs::remove_file(&lost).unwrap();
+    std::fs::remove_file(a.path().join("runs.csv")).unwrap();
+    assert_eq!(load_rows(a.path(), &cfg).unwrap().len(), 3);
+    let again = run(a.path(), &cfg, 2);
+    assert_eq!((again.ran, again.skipped), (1, 3));
+    assert_eq!(
+        again.rows.iter().map(untimed).collect::<Vec<_>>(),
+        rows.iter().map(untimed).collect::<Vec<_>>()
+    );
+
+    // Selecting fewer experiments or another method keeps the folder; another planner does not.
+    let mut fewer = cfg.clone();
+    fewer.experiments = 1;
+    assert_eq!(run(a.path(), &fewer, 1).ran, 0);
+    let mut other = cfg.clone();
+    other.planner.n_samples = 65;
+    let err = run_suite(a.path(), &other, &|_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("config.toml") && err.contains("different"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_experiment_is_the_same_whichever_maps_are_selected() {
+    let mut one = tiny();
+    one.maps = vec!["prinsengracht".into()];
+    let mut two = tiny();
+    two.maps = vec!["herengracht".into(), "prinsengracht".into()];
+    let pg: Vec<_> = two
+        .plan()
+        .into_iter()
+        .filter(|e| e.map == "prinsengracht")
+        .collect();
+    assert_eq!(one.plan(), pg);
+    // And differs between maps and between experiments.
+    let all = two.plan();
+    assert_ne!(all[0].seed, all[1].seed);
+    assert_ne!(all[0].seed, all[2].seed);
+}
+
+#[test]
+fn bad_suite_configs_are_errors() {
+    assert!(SuiteConfig::preset("medium").is_err());
+    let mut c = tiny();
+    c.methods = vec!["ia-mppi-comm".into(), "ia-mppi-comm".into()];
+    assert!(c.validate().unwrap_err().to_string().contains("twice"));
+    c.methods = vec!["teleport".into()];
+    assert!(c.validate().unwrap_err().to_string().contains("teleport"));
+    let mut c = tiny();
+    c.regions = "everywhere".into();
+    assert!(c.validate().unwrap_err().to_string().contains("everywhere"));
+}
