@@ -1,10 +1,12 @@
-//! `gracht bench planner`: times IA-MPPI iterations on a map's encounter fixture.
+//! `gracht bench planner`: times IA-MPPI (or decoupled MPPI) iterations on a map's encounter
+//! fixture.
 
 use crate::config::RunConfig;
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
-use gracht_mppi::{Planner, fixtures};
-use gracht_world::{VesselParams, resolve_map};
+use gracht_mppi::goals::forecast_states;
+use gracht_mppi::{MovingObstacle, Planner, fixtures};
+use gracht_world::{Vec2, VesselParams, resolve_map};
 use std::path::PathBuf;
 
 #[derive(Debug, Subcommand)]
@@ -39,6 +41,10 @@ pub struct PlannerBench {
     /// Configuration file overriding configs/default.toml.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Decoupled MPPI (the `mppi-*` methods): only the first vessel is sampled, the others follow
+    /// constant-velocity tracks as fixed moving obstacles.
+    #[arg(long)]
+    pub decoupled: bool,
 }
 
 pub fn run(cmd: BenchCommand) -> Result<()> {
@@ -63,12 +69,34 @@ fn planner(b: PlannerBench) -> Result<()> {
     })?;
     let agents = fixtures::encounter(&map, &params, b.vessels).map_err(anyhow::Error::msg)?;
     let mut planner = Planner::for_map(cfg.planner.clone(), cfg.cost.clone(), &params, &map)?;
+    // Decoupled: the others on their constant-velocity tracks over the horizon.
+    let obstacles: Vec<MovingObstacle> = agents[1..]
+        .iter()
+        .map(|a| {
+            let q = a.state;
+            let forecast: Vec<Vec2> = (1..=b.steps)
+                .map(|t| q.position() + q.velocity() * (t as f64 * cfg.planner.dt_s))
+                .collect();
+            MovingObstacle {
+                id: a.id,
+                goal: a.goal,
+                states: forecast_states(&q, &forecast, cfg.planner.dt_s, cfg.planner.dt_s, b.steps),
+            }
+        })
+        .collect();
+    let mut plan = || {
+        if b.decoupled {
+            planner.plan_among(&agents[0], &obstacles)
+        } else {
+            planner.plan(&agents)
+        }
+    };
     for _ in 0..b.warmup {
-        planner.plan(&agents);
+        plan();
     }
     let mut runs = Vec::with_capacity(b.iterations);
     for _ in 0..b.iterations {
-        let p = planner.plan(&agents);
+        let p = plan();
         if let Some(f) = p.failure {
             bail!("planning failed: {f}");
         }
@@ -84,9 +112,15 @@ fn planner(b: PlannerBench) -> Result<()> {
         .iter()
         .map(|t| t.total_ms)
         .fold(f64::INFINITY, f64::min);
-    let rate = (b.samples * b.steps * b.vessels) as f64 / (total * 1e-3);
+    let sampled = if b.decoupled { 1 } else { b.vessels };
+    let rate = (b.samples * b.steps * sampled) as f64 / (total * 1e-3);
     println!(
-        "planner on {} (K = {}, T = {}, N = {}, threads = {}): {:.2} ms per iteration (median of {}, fastest {:.2}; noise {:.2}, rollout {:.2}, update {:.2}); {:.1} M joint sample-steps/s",
+        "{} planner on {} (K = {}, T = {}, N = {}, threads = {}): {:.2} ms per iteration (median of {}, fastest {:.2}; noise {:.2}, rollout {:.2}, update {:.2}); {:.1} M joint sample-steps/s",
+        if b.decoupled {
+            "decoupled MPPI"
+        } else {
+            "IA-MPPI"
+        },
         map.name,
         b.samples,
         b.steps,

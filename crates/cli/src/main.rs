@@ -26,7 +26,8 @@ enum Command {
     /// List and draw the canal maps.
     #[command(subcommand)]
     Maps(maps::MapsCommand),
-    /// Run one episode with the centralized IA-MPPI planner; writes the log, a picture, a summary.
+    /// Run one episode (centralized IA-MPPI, or decentralized with --method); writes the log, a
+    /// picture, a replay and a summary.
     Run(run::RunArgs),
     /// Animate a recorded run (a `gracht run` folder) as a GIF.
     Animate(replay::AnimateArgs),

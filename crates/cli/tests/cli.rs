@@ -337,6 +337,23 @@ fn bench_planner_prints_ms_per_iteration() {
         s.contains("ms per iteration") && s.contains("K = 64") && s.contains("N = 2"),
         "{s}"
     );
+    let o = gracht(&[
+        "bench",
+        "planner",
+        "--samples",
+        "64",
+        "--steps",
+        "20",
+        "--iterations",
+        "2",
+        "--decoupled",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).starts_with("decoupled MPPI planner"),
+        "{}",
+        stdout(&o)
+    );
 }
 
 #[test]
