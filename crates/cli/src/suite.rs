@@ -47,6 +47,10 @@ pub struct SuiteArgs {
     /// Output folder (created if missing; an interrupted suite resumes in it).
     #[arg(long)]
     pub out: PathBuf,
+    /// Run no episodes: recount the rule violations of the finished rows from their trajectory
+    /// logs (after a change to the rule definitions) and rewrite runs.csv, table.md and the plots.
+    #[arg(long)]
+    pub rescore: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -105,6 +109,28 @@ pub fn resolve_config(a: &SuiteArgs) -> Result<SuiteConfig> {
 
 pub fn run(a: SuiteArgs) -> Result<()> {
     let cfg = resolve_config(&a)?;
+    if a.rescore {
+        let old = suite::read_config(&a.out).with_context(|| {
+            format!(
+                "--rescore needs a suite folder; {} is not one",
+                a.out.display()
+            )
+        })?;
+        let cfg = SuiteConfig {
+            methods: cfg.methods,
+            maps: cfg.maps,
+            experiments: cfg.experiments,
+            ..old
+        };
+        let rows = suite::rescore(&a.out, &cfg)?;
+        write_plots(&a.out, &cfg, &rows)?;
+        print!(
+            "{}",
+            std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
+        );
+        println!("rescored {} rows in {}", rows.len(), a.out.display());
+        return Ok(());
+    }
     let total = cfg.plan().len() * cfg.methods.len();
     let done_before = if a.out.join("config.toml").exists() {
         suite::load_rows(&a.out, &cfg).map(|r| r.len()).unwrap_or(0)

@@ -184,6 +184,7 @@ pub fn run_method(
             on_step(world, StepView::Navigation(steps));
         })?,
     };
+    rules.finish();
     let end = result.world.time_s;
     let metrics = EpisodeMetrics {
         head_on_pairs: rules.head_on_violations.iter().copied().collect(),

@@ -9,9 +9,12 @@
 //!   Port to port is none.
 //! - **crossing**: when i first has j on its starboard bow (forward of 22.5° abaft the beam) within
 //!   30 m, both moving, closing, headings 22.5°–135° apart, i is the give-way vessel of the
-//!   encounter. If i then crosses j's course line ahead of j's bow (the side of j's heading that i
-//!   is on flips while i is ahead of j, within 30 m), that is a violation for i.
-
+//!   encounter. Both tracks are kept until the encounter ends (the vessels more than 45 m apart,
+//!   one of them leaving the scene, or the episode's end: [`RuleMonitor::finish`]). If the tracks
+//!   cross and i passed the crossing point first, i crossed ahead of j's bow: a violation for i.
+//!   Judging by the tracks rather than by j's momentary heading keeps a stand-on vessel that turns
+//!   (at a junction) from sweeping its bow line across a give-way vessel that never crossed its
+//!   path.
 use gracht_world::{AgentId, Vec2, VesselState};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -28,9 +31,8 @@ fn heading(q: &VesselState) -> Vec2 {
 pub struct RuleMonitor {
     /// Ordered pairs currently in a head-on encounter.
     head_on: BTreeSet<(AgentId, AgentId)>,
-    /// Give-way pairs (give way, stand on) and which side of the stand-on's course the give-way
-    /// vessel was last on.
-    crossing: BTreeMap<(AgentId, AgentId), bool>,
+    /// Open crossing encounters (give way, stand on) with both tracks since they began.
+    crossing: BTreeMap<(AgentId, AgentId), (Vec<Vec2>, Vec<Vec2>)>,
     /// Ordered pairs (the violating vessel first) that passed starboard to starboard.
     pub head_on_violations: BTreeSet<(AgentId, AgentId)>,
     /// Give-way vessels (first) that crossed ahead of the stand-on vessel's bow.
@@ -49,12 +51,37 @@ impl RuleMonitor {
                 self.crossing_step((*i, *j), qi, qj);
             }
         }
-        // Encounters with a vessel that left the scene end without a verdict.
+        // Head-on encounters with a vessel that left the scene end without a verdict; crossing
+        // encounters are judged on the tracks so far.
         let present: BTreeSet<AgentId> = vessels.iter().map(|(id, _)| *id).collect();
         self.head_on
             .retain(|(a, b)| present.contains(a) && present.contains(b));
-        self.crossing
-            .retain(|(a, b), _| present.contains(a) && present.contains(b));
+        let gone: Vec<(AgentId, AgentId)> = self
+            .crossing
+            .keys()
+            .filter(|(a, b)| !(present.contains(a) && present.contains(b)))
+            .copied()
+            .collect();
+        for key in gone {
+            self.close_crossing(key);
+        }
+    }
+
+    /// Ends the episode: judges the crossing encounters still open.
+    pub fn finish(&mut self) {
+        let open: Vec<(AgentId, AgentId)> = self.crossing.keys().copied().collect();
+        for key in open {
+            self.close_crossing(key);
+        }
+    }
+
+    fn close_crossing(&mut self, key: (AgentId, AgentId)) {
+        if let Some((ti, tj)) = self.crossing.remove(&key)
+            && let Some((si, sj)) = first_crossing(&ti, &tj)
+            && si < sj
+        {
+            self.crossing_violations.insert(key);
+        }
     }
 
     fn head_on_step(&mut self, key: (AgentId, AgentId), qi: &VesselState, qj: &VesselState) {
@@ -82,21 +109,15 @@ impl RuleMonitor {
     fn crossing_step(&mut self, key: (AgentId, AgentId), qi: &VesselState, qj: &VesselState) {
         let (hi, hj) = (heading(qi), heading(qj));
         let rel = qj.position() - qi.position();
-        // Where i is relative to j's course.
-        let from_j = qi.position() - qj.position();
-        let i_side = hj.cross(from_j) > 0.0;
-        if let Some(last) = self.crossing.get(&key).copied() {
-            if rel.norm() > CROSSING_RANGE * 1.5 {
-                self.crossing.remove(&key);
-            } else if last != i_side {
-                if hj.dot(from_j) > 0.0 {
-                    self.crossing_violations.insert(key);
-                }
-                self.crossing.remove(&key);
+        let d = rel.norm();
+        if let Some((ti, tj)) = self.crossing.get_mut(&key) {
+            ti.push(qi.position());
+            tj.push(qj.position());
+            if d > CROSSING_RANGE * 1.5 {
+                self.close_crossing(key);
             }
             return;
         }
-        let d = rel.norm();
         let moving = qi.speed() > MIN_SPEED && qj.speed() > MIN_SPEED;
         let closing = rel.dot(qj.velocity() - qi.velocity()) < 0.0;
         let cos = hi.dot(hj);
@@ -104,7 +125,8 @@ impl RuleMonitor {
             cos > (135f64).to_radians().cos() && cos < (22.5f64).to_radians().cos();
         let starboard_bow = hi.cross(rel) < 0.0 && hi.dot(rel) > -(22.5f64).to_radians().sin() * d;
         if moving && closing && crossing_angle && starboard_bow && d < CROSSING_RANGE {
-            self.crossing.insert(key, i_side);
+            self.crossing
+                .insert(key, (vec![qi.position()], vec![qj.position()]));
         }
     }
 
@@ -115,6 +137,27 @@ impl RuleMonitor {
     pub fn crossing_count(&self) -> usize {
         self.crossing_violations.len()
     }
+}
+
+/// Where two tracks (sampled at the same instants) first cross: the fractional sample index at
+/// which each of them passed the crossing point, in the order of the first track's segments.
+fn first_crossing(a: &[Vec2], b: &[Vec2]) -> Option<(f64, f64)> {
+    for i in 1..a.len() {
+        let (p, r) = (a[i - 1], a[i] - a[i - 1]);
+        for k in 1..b.len() {
+            let (q, s) = (b[k - 1], b[k] - b[k - 1]);
+            let den = r.cross(s);
+            if den.abs() < 1e-12 {
+                continue;
+            }
+            let t = (q - p).cross(s) / den;
+            let u = (q - p).cross(r) / den;
+            if (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u) {
+                return Some((i as f64 - 1.0 + t, k as f64 - 1.0 + u));
+            }
+        }
+    }
+    None
 }
 
 /// Mean distance between estimated and true local goals of the other vessels, over all planning
@@ -188,6 +231,7 @@ mod tests {
             let x1 = 15.0 - 1.5 * t;
             m.observe(&[(0, at(0.0, y0, FRAC_PI_2, 1.5)), (1, at(x1, 0.0, PI, 1.5))]);
         }
+        m.finish();
         m
     }
 
@@ -203,6 +247,26 @@ mod tests {
         );
         // 0 lets 1 pass first: it crosses behind.
         assert_eq!(crossing(-4.0).crossing_count(), 0);
+    }
+
+    #[test]
+    fn a_stand_on_vessel_turning_away_is_no_crossing_violation() {
+        // 0 heads north along x = 0; 1 comes from the east heading west, then turns to port at
+        // x = 8 and heads south. Its bow line sweeps across 0, but their tracks never cross.
+        let mut m = RuleMonitor::default();
+        for k in 0..200 {
+            let t = k as f64 * 0.1;
+            let q0 = at(0.0, -15.0 + 1.5 * t, FRAC_PI_2, 1.5);
+            let x1 = 15.0 - 1.5 * t;
+            let q1 = if x1 > 8.0 {
+                at(x1, 0.0, PI, 1.5)
+            } else {
+                at(8.0, -(8.0 - x1), -FRAC_PI_2, 1.5)
+            };
+            m.observe(&[(0, q0), (1, q1)]);
+        }
+        m.finish();
+        assert_eq!(m.crossing_count(), 0, "{:?}", m.crossing_violations);
     }
 
     #[test]

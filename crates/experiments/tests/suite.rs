@@ -3,7 +3,9 @@
 //! configurations in one folder.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use gracht_experiments::suite::{RunRow, SuiteConfig, load_rows, run_suite, trajectory_path};
+use gracht_experiments::suite::{
+    RunRow, SuiteConfig, load_rows, rescore, run_suite, trajectory_path,
+};
 use gracht_world::log::read_csv;
 use std::path::Path;
 
@@ -76,6 +78,16 @@ fn suites_are_paired_deterministic_and_resumable() {
     assert!(table.contains("| OC | MPPI-CVM |"), "{table}");
     assert!(table.contains("| OC | IA-MPPI-w/comm. |"), "{table}");
     assert!(!table.contains("Incomplete"));
+
+    // Re-scoring the logs gives the counts the episodes reported.
+    assert_eq!(
+        rescore(a.path(), &cfg)
+            .unwrap()
+            .iter()
+            .map(untimed)
+            .collect::<Vec<_>>(),
+        rows.iter().map(untimed).collect::<Vec<_>>()
+    );
 
     // Two worker threads: the same rows.
     let b = tempfile::tempdir().unwrap();
