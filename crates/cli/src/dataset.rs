@@ -121,7 +121,7 @@ pub fn run(cmd: DatasetCommand) -> Result<()> {
 }
 
 /// Deep-merges TOML table `over` into `base`.
-pub fn merge_toml(base: &mut toml::Value, over: toml::Value) {
+fn merge_toml(base: &mut toml::Value, over: toml::Value) {
     match (base, over) {
         (toml::Value::Table(b), toml::Value::Table(o)) => {
             for (k, v) in o {
@@ -137,6 +137,43 @@ pub fn merge_toml(base: &mut toml::Value, over: toml::Value) {
     }
 }
 
+/// `cfg` with the keys of the TOML file `p` merged over it; only the top-level keys in `allowed`
+/// may appear, and a wrong key or value is an error naming the file.
+pub fn override_from_file<T>(cfg: &T, p: &Path, allowed: &[&str]) -> Result<T>
+where
+    T: serde::Serialize + serde::de::DeserializeOwned,
+{
+    let text = std::fs::read_to_string(p)
+        .with_context(|| format!("cannot read config {}", p.display()))?;
+    let over: toml::Value =
+        toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+    if let Some(t) = over.as_table() {
+        for k in t.keys() {
+            if !allowed.contains(&k.as_str()) {
+                let expected: Vec<String> = allowed
+                    .iter()
+                    .map(|a| {
+                        if ["sim", "planner", "cost"].contains(a) {
+                            format!("[{a}]")
+                        } else {
+                            a.to_string()
+                        }
+                    })
+                    .collect();
+                bail!(
+                    "{}: unknown key `{k}` (expected {})",
+                    p.display(),
+                    expected.join(", ")
+                );
+            }
+        }
+    }
+    let mut base = toml::Value::try_from(cfg)?;
+    merge_toml(&mut base, over);
+    base.try_into()
+        .map_err(|e: toml::de::Error| anyhow::anyhow!("{}: {e}", p.display()))
+}
+
 /// The preset's configuration with the user's overrides.
 pub fn resolve_config(
     preset: &str,
@@ -149,34 +186,18 @@ pub fn resolve_config(
         cfg.selected_maps = m.iter().map(|s| s.trim().to_string()).collect();
     }
     if let Some(p) = file {
-        let text = std::fs::read_to_string(p)
-            .with_context(|| format!("cannot read config {}", p.display()))?;
-        let over: toml::Value =
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
-        if let Some(t) = over.as_table() {
-            for k in t.keys() {
-                if ![
-                    "vessel",
-                    "max_vessels",
-                    "exclude_outcomes",
-                    "sim",
-                    "planner",
-                    "cost",
-                ]
-                .contains(&k.as_str())
-                {
-                    bail!(
-                        "{}: unknown key `{k}` (expected vessel, max_vessels, exclude_outcomes, [sim], [planner], [cost])",
-                        p.display()
-                    );
-                }
-            }
-        }
-        let mut base = toml::Value::try_from(&cfg)?;
-        merge_toml(&mut base, over);
-        cfg = base
-            .try_into()
-            .map_err(|e: toml::de::Error| anyhow::anyhow!("{}: {e}", p.display()))?;
+        cfg = override_from_file(
+            &cfg,
+            p,
+            &[
+                "vessel",
+                "max_vessels",
+                "exclude_outcomes",
+                "sim",
+                "planner",
+                "cost",
+            ],
+        )?;
     }
     cfg.validate()?;
     Ok(cfg)

@@ -1,8 +1,8 @@
 //! `gracht suite high|low|decoupled`: the paper's experiment suites — the same random experiments
 //! for every method, in parallel, resumable — with `runs.csv`, `table.md` and box plots.
 
-use crate::dataset::merge_toml;
-use anyhow::{Context, Result, bail};
+use crate::dataset::override_from_file;
+use anyhow::{Context, Result};
 use clap::Args;
 use gracht_experiments::method_label;
 use gracht_experiments::suite::{self, RunRow, SuiteConfig};
@@ -61,25 +61,7 @@ pub fn resolve_config(a: &SuiteArgs) -> Result<SuiteConfig> {
     let mut cfg = SuiteConfig::preset(&a.suite)?;
     cfg.seed = a.seed;
     if let Some(p) = &a.config {
-        let text = std::fs::read_to_string(p)
-            .with_context(|| format!("cannot read config {}", p.display()))?;
-        let over: toml::Value =
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
-        if let Some(t) = over.as_table() {
-            for k in t.keys() {
-                if !["vessel", "n_vessels", "sim", "planner", "cost"].contains(&k.as_str()) {
-                    bail!(
-                        "{}: unknown key `{k}` (expected vessel, n_vessels, [sim], [planner], [cost])",
-                        p.display()
-                    );
-                }
-            }
-        }
-        let mut base = toml::Value::try_from(&cfg)?;
-        merge_toml(&mut base, over);
-        cfg = base
-            .try_into()
-            .map_err(|e: toml::de::Error| anyhow::anyhow!("{}: {e}", p.display()))?;
+        cfg = override_from_file(&cfg, p, &["vessel", "n_vessels", "sim", "planner", "cost"])?;
     }
     if let Some(m) = &a.methods {
         cfg.methods = m.iter().map(|s| s.trim().to_string()).collect();

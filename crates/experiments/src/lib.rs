@@ -12,6 +12,7 @@ pub mod error;
 pub mod methods;
 pub mod metrics;
 pub mod suite;
+mod util;
 
 pub use episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralized};
 pub use error::ExperimentError;

@@ -23,12 +23,10 @@ use crate::episode::EpisodeSetup;
 use crate::error::ExperimentError;
 use crate::methods::{Method, method_label, run_method};
 use crate::metrics::RuleMonitor;
+use crate::util::{experiment_scenario, fnv, splitmix, write_atomic};
 use gracht_mppi::{CostConfig, PlannerConfig};
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder, write_csv as write_trajectory_csv};
-use gracht_world::{
-    AgentId, Map, RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, SimConfig, VesselParams,
-    VesselState, load_shipped, sample_scenario,
-};
+use gracht_world::{AgentId, Map, RegionTag, SimConfig, VesselParams, VesselState, load_shipped};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -277,12 +275,6 @@ pub fn trajectory_path(dir: &Path, e: &SuiteExperiment, method: &str) -> PathBuf
         .join(format!("{}.{method}.csv", e.key()))
 }
 
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).map_err(|e| ExperimentError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| ExperimentError::io(path, e))
-}
-
 /// Reads a suite folder's `config.toml`.
 pub fn read_config(dir: &Path) -> Result<SuiteConfig, ExperimentError> {
     let path = dir.join("config.toml");
@@ -348,14 +340,8 @@ pub fn run_one(
     let map = maps
         .get(&e.map)
         .ok_or_else(|| ExperimentError::Invalid(format!("map {} not loaded", e.map)))?;
-    let params = VesselParams::preset(&cfg.vessel)?;
-    let rp = RoutePlanner::new(map, RouteConfig::for_beam(params.beam_m));
-    let scenario = sample_scenario(
-        map,
-        &rp,
-        &params,
-        &ScenarioRequest::new(cfg.n_vessels, cfg.region_tag()?, e.seed, &params),
-    )?;
+    let (params, scenario) =
+        experiment_scenario(map, &cfg.vessel, cfg.n_vessels, cfg.region_tag()?, e.seed)?;
     let planner = PlannerConfig {
         seed: e.seed,
         ..cfg.planner.clone()
@@ -662,19 +648,6 @@ pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
         let _ = writeln!(s, "\n**Incomplete: {missing} episodes have not run yet.**");
     }
     s
-}
-
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-fn fnv(s: &str) -> u64 {
-    s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
-    })
 }
 
 #[cfg(test)]

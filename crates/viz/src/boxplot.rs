@@ -7,6 +7,7 @@
 
 use crate::error::VizError;
 use crate::font::{FAMILY, ensure_registered};
+use crate::render::save_png;
 use crate::style::{INK, MUTED, vessel_colour};
 use plotters::prelude::*;
 use std::path::Path;
@@ -194,24 +195,7 @@ pub fn write_box_plot(
             .map_err(draw)?;
         root.present().map_err(draw)?;
     }
-    image::save_buffer_with_format(
-        path,
-        &buf,
-        w,
-        h,
-        image::ExtendedColorType::Rgb8,
-        image::ImageFormat::Png,
-    )
-    .map_err(|e| match e {
-        image::ImageError::IoError(source) => VizError::Io {
-            path: path.to_path_buf(),
-            source,
-        },
-        source => VizError::Encode {
-            path: path.to_path_buf(),
-            source,
-        },
-    })
+    save_png(path, &buf, w, h)
 }
 
 #[cfg(test)]

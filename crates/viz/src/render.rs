@@ -212,20 +212,13 @@ pub fn render_rgb(
     Ok(downsample(&buf, w, h, ss))
 }
 
-fn write_png(pic: &Picture<'_>, ss: u32, path: &Path) -> Result<(), VizError> {
-    let (w, h) = (pic.layout.width, pic.layout.height);
-    let mut buf = vec![255u8; w as usize * h as usize * 3];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        pic.draw(&root).map_err(|e| VizError::draw(path, e))?;
-        root.present().map_err(|e| VizError::draw(path, e))?;
-    }
-    let (ow, oh, out) = downsample(&buf, w, h, ss);
+/// Encodes an RGB buffer as a PNG file, naming the file in any error.
+pub(crate) fn save_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), VizError> {
     image::save_buffer_with_format(
         path,
-        &out,
-        ow,
-        oh,
+        rgb,
+        w,
+        h,
         image::ExtendedColorType::Rgb8,
         image::ImageFormat::Png,
     )
@@ -239,6 +232,18 @@ fn write_png(pic: &Picture<'_>, ss: u32, path: &Path) -> Result<(), VizError> {
             source,
         },
     })
+}
+
+fn write_png(pic: &Picture<'_>, ss: u32, path: &Path) -> Result<(), VizError> {
+    let (w, h) = (pic.layout.width, pic.layout.height);
+    let mut buf = vec![255u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        pic.draw(&root).map_err(|e| VizError::draw(path, e))?;
+        root.present().map_err(|e| VizError::draw(path, e))?;
+    }
+    let (ow, oh, out) = downsample(&buf, w, h, ss);
+    save_png(path, &out, ow, oh)
 }
 
 fn write_svg(pic: &Picture<'_>, path: &Path) -> Result<(), VizError> {

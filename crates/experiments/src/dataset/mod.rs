@@ -23,12 +23,10 @@ pub use stats::{MapStats, check, stats_table};
 
 use crate::episode::{EpisodeSetup, run_centralized};
 use crate::error::ExperimentError;
+use crate::util::{experiment_scenario, fnv, splitmix, write_atomic};
 use gracht_mppi::{CostConfig, PlannerConfig};
 use gracht_world::log::TrajectoryRecorder;
-use gracht_world::{
-    Map, RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, SimConfig, VesselParams,
-    load_shipped, sample_scenario,
-};
+use gracht_world::{Map, RegionTag, SimConfig, load_shipped};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
@@ -273,12 +271,6 @@ fn part_path(dir: &Path, id: u64, ext: &str) -> PathBuf {
     parts_dir(dir).join(format!("{id:08}.{ext}"))
 }
 
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).map_err(|e| ExperimentError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| ExperimentError::io(path, e))
-}
-
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ExperimentError> {
     let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::io(path, e))?;
     serde_json::from_str(&text).map_err(|e| ExperimentError::dataset(path, e.to_string()))
@@ -323,14 +315,8 @@ pub fn run_experiment(
     let map = maps
         .get(&e.map)
         .ok_or_else(|| ExperimentError::Invalid(format!("map {} not loaded", e.map)))?;
-    let params = VesselParams::preset(&cfg.vessel)?;
-    let rp = RoutePlanner::new(map, RouteConfig::for_beam(params.beam_m));
-    let scenario = sample_scenario(
-        map,
-        &rp,
-        &params,
-        &ScenarioRequest::new(e.n_vessels, RegionTag::Dataset, e.seed, &params),
-    )?;
+    let (params, scenario) =
+        experiment_scenario(map, &cfg.vessel, e.n_vessels, RegionTag::Dataset, e.seed)?;
     let planner = PlannerConfig {
         seed: e.seed,
         ..cfg.planner.clone()
@@ -607,17 +593,4 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<DatasetConfig, Experiment
     }
     finalise_if_complete(out, &cfg)?;
     Ok(cfg)
-}
-
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-fn fnv(s: &str) -> u64 {
-    s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
-    })
 }
