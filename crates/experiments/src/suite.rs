@@ -337,17 +337,20 @@ pub fn run_one(
     e: &SuiteExperiment,
     method: &Method,
 ) -> Result<(RunRow, Vec<TrajectoryRecord>), ExperimentError> {
-    let map = maps
-        .get(&e.map)
-        .ok_or_else(|| ExperimentError::Invalid(format!("map {} not loaded", e.map)))?;
-    let (params, scenario) =
-        experiment_scenario(map, &cfg.vessel, cfg.n_vessels, cfg.region_tag()?, e.seed)?;
+    let (map, params, scenario) = experiment_scenario(
+        maps,
+        &e.map,
+        &cfg.vessel,
+        cfg.n_vessels,
+        cfg.region_tag()?,
+        e.seed,
+    )?;
     let planner = PlannerConfig {
         seed: e.seed,
         ..cfg.planner.clone()
     };
     let setup = EpisodeSetup {
-        map: map.clone(),
+        map,
         params: &params,
         sim: &cfg.sim,
         planner: &planner,

@@ -6,7 +6,9 @@ use gracht_world::{
     Map, RegionTag, RouteConfig, RoutePlanner, Scenario, ScenarioRequest, VesselParams,
     sample_scenario,
 };
+use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::Arc;
 
 /// Writes through a temporary file and a rename, so a reader never sees half a file.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
@@ -30,14 +32,19 @@ pub(crate) fn fnv(s: &str) -> u64 {
     })
 }
 
-/// The vessel parameters and the sampled scenario of a seeded experiment.
+/// The map (from those loaded), the vessel parameters and the sampled scenario of a seeded
+/// experiment.
 pub(crate) fn experiment_scenario(
-    map: &Map,
+    maps: &BTreeMap<String, Arc<Map>>,
+    map_name: &str,
     vessel: &str,
     n_vessels: usize,
     tag: RegionTag,
     seed: u64,
-) -> Result<(VesselParams, Scenario), ExperimentError> {
+) -> Result<(Arc<Map>, VesselParams, Scenario), ExperimentError> {
+    let map = maps
+        .get(map_name)
+        .ok_or_else(|| ExperimentError::Invalid(format!("map {map_name} not loaded")))?;
     let params = VesselParams::preset(vessel)?;
     let rp = RoutePlanner::new(map, RouteConfig::for_beam(params.beam_m));
     let scenario = sample_scenario(
@@ -46,5 +53,5 @@ pub(crate) fn experiment_scenario(
         &params,
         &ScenarioRequest::new(n_vessels, tag, seed, &params),
     )?;
-    Ok((params, scenario))
+    Ok((map.clone(), params, scenario))
 }

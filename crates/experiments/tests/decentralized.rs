@@ -4,22 +4,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use gracht_experiments::{EpisodeSetup, Method, StepView, run_method};
+use gracht_mppi::fixtures::STRAIGHT_CANAL;
 use gracht_mppi::navigator::GoalEstimator;
 use gracht_mppi::{CostConfig, PlannerConfig};
 use gracht_world::log::TrajectoryRecorder;
 use gracht_world::*;
 use std::sync::Arc;
-
-const STRAIGHT_CANAL: &str = r#"
-code = "SC"
-name = "straight-canal"
-description = "A straight 24 m canal, 120 m long (test fixture)"
-width_m = 120.0
-height_m = 40.0
-[[water]]
-name = "canal"
-points = [[0.0, 8.0], [120.0, 8.0], [120.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
-"#;
 
 fn head_on(method: &str) -> (Outcome, Option<bool>, usize) {
     let map = Arc::new(Map::from_toml_str(STRAIGHT_CANAL, "straight.toml", Some(0.1)).unwrap());

@@ -1,6 +1,18 @@
 //! Planning situations shared by tests, benchmarks and the CLI's `bench` command.
 
 use crate::system::PlanAgent;
+/// A straight 24 m wide, 120 m long canal (TOML map text): the head-on test fixture.
+pub const STRAIGHT_CANAL: &str = r#"
+code = "SC"
+name = "straight-canal"
+description = "A straight 24 m canal, 120 m long (test fixture)"
+width_m = 120.0
+height_m = 40.0
+[[water]]
+name = "canal"
+points = [[0.0, 8.0], [120.0, 8.0], [120.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
+"#;
+
 use gracht_world::{Map, RegionTag, RouteConfig, RoutePlanner, Vec2, VesselParams, VesselState};
 
 /// Up to four vessels converging on the Prinsengracht × Leidsegracht junction from its four arms,

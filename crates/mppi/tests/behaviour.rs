@@ -2,6 +2,7 @@
 //! with the full horizon: each fails if the planner, a cost term or a rule is wrong.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use gracht_mppi::fixtures::STRAIGHT_CANAL;
 use gracht_mppi::{CentralizedController, CostConfig, Planner, PlannerConfig};
 use gracht_world::*;
 use std::sync::Arc;
@@ -86,17 +87,6 @@ fn hull_distance(p: &VesselParams, a: &VesselState, b: &VesselState) -> f64 {
         .flat_map(|x| pb.iter().map(move |y| x.distance(*y)))
         .fold(f64::INFINITY, f64::min)
 }
-
-const STRAIGHT_CANAL: &str = r#"
-code = "SC"
-name = "straight-canal"
-description = "A straight 24 m canal, 120 m long (test fixture)"
-width_m = 120.0
-height_m = 40.0
-[[water]]
-name = "canal"
-points = [[0.0, 8.0], [120.0, 8.0], [120.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
-"#;
 
 /// (whether the east-bound vessel had the other on its port side when abeam, closest hull gap).
 fn head_on(costs: CostConfig) -> (Outcome, Option<bool>, f64) {

@@ -312,17 +312,20 @@ pub fn run_experiment(
     maps: &BTreeMap<String, Arc<Map>>,
     e: &PlannedExperiment,
 ) -> Result<ExperimentSummary, ExperimentError> {
-    let map = maps
-        .get(&e.map)
-        .ok_or_else(|| ExperimentError::Invalid(format!("map {} not loaded", e.map)))?;
-    let (params, scenario) =
-        experiment_scenario(map, &cfg.vessel, e.n_vessels, RegionTag::Dataset, e.seed)?;
+    let (map, params, scenario) = experiment_scenario(
+        maps,
+        &e.map,
+        &cfg.vessel,
+        e.n_vessels,
+        RegionTag::Dataset,
+        e.seed,
+    )?;
     let planner = PlannerConfig {
         seed: e.seed,
         ..cfg.planner.clone()
     };
     let setup = EpisodeSetup {
-        map: map.clone(),
+        map,
         params: &params,
         sim: &cfg.sim,
         planner: &planner,
