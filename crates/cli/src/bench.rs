@@ -4,9 +4,8 @@
 use crate::config::RunConfig;
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
-use gracht_mppi::goals::forecast_states;
-use gracht_mppi::{MovingObstacle, Planner, fixtures};
-use gracht_world::{Vec2, VesselParams, resolve_map};
+use gracht_mppi::{Planner, fixtures};
+use gracht_world::{VesselParams, resolve_map};
 use std::path::PathBuf;
 
 #[derive(Debug, Subcommand)]
@@ -70,20 +69,7 @@ fn planner(b: PlannerBench) -> Result<()> {
     let agents = fixtures::encounter(&map, &params, b.vessels).map_err(anyhow::Error::msg)?;
     let mut planner = Planner::for_map(cfg.planner.clone(), cfg.cost.clone(), &params, &map)?;
     // Decoupled: the others on their constant-velocity tracks over the horizon.
-    let obstacles: Vec<MovingObstacle> = agents[1..]
-        .iter()
-        .map(|a| {
-            let q = a.state;
-            let forecast: Vec<Vec2> = (1..=b.steps)
-                .map(|t| q.position() + q.velocity() * (t as f64 * cfg.planner.dt_s))
-                .collect();
-            MovingObstacle {
-                id: a.id,
-                goal: a.goal,
-                states: forecast_states(&q, &forecast, cfg.planner.dt_s, cfg.planner.dt_s, b.steps),
-            }
-        })
-        .collect();
+    let obstacles = fixtures::cvm_obstacles(&map, &agents, cfg.planner.dt_s, b.steps)?;
     let mut plan = || {
         if b.decoupled {
             planner.plan_among(&agents[0], &obstacles)

@@ -1,11 +1,10 @@
 //! `gracht dataset generate | stats | check | merge`.
 
+use crate::progress::{self, OutcomeCounts};
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use gracht_experiments::dataset::{self, DatasetConfig, Shard};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 #[derive(Debug, Subcommand)]
@@ -215,41 +214,15 @@ fn generate(a: GenerateArgs) -> Result<()> {
         .iter()
         .filter(|e| a.shard.contains(e.id) && !dataset::is_done(&a.out, e.id))
         .count();
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(pending as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} {elapsed_precise} [{bar:30}] {pos}/{len} experiments, ETA {eta} {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    let (ok, coll, dead) = (
-        AtomicUsize::new(0),
-        AtomicUsize::new(0),
-        AtomicUsize::new(0),
-    );
+    let bar = progress::bar(pending as u64, "experiments", a.quiet);
+    let counts = OutcomeCounts::default();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)
         .build()?;
     let t0 = Instant::now();
     let report = pool.install(|| {
         dataset::generate(&a.out, &cfg, a.shard, &|s| {
-            match s.outcome.as_str() {
-                "success" => &ok,
-                "collision" => &coll,
-                _ => &dead,
-            }
-            .fetch_add(1, Ordering::Relaxed);
-            bar.set_message(format!(
-                "(success {} / collision {} / deadlock {})",
-                ok.load(Ordering::Relaxed),
-                coll.load(Ordering::Relaxed),
-                dead.load(Ordering::Relaxed)
-            ));
+            bar.set_message(counts.add(s.outcome));
             bar.inc(1);
         })
     })?;
@@ -286,7 +259,7 @@ fn show(dir: &Path, out: &Path, per_map: usize, seed: u64, width: u32) -> Result
             .with_context(|| format!("cannot read {} (is the dataset complete?)", p.display()))?;
         serde_json::from_str(&text).with_context(|| format!("{}", p.display()))?
     };
-    let recs = dataset::parquet_io::read(&dir.join("trajectories.parquet"))?;
+    let recs = gracht_dataset::parquet::read(&dir.join("trajectories.parquet"))?;
     let params = gracht_world::VesselParams::preset(&meta.config.vessel)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);

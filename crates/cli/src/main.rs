@@ -6,6 +6,7 @@ mod bench;
 mod config;
 mod dataset;
 mod maps;
+mod progress;
 mod replay;
 mod run;
 mod suite;

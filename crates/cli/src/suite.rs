@@ -2,14 +2,13 @@
 //! for every method, in parallel, resumable — with `runs.csv`, `table.md` and box plots.
 
 use crate::dataset::override_from_file;
+use crate::progress::{self, OutcomeCounts};
 use anyhow::{Context, Result};
 use clap::Args;
 use gracht_experiments::method_label;
 use gracht_experiments::suite::{self, RunRow, SuiteConfig};
 use gracht_viz::{BoxGroup, write_box_plot};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Instant;
 
 #[derive(Debug, Args)]
@@ -119,40 +118,16 @@ pub fn run(a: SuiteArgs) -> Result<()> {
     } else {
         0
     };
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} {elapsed_precise} [{bar:30}] {pos}/{len} episodes, ETA {eta} {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
+    let bar = progress::bar(total as u64, "episodes", a.quiet);
     bar.set_position(done_before as u64);
     bar.reset_eta();
-    let counts = Mutex::new([0usize; 3]);
+    let counts = OutcomeCounts::default();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)
         .build()?;
     let t0 = Instant::now();
     let progress = |row: &RunRow| {
-        let msg = counts.lock().map(|mut c| {
-            c[match row.outcome.as_str() {
-                "success" => 0,
-                "deadlock" => 1,
-                _ => 2,
-            }] += 1;
-            format!(
-                "(success {} / deadlock {} / collision {})",
-                c[0], c[1], c[2]
-            )
-        });
-        if let Ok(m) = msg {
-            bar.set_message(m);
-        }
+        bar.set_message(counts.add(row.outcome));
         bar.println(format!(
             "{} {}: {} after {:.1} s, {} rule violations{} ({:.0} s wall)",
             row.experiment,

@@ -5,7 +5,7 @@ use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep, Navigator};
 use gracht_mppi::{CentralizedController, CostConfig, Plan, Planner, PlannerConfig};
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder};
 use gracht_world::predict::AgentHistory;
-use gracht_world::{Map, Observer, Outcome, Scenario, SimConfig, Thrust, VesselParams, World};
+use gracht_world::{Map, Outcome, Scenario, SimConfig, Thrust, VesselParams, World};
 use std::sync::Arc;
 
 /// Everything an episode is made of.
@@ -57,7 +57,7 @@ fn drive<S>(
         s.sim_vessels(setup.params),
         s.routes.clone(),
     )?;
-    recorder.on_start(&world);
+    recorder.record(&world);
     let mut planner_ms = Vec::new();
     let mut failures = 0;
     let outcome = loop {
@@ -65,10 +65,9 @@ fn drive<S>(
         failures += c.failures;
         planner_ms.push(c.ms);
         let out = world.step(&c.inputs)?;
-        recorder.on_step(&world);
+        recorder.record(&world);
         on_step(&world, &c.detail);
         if let Some(o) = out {
-            recorder.on_end(&world, &o);
             break o;
         }
     };

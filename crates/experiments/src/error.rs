@@ -7,6 +7,8 @@ pub enum ExperimentError {
     #[error(transparent)]
     World(#[from] gracht_world::WorldError),
     #[error(transparent)]
+    DatasetFile(#[from] gracht_dataset::DatasetError),
+    #[error(transparent)]
     Plan(#[from] gracht_mppi::PlanError),
     #[error("{path}: {source}")]
     Io {

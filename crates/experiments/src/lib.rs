@@ -11,9 +11,11 @@ pub mod episode;
 pub mod error;
 pub mod methods;
 pub mod metrics;
+pub mod record;
 pub mod suite;
 mod util;
 
 pub use episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralized};
 pub use error::ExperimentError;
 pub use methods::{EpisodeMetrics, Method, StepView, method_label, run_method};
+pub use record::{RecordedRun, RunInfo, record_run};

@@ -6,7 +6,8 @@
 //! (decentralized IA-MPPI, goals extracted from the predictor's forecasts) and
 //! `mppi-<predictor>` (decoupled: single-vessel MPPI, the others' forecasts are fixed moving
 //! obstacles). Predictors: `cvm`; a new [`gracht_world::predict::Predictor`] registered in
-//! [`GoalEstimator::parse`] is usable by both families with no other code.
+//! [`predictor_by_name`] is usable by both families with no other code. The registry lives here,
+//! the one crate that sees both the planner and the predictors.
 
 use crate::episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralized};
 use crate::error::ExperimentError;
@@ -14,8 +15,10 @@ use crate::metrics::{GoalDe, RuleMonitor};
 use gracht_mppi::Plan;
 use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep};
 use gracht_world::log::TrajectoryRecorder;
-use gracht_world::{AgentId, VesselState, VesselStatus, World};
+use gracht_world::predict::Predictor;
+use gracht_world::{AgentId, ConstantVelocity, VesselState, VesselStatus, World};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// A navigation method.
 #[derive(Clone, Debug)]
@@ -49,7 +52,7 @@ impl Method {
         } else {
             return Err(unknown());
         };
-        let estimator = GoalEstimator::parse(est)
+        let estimator = goal_estimator(est)
             .map_err(|e| ExperimentError::Invalid(format!("method `{name}`: {e}")))?;
         if coupling == Coupling::Decoupled && matches!(estimator, GoalEstimator::Communication) {
             return Err(ExperimentError::Invalid(format!(
@@ -82,6 +85,35 @@ impl Method {
                 }
         )
     }
+}
+
+/// Names of the registered predictors.
+pub const PREDICTORS: [&str; 1] = ["cvm"];
+
+/// The predictor registered under `name`.
+pub fn predictor_by_name(name: &str) -> Result<Arc<dyn Predictor>, String> {
+    match name {
+        "cvm" => Ok(Arc::new(ConstantVelocity::default())),
+        other => Err(format!(
+            "unknown predictor `{other}` (known: {})",
+            PREDICTORS.join(", ")
+        )),
+    }
+}
+
+/// `comm` (communicated goals) or a goal estimator from a registered predictor's forecasts.
+pub fn goal_estimator(name: &str) -> Result<GoalEstimator, String> {
+    if name == "comm" {
+        return Ok(GoalEstimator::Communication);
+    }
+    predictor_by_name(name)
+        .map(GoalEstimator::Forecast)
+        .map_err(|_| {
+            format!(
+                "unknown goal estimator `{name}` (known: comm, {})",
+                PREDICTORS.join(", ")
+            )
+        })
 }
 
 /// How the paper writes a method's name (`IA-MPPI-CVM`, `IA-MPPI-w/comm.`, …).

@@ -1,7 +1,8 @@
 //! The `tiny` dataset end to end: generation, schema, stats, splits, resume, shards + merge, check.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use gracht_experiments::dataset::{self, DatasetConfig, Metadata, Shard, Splits, parquet_io};
+use gracht_dataset::{Splits, parquet as parquet_io};
+use gracht_experiments::dataset::{self, DatasetConfig, Metadata, Shard};
 use std::path::Path;
 
 fn generate(dir: &Path, cfg: &DatasetConfig, shard: Shard) -> dataset::GenerateReport {
@@ -71,7 +72,7 @@ fn tiny_dataset_end_to_end() {
     let included: Vec<u64> = meta
         .experiments
         .iter()
-        .filter(|e| e.outcome != "collision")
+        .filter(|e| e.outcome != gracht_world::OutcomeKind::Collision)
         .map(|e| e.id)
         .collect();
     assert_eq!(all, included);

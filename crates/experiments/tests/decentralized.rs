@@ -4,10 +4,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use gracht_experiments::{EpisodeSetup, Method, StepView, run_method};
-use gracht_mppi::fixtures::STRAIGHT_CANAL;
-use gracht_mppi::navigator::GoalEstimator;
 use gracht_mppi::{CostConfig, PlannerConfig};
 use gracht_world::log::TrajectoryRecorder;
+use gracht_world::test_maps::STRAIGHT_CANAL;
 use gracht_world::*;
 use std::sync::Arc;
 
@@ -92,5 +91,5 @@ fn decentralized_head_on_with_communicated_and_estimated_goals_and_decoupled() {
             "{est}: each vessel estimated the other's goal every step"
         );
     }
-    assert!(GoalEstimator::parse("lbm").is_err());
+    assert!(gracht_experiments::methods::goal_estimator("nope").is_err());
 }

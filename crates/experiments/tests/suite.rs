@@ -47,7 +47,7 @@ fn suites_are_paired_deterministic_and_resumable() {
     let rows = report.rows.clone();
     assert_eq!(rows.len(), 4);
     for r in &rows {
-        assert!(["success", "deadlock", "collision"].contains(&r.outcome.as_str()));
+        assert!(gracht_world::OutcomeKind::ALL.contains(&r.outcome));
         assert_eq!(r.distance_m.len(), 2);
         assert!(r.distance_m.iter().all(|d| *d > 0.0), "{r:?}");
     }

@@ -1,19 +1,13 @@
 //! Planning situations shared by tests, benchmarks and the CLI's `bench` command.
 
+use crate::goals::forecast_states;
+use crate::optimizer::MovingObstacle;
 use crate::system::PlanAgent;
-/// A straight 24 m wide, 120 m long canal (TOML map text): the head-on test fixture.
-pub const STRAIGHT_CANAL: &str = r#"
-code = "SC"
-name = "straight-canal"
-description = "A straight 24 m canal, 120 m long (test fixture)"
-width_m = 120.0
-height_m = 40.0
-[[water]]
-name = "canal"
-points = [[0.0, 8.0], [120.0, 8.0], [120.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
-"#;
-
-use gracht_world::{Map, RegionTag, RouteConfig, RoutePlanner, Vec2, VesselParams, VesselState};
+use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
+use gracht_world::{
+    ConstantVelocity, Map, RegionTag, RouteConfig, RoutePlanner, Vec2, VesselParams, VesselState,
+    WorldError,
+};
 
 /// Up to four vessels converging on the Prinsengracht × Leidsegracht junction from its four arms,
 /// 12–16 m out at 1.2 m/s, each with its local goal across the junction: every pair is within
@@ -90,4 +84,36 @@ pub fn encounter(
         });
     }
     Ok(out)
+}
+
+/// The decoupled planner's view of `agents[1..]`: each on its constant-velocity forecast over
+/// `n_steps` planner steps of `dt_s` (as the navigator builds it with the `cvm` predictor).
+pub fn cvm_obstacles(
+    map: &Map,
+    agents: &[PlanAgent],
+    dt_s: f64,
+    n_steps: usize,
+) -> Result<Vec<MovingObstacle>, WorldError> {
+    let histories: Vec<AgentHistory> = agents
+        .iter()
+        .map(|a| AgentHistory {
+            id: a.id,
+            states: vec![(0.0, a.state)],
+        })
+        .collect();
+    let scene = PredictionScene {
+        map,
+        agents: &histories,
+    };
+    let cvm = ConstantVelocity { dt_s };
+    (1..agents.len())
+        .map(|i| {
+            let f = cvm.predict(&scene, i, n_steps as f64 * dt_s)?;
+            Ok(MovingObstacle {
+                id: agents[i].id,
+                goal: agents[i].goal,
+                states: forecast_states(&agents[i].state, &f.positions, f.dt_s, dt_s, n_steps),
+            })
+        })
+        .collect()
 }

@@ -124,23 +124,9 @@ pub fn forecast_states(
 mod tests {
     use super::*;
 
-    /// A straight 24 m canal along x (water for 8 ≤ y ≤ 32), 100 m long.
+    /// A straight 24 m canal along x (water for 8 ≤ y ≤ 32).
     fn canal() -> Map {
-        Map::from_toml_str(
-            r#"
-code = "T"
-name = "t"
-description = "test canal"
-width_m = 100.0
-height_m = 40.0
-[[water]]
-name = "canal"
-points = [[0.0, 8.0], [100.0, 8.0], [100.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
-"#,
-            "t.toml",
-            Some(0.2),
-        )
-        .unwrap()
+        gracht_world::test_maps::load(gracht_world::test_maps::STRAIGHT_CANAL, 0.2)
     }
 
     fn line(from: Vec2, step: Vec2, n: usize) -> Vec<Vec2> {

@@ -8,7 +8,7 @@ use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states};
 use crate::optimizer::{MovingObstacle, Plan, Planner, select_system};
 use crate::system::PlanAgent;
 use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
-use gracht_world::{AgentId, ConstantVelocity, Thrust, Vec2, World};
+use gracht_world::{AgentId, Thrust, Vec2, World};
 use std::sync::Arc;
 
 /// How a vessel learns the others' local goals.
@@ -21,16 +21,11 @@ pub enum GoalEstimator {
 }
 
 impl GoalEstimator {
-    /// `comm`, or a predictor name (`cvm`).
-    pub fn parse(name: &str) -> Result<Self, String> {
-        match name {
-            "comm" => Ok(GoalEstimator::Communication),
-            "cvm" => Ok(GoalEstimator::Forecast(Arc::new(
-                ConstantVelocity::default(),
-            ))),
-            other => Err(format!(
-                "unknown goal estimator `{other}` (known: comm, cvm)"
-            )),
+    /// `comm`, or the predictor's name (`cvm`, …): the suffix of the method names that use it.
+    pub fn name(&self) -> &str {
+        match self {
+            GoalEstimator::Communication => "comm",
+            GoalEstimator::Forecast(p) => p.name(),
         }
     }
 }

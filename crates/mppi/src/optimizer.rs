@@ -18,6 +18,7 @@ use crate::rules::find_crossings;
 use crate::system::{
     AgentInfo, Footprint, Lanes, ModelF32, PairLanes, PlanAgent, PlannerField, SystemInfo,
 };
+use gracht_world::seed::splitmix;
 use gracht_world::{AgentId, Map, Thrust, Vec2, VesselParams, VesselState};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -208,20 +209,6 @@ impl Planner {
 
     pub fn config(&self) -> &PlannerConfig {
         &self.config
-    }
-
-    pub fn cost_config(&self) -> &CostConfig {
-        &self.cost_config
-    }
-
-    /// Names of the active cost terms, in breakdown order.
-    pub fn term_names(&self) -> Vec<&'static str> {
-        self.terms.iter().map(|t| t.name()).collect()
-    }
-
-    /// Forgets all warm starts.
-    pub fn reset(&mut self) {
-        self.priors.clear();
     }
 
     fn n_blocks(&self) -> usize {
@@ -789,11 +776,4 @@ pub fn select_system(ego: &PlanAgent, others: &[PlanAgent], radius_m: f64) -> Ve
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
-}
-
-fn splitmix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }

@@ -2,8 +2,8 @@
 //! with the full horizon: each fails if the planner, a cost term or a rule is wrong.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
-use gracht_mppi::fixtures::STRAIGHT_CANAL;
 use gracht_mppi::{CentralizedController, CostConfig, Planner, PlannerConfig};
+use gracht_world::test_maps::STRAIGHT_CANAL;
 use gracht_world::*;
 use std::sync::Arc;
 

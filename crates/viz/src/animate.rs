@@ -129,6 +129,30 @@ pub fn write_gif(
             ),
         ));
     }
+    let tmp = gracht_world::files::temporary_path(path);
+    let written = encode_gif(map, replay, opts, path, &tmp).and_then(|report| {
+        std::fs::rename(&tmp, path).map_err(|source| VizError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Ok(report)
+    });
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    let mut report = written?;
+    report.bytes = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    Ok(report)
+}
+
+/// Encodes the frames into `file` (the temporary file of `path`, which errors name).
+fn encode_gif(
+    map: &Map,
+    replay: &Replay,
+    opts: &AnimateOptions,
+    path: &Path,
+    file: &Path,
+) -> Result<AnimationReport, VizError> {
     let render = RenderOptions {
         width_px: opts.width_px,
         show_regions: false,
@@ -140,7 +164,7 @@ pub fn write_gif(
     let n = (duration / opts.speed * opts.fps).floor() as usize + 1;
     let delay_cs = (100.0 / opts.fps).round().max(2.0) as u16;
     let mut palette = Palette::new();
-    let file = std::fs::File::create(path).map_err(|source| VizError::Io {
+    let file = std::fs::File::create(file).map_err(|source| VizError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -224,11 +248,10 @@ pub fn write_gif(
             source,
         })?;
     }
-    let bytes = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
     Ok(AnimationReport {
         frames: n,
         width,
         height,
-        bytes,
+        bytes: 0,
     })
 }

@@ -19,6 +19,13 @@ pub enum VizError {
         #[source]
         source: std::io::Error,
     },
+    /// An input file (a run's summary, log or plans) that cannot be read.
+    #[error("{}: cannot read: {source}", .path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("{}: cannot encode the PNG: {source}", .path.display())]
     Encode {
         path: PathBuf,
@@ -35,6 +42,25 @@ impl VizError {
         VizError::InvalidInput {
             path: path.to_path_buf(),
             message: message.into(),
+        }
+    }
+    /// A world-crate error while reading the input `path`.
+    pub(crate) fn reading(path: &Path, e: gracht_world::WorldError) -> Self {
+        match e {
+            gracht_world::WorldError::Io { path, source } => VizError::Read { path, source },
+            // The origin already names the file (and the line).
+            gracht_world::WorldError::Parse { origin, message } => VizError::InvalidInput {
+                path: PathBuf::from(origin),
+                message,
+            },
+            other => VizError::invalid(path, other.to_string()),
+        }
+    }
+    /// A world-crate error while writing the output `path`.
+    pub(crate) fn writing(path: &Path, e: gracht_world::WorldError) -> Self {
+        match e {
+            gracht_world::WorldError::Io { path, source } => VizError::Io { path, source },
+            other => VizError::invalid(path, other.to_string()),
         }
     }
     pub(crate) fn draw(path: &Path, message: impl std::fmt::Display) -> Self {

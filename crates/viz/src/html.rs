@@ -139,8 +139,6 @@ fn html_escape(s: &str) -> String {
 
 /// Writes the viewer for `replay` to `path`.
 pub fn write_replay_html(map: &Map, replay: &Replay, path: &Path) -> Result<(), VizError> {
-    std::fs::write(path, replay_html(map, replay)).map_err(|source| VizError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    gracht_world::files::write_atomic(path, replay_html(map, replay).as_bytes())
+        .map_err(|e| VizError::writing(path, e))
 }

@@ -7,36 +7,10 @@
 use crate::error::VizError;
 use crate::scene::{Scene, VesselTrack};
 use gracht_world::log::read_csv;
-use gracht_world::{AgentId, Vec2, VesselParams, VesselState};
-use serde::{Deserialize, Serialize};
+pub use gracht_world::run_folder::{PlanFrame, PlansFile, VesselPlan};
+use gracht_world::run_folder::{RunSummary, files};
+use gracht_world::{AgentId, Vec2, VesselParams, VesselState, VesselStatus};
 use std::path::{Path, PathBuf};
-
-/// What one vessel planned at one step.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct VesselPlan {
-    pub id: AgentId,
-    /// Its own local goal, m.
-    pub goal: [f64; 2],
-    /// Its planned trajectory (positions, thinned), m.
-    pub planned: Vec<[f64; 2]>,
-    /// The local goals it estimated for the other vessels: `(other id, goal)`.
-    #[serde(default)]
-    pub estimated: Vec<(AgentId, [f64; 2])>,
-}
-
-/// Every vessel's plan at one step.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PlanFrame {
-    /// Simulation time of the state the plan started from, s.
-    pub t: f64,
-    pub vessels: Vec<VesselPlan>,
-}
-
-/// `plans.json`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PlansFile {
-    pub frames: Vec<PlanFrame>,
-}
 
 /// One vessel of a replay.
 #[derive(Clone, Debug, PartialEq)]
@@ -71,122 +45,60 @@ pub struct Replay {
     pub plans: Vec<PlanFrame>,
 }
 
-fn read_json(path: &Path) -> Result<serde_json::Value, VizError> {
-    let text = std::fs::read_to_string(path).map_err(|source| VizError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    serde_json::from_str(&text).map_err(|e| VizError::invalid(path, format!("not valid JSON: {e}")))
-}
-
 impl Replay {
-    /// Reads a run folder written by `gracht run`.
+    /// Reads a run folder written by `gracht run` (its `summary.json` of any known version).
     pub fn load(dir: &Path) -> Result<Replay, VizError> {
-        let sp = dir.join("summary.json");
-        let s = read_json(&sp)?;
-        let field = |k: &str| {
-            s.get(k)
-                .ok_or_else(|| VizError::invalid(&sp, format!("missing key `{k}`")))
-        };
-        let str_of = |k: &str| -> Result<String, VizError> {
-            field(k)?
-                .as_str()
-                .map(str::to_string)
-                .ok_or_else(|| VizError::invalid(&sp, format!("`{k}` is not a string")))
-        };
-        let map = s
-            .get("map_source")
-            .and_then(|v| v.as_str())
-            .map(str::to_string)
-            .map_or_else(|| str_of("map"), Ok)?;
-        let preset = str_of("vessel")?;
-        let params =
-            VesselParams::preset(&preset).map_err(|e| VizError::invalid(&sp, e.to_string()))?;
-        let outcome = str_of("outcome_label")?;
-        let method = s
-            .get("method")
-            .and_then(|v| v.as_str())
-            .unwrap_or("centralized");
-        let caption = format!(
-            "{}, {} regions, seed {}: {}",
-            if method == "centralized" {
-                "centralized IA-MPPI"
-            } else {
-                method
-            },
-            s.get("regions").and_then(|v| v.as_str()).unwrap_or("?"),
-            s.get("seed").and_then(|v| v.as_u64()).unwrap_or(0),
-            outcome
-        );
-        let cp = dir.join("trajectory.csv");
-        let records = read_csv(&cp).map_err(|e| VizError::invalid(&cp, e.to_string()))?;
-        let list = field("vessels")?
-            .as_array()
-            .ok_or_else(|| VizError::invalid(&sp, "`vessels` is not a list"))?;
+        let sp = dir.join(files::SUMMARY);
+        let summary = RunSummary::read(&sp).map_err(|e| VizError::reading(&sp, e))?;
+        let params = VesselParams::preset(&summary.vessel)
+            .map_err(|e| VizError::invalid(&sp, e.to_string()))?;
+        let cp = dir.join(files::TRAJECTORY);
+        let records = read_csv(&cp).map_err(|e| VizError::reading(&cp, e))?;
         let mut vessels = Vec::new();
-        for (i, v) in list.iter().enumerate() {
-            let bad = |k: &str| {
-                VizError::invalid(&sp, format!("vessels[{i}].{k} is missing or malformed"))
-            };
-            let id = v
-                .get("id")
-                .and_then(|x| x.as_u64())
-                .ok_or_else(|| bad("id"))? as AgentId;
-            let pt = |k: &str| -> Result<Vec2, VizError> {
-                let a = v.get(k).and_then(|x| x.as_array()).ok_or_else(|| bad(k))?;
-                match (
-                    a.first().and_then(|x| x.as_f64()),
-                    a.get(1).and_then(|x| x.as_f64()),
-                ) {
-                    (Some(x), Some(y)) => Ok(Vec2::new(x, y)),
-                    _ => Err(bad(k)),
-                }
-            };
-            let status = v
-                .get("status")
-                .and_then(|x| x.get("status"))
-                .and_then(|x| x.as_str())
-                .unwrap_or("active")
-                .to_string();
+        for v in &summary.vessels {
             let states: Vec<(f64, VesselState)> = records
                 .iter()
-                .filter(|r| r.vessel_id == id)
+                .filter(|r| r.vessel_id == v.id)
                 .map(|r| (r.timestamp, r.state()))
                 .collect();
             if states.is_empty() {
-                return Err(VizError::invalid(&cp, format!("no rows for vessel {id}")));
+                return Err(VizError::invalid(
+                    &cp,
+                    format!("no rows for vessel {}", v.id),
+                ));
             }
             vessels.push(ReplayVessel {
-                id,
-                label: format!("vessel {id}"),
+                id: v.id,
+                label: format!("vessel {}", v.id),
                 length_m: params.length_m,
                 beam_m: params.beam_m,
-                start: pt("start")?,
-                goal: pt("goal")?,
+                start: Vec2::new(v.start[0], v.start[1]),
+                goal: Vec2::new(v.goal[0], v.goal[1]),
                 states,
-                status,
-                done_time_s: v.get("time_s").and_then(|x| x.as_f64()),
+                status: match v.status {
+                    VesselStatus::Active => "active",
+                    VesselStatus::Done { .. } => "done",
+                    VesselStatus::Collided => "collided",
+                }
+                .to_string(),
+                done_time_s: v.time_s,
             });
         }
-        let pp = dir.join("plans.json");
+        let pp = dir.join(files::PLANS);
         let plans = if pp.exists() {
-            let text = std::fs::read_to_string(&pp).map_err(|source| VizError::Io {
-                path: pp.clone(),
-                source,
-            })?;
-            serde_json::from_str::<PlansFile>(&text)
-                .map_err(|e| VizError::invalid(&pp, format!("malformed: {e}")))?
+            PlansFile::read(&pp)
+                .map_err(|e| VizError::reading(&pp, e))?
                 .frames
         } else {
             Vec::new()
         };
         Ok(Replay {
             dir: dir.to_path_buf(),
-            map,
-            caption,
-            outcome,
-            dt_s: 0.1,
-            goal_tolerance_m: gracht_viz_default_tolerance(&s),
+            map: summary.map_source,
+            caption: summary.caption,
+            outcome: summary.outcome_label.label().to_string(),
+            dt_s: summary.dt_s,
+            goal_tolerance_m: summary.goal_tolerance_m,
             vessels,
             plans,
         })
@@ -240,11 +152,4 @@ impl Replay {
             goal_tolerance_m: self.goal_tolerance_m,
         }
     }
-}
-
-fn gracht_viz_default_tolerance(summary: &serde_json::Value) -> f64 {
-    summary
-        .get("goal_tolerance_m")
-        .and_then(|v| v.as_f64())
-        .unwrap_or(crate::scene::DEFAULT_GOAL_TOLERANCE_M)
 }

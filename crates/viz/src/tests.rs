@@ -6,40 +6,9 @@ use gracht_world::grid::OccupancyGrid;
 use gracht_world::{Map, Vec2, VesselParams, VesselState, load_shipped, shipped_names};
 use std::path::Path;
 
-/// A straight 24 m wide canal, 100 m long, running east-west, with a pier and a houseboat.
-const STRAIGHT: &str = r#"
-code = "ST"
-name = "straight"
-title = "Straight test canal"
-description = "Test canal"
-width_m = 100.0
-height_m = 40.0
-[[water]]
-name = "canal"
-points = [[0.0, 8.0], [100.0, 8.0], [100.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
-[[obstacle]]
-name = "pier"
-kind = "pier"
-points = [[49.0, 26.0], [53.0, 26.0], [53.0, 32.0], [49.0, 32.0], [49.0, 26.0]]
-[[obstacle]]
-name = "houseboat"
-kind = "houseboat"
-points = [[60.0, 8.5], [82.0, 8.5], [82.0, 13.0], [60.0, 13.0], [60.0, 8.5]]
-[[region]]
-name = "west"
-tags = ["low", "high"]
-min = [2.0, 14.0]
-max = [20.0, 26.0]
-goals = ["east"]
-[[region]]
-name = "east"
-tags = ["low", "dataset"]
-min = [84.0, 14.0]
-max = [98.0, 26.0]
-"#;
-
+/// The straight test canal, with a pier and a houseboat.
 fn straight() -> Map {
-    Map::from_toml_str(STRAIGHT, "straight.toml", Some(0.25)).unwrap()
+    gracht_world::test_maps::load(gracht_world::test_maps::STRAIGHT_WITH_PIER, 0.25)
 }
 
 /// The same canal as a map_server-style grid, shifted to origin (-10, 5).
@@ -157,7 +126,7 @@ fn png_of_a_polygon_map_with_a_scene() {
     // Land, pier and houseboat.
     let land = px(Vec2::new(40.0, 3.0));
     assert!(close(img.get_pixel(land.0, land.1).0, style::LAND, 6));
-    let pier = px(Vec2::new(51.0, 29.0));
+    let pier = px(Vec2::new(50.0, 30.0));
     assert!(close(
         img.get_pixel(pier.0, pier.1).0,
         style::obstacle_colour(gracht_world::map::PolygonKind::Pier),

@@ -12,6 +12,7 @@
 //! `u = [u1, u2, u3, u4]` thruster forces in newtons.
 
 pub mod error;
+pub mod files;
 pub mod geometry;
 pub mod grid;
 pub mod log;
@@ -19,9 +20,12 @@ pub mod map;
 pub mod map_server;
 pub mod predict;
 pub mod route;
+pub mod run_folder;
 pub mod scenario;
+pub mod seed;
 pub mod shipped;
 pub mod sim;
+pub mod test_maps;
 pub mod vessel;
 
 pub use error::WorldError;
@@ -30,9 +34,9 @@ pub use map::{Map, Region, RegionTag};
 pub use predict::{AgentHistory, ConstantVelocity, Forecast, PredictionScene, Predictor};
 pub use route::{Route, RouteConfig, RouteFollower, RoutePlanner};
 pub use scenario::{Scenario, ScenarioRequest, ScenarioVessel, sample_scenario};
-pub use shipped::{load_shipped, resolve_map, shipped_names};
+pub use shipped::{load_shipped, map_code, resolve_map, shipped_names};
 pub use sim::{
-    AgentId, Contact, DeadlockReason, Observer, Outcome, SimConfig, SimVessel, VesselStatus, World,
-    run_episode,
+    AgentId, Contact, DeadlockReason, Outcome, OutcomeKind, SimConfig, SimVessel, VesselStatus,
+    World,
 };
 pub use vessel::{Thrust, VesselParams, VesselState};

@@ -3,7 +3,7 @@
 //! same bits.
 
 use crate::error::WorldError;
-use crate::sim::{AgentId, Observer, Outcome, World};
+use crate::sim::{AgentId, World};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -64,13 +64,15 @@ pub const COLUMNS: [&str; 12] = [
     "goal_y",
 ];
 
-/// Writes records as CSV with a header.
+/// Writes records as CSV with a header, through a temporary file and a rename.
 pub fn write_csv(path: &Path, records: &[TrajectoryRecord]) -> Result<(), WorldError> {
-    let mut w = csv::Writer::from_path(path).map_err(|e| csv_err(path, e))?;
-    for r in records {
-        w.serialize(r).map_err(|e| csv_err(path, e))?;
-    }
-    w.flush().map_err(|e| WorldError::io(path, e))
+    crate::files::write_atomic_with(path, |out| {
+        let mut w = csv::Writer::from_writer(out);
+        for r in records {
+            w.serialize(r).map_err(std::io::Error::other)?;
+        }
+        w.flush()
+    })
 }
 
 /// Reads a CSV log; a malformed row is an error naming the file and line.
@@ -124,7 +126,7 @@ fn csv_err(path: &Path, e: csv::Error) -> WorldError {
     }
 }
 
-/// An [`Observer`] that records every active vessel at every frame (including the initial one and
+/// Records every active vessel at every frame (including the initial one and
 /// the one in which it arrives).
 #[derive(Clone, Debug, Default)]
 pub struct TrajectoryRecorder {
@@ -146,7 +148,8 @@ impl TrajectoryRecorder {
         }
     }
 
-    fn record(&mut self, world: &World) {
+    /// Records the active vessels of `world` now (call at the start and after every step).
+    pub fn record(&mut self, world: &World) {
         // Active vessels, and those that arrived or collided at this very step: a vessel's last
         // row is the state in which it reached its goal (or touched).
         let now = world.time_s;
@@ -172,16 +175,6 @@ impl TrajectoryRecorder {
             });
         }
     }
-}
-
-impl Observer for TrajectoryRecorder {
-    fn on_start(&mut self, world: &World) {
-        self.record(world);
-    }
-    fn on_step(&mut self, world: &World) {
-        self.record(world);
-    }
-    fn on_end(&mut self, _world: &World, _outcome: &Outcome) {}
 }
 
 #[cfg(test)]

@@ -492,33 +492,7 @@ fn build_regions(
 pub(crate) mod tests {
     use super::*;
 
-    /// A straight 24 m wide canal, 100 m long, running east-west, with a pier in the middle.
-    pub(crate) const STRAIGHT: &str = r#"
-code = "ST"
-name = "straight"
-description = "Test canal"
-width_m = 100.0
-height_m = 40.0
-[[water]]
-name = "canal"
-points = [[0.0, 8.0], [100.0, 8.0], [100.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
-[[obstacle]]
-name = "pier"
-kind = "pier"
-points = [[49.0, 28.0], [51.0, 28.0], [51.0, 32.0], [49.0, 32.0], [49.0, 28.0]]
-[[region]]
-name = "west"
-tags = ["low", "high", "dataset"]
-min = [2.0, 11.0]
-max = [20.0, 29.0]
-goals = ["east"]
-[[region]]
-name = "east"
-tags = ["low", "high", "dataset"]
-min = [80.0, 11.0]
-max = [98.0, 29.0]
-goals = ["west"]
-"#;
+    pub(crate) use crate::test_maps::STRAIGHT_WITH_PIER as STRAIGHT;
 
     pub(crate) fn straight() -> Map {
         Map::from_toml_str(STRAIGHT, "straight.toml", Some(0.2)).unwrap()
@@ -564,7 +538,7 @@ goals = ["west"]
         );
         let e = err_of(&STRAIGHT.replace("[0.0, 32.0], [0.0, 8.0]]", "[0.0, 32.0]]"));
         assert!(
-            e.contains("water[0].points") && e.contains("open") && e.contains("line 9"),
+            e.contains("water[0].points") && e.contains("open") && e.contains("line 10"),
             "{e}"
         );
         let e = err_of(&STRAIGHT.replace(

@@ -5,52 +5,77 @@ use crate::error::WorldError;
 use crate::map::Map;
 use std::path::Path;
 
-/// `(file name, TOML text)` of every shipped map.
-pub const SHIPPED_MAPS: [(&str, &str); 5] = [
-    (
-        "herengracht.toml",
-        include_str!("../../../maps/herengracht.toml"),
-    ),
-    (
-        "prinsengracht.toml",
-        include_str!("../../../maps/prinsengracht.toml"),
-    ),
-    (
-        "bloemgracht.toml",
-        include_str!("../../../maps/bloemgracht.toml"),
-    ),
-    (
-        "open-crossing.toml",
-        include_str!("../../../maps/open-crossing.toml"),
-    ),
-    ("amstel.toml", include_str!("../../../maps/amstel.toml")),
+/// A map shipped with gracht.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShippedMap {
+    /// File stem and map name (`prinsengracht`).
+    pub name: &'static str,
+    /// The paper's short code (`PG`).
+    pub code: &'static str,
+    /// The TOML text of `maps/<name>.toml`.
+    pub text: &'static str,
+}
+
+/// Every shipped map, in the paper's order (HG, PG, BG, OC, AM): the one place that order is
+/// written down.
+pub const SHIPPED_MAPS: [ShippedMap; 5] = [
+    ShippedMap {
+        name: "herengracht",
+        code: "HG",
+        text: include_str!("../../../maps/herengracht.toml"),
+    },
+    ShippedMap {
+        name: "prinsengracht",
+        code: "PG",
+        text: include_str!("../../../maps/prinsengracht.toml"),
+    },
+    ShippedMap {
+        name: "bloemgracht",
+        code: "BG",
+        text: include_str!("../../../maps/bloemgracht.toml"),
+    },
+    ShippedMap {
+        name: "open-crossing",
+        code: "OC",
+        text: include_str!("../../../maps/open-crossing.toml"),
+    },
+    ShippedMap {
+        name: "amstel",
+        code: "AM",
+        text: include_str!("../../../maps/amstel.toml"),
+    },
 ];
 
 /// Names of the shipped maps (file stems), in the paper's order.
 pub fn shipped_names() -> Vec<&'static str> {
+    SHIPPED_MAPS.iter().map(|m| m.name).collect()
+}
+
+/// A shipped map's short code (HG, PG, …) by name, or the name itself for any other map.
+pub fn map_code(name: &str) -> &str {
     SHIPPED_MAPS
         .iter()
-        .map(|(f, _)| f.trim_end_matches(".toml"))
-        .collect()
+        .find(|m| m.name == name)
+        .map(|m| m.code)
+        .unwrap_or(name)
+}
+
+/// The shipped map with this name or code (any case).
+pub fn find_shipped(name_or_code: &str) -> Option<&'static ShippedMap> {
+    SHIPPED_MAPS.iter().find(|m| {
+        m.name.eq_ignore_ascii_case(name_or_code) || m.code.eq_ignore_ascii_case(name_or_code)
+    })
 }
 
 /// Loads a shipped map by name (`prinsengracht`) or code (`PG`, any case).
 pub fn load_shipped(name: &str, resolution_m: Option<f64>) -> Result<Map, WorldError> {
-    let want = name.to_ascii_lowercase();
-    for (file, text) in SHIPPED_MAPS {
-        let stem = file.trim_end_matches(".toml");
-        let code = text
-            .lines()
-            .find_map(|l| l.trim().strip_prefix("code = "))
-            .map(|c| c.trim().trim_matches('"').to_ascii_lowercase());
-        if stem == want || code.as_deref() == Some(want.as_str()) {
-            return Map::from_toml_str(text, &format!("maps/{file}"), resolution_m);
-        }
+    match find_shipped(name) {
+        Some(m) => Map::from_toml_str(m.text, &format!("maps/{}.toml", m.name), resolution_m),
+        None => Err(WorldError::UnknownMap {
+            name: name.to_string(),
+            known: shipped_names().join(", "),
+        }),
     }
-    Err(WorldError::UnknownMap {
-        name: name.to_string(),
-        known: shipped_names().join(", "),
-    })
 }
 
 /// A shipped map by name or code, or a map file by path (`.toml` or map_server `.yaml`).
@@ -77,6 +102,7 @@ mod tests {
         for name in shipped_names() {
             let m = load_shipped(name, Some(0.25)).unwrap();
             assert_eq!(m.name, name);
+            assert_eq!(m.code, map_code(name));
             assert!(
                 m.description.to_lowercase().contains("approximate"),
                 "{name}"

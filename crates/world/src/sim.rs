@@ -161,13 +161,61 @@ pub enum Outcome {
     },
 }
 
-impl Outcome {
-    pub fn label(&self) -> &'static str {
+/// The kind of an [`Outcome`] without its details: what suite rows, dataset summaries and tables
+/// record (serialised as `success`, `collision`, `deadlock`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OutcomeKind {
+    Success,
+    Collision,
+    Deadlock,
+}
+
+impl OutcomeKind {
+    /// Every kind, in the order tables list them.
+    pub const ALL: [OutcomeKind; 3] = [
+        OutcomeKind::Success,
+        OutcomeKind::Collision,
+        OutcomeKind::Deadlock,
+    ];
+
+    pub fn label(self) -> &'static str {
         match self {
-            Outcome::Success { .. } => "success",
-            Outcome::Collision { .. } => "collision",
-            Outcome::Deadlock { .. } => "deadlock",
+            OutcomeKind::Success => "success",
+            OutcomeKind::Collision => "collision",
+            OutcomeKind::Deadlock => "deadlock",
         }
+    }
+}
+
+impl std::fmt::Display for OutcomeKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.label())
+    }
+}
+
+impl std::str::FromStr for OutcomeKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        OutcomeKind::ALL
+            .into_iter()
+            .find(|k| k.label() == s)
+            .ok_or_else(|| {
+                format!("unknown outcome `{s}` (expected success, collision or deadlock)")
+            })
+    }
+}
+
+impl Outcome {
+    pub fn kind(&self) -> OutcomeKind {
+        match self {
+            Outcome::Success { .. } => OutcomeKind::Success,
+            Outcome::Collision { .. } => OutcomeKind::Collision,
+            Outcome::Deadlock { .. } => OutcomeKind::Deadlock,
+        }
+    }
+    pub fn label(&self) -> &'static str {
+        self.kind().label()
     }
     pub fn time_s(&self) -> f64 {
         match *self {
@@ -303,10 +351,6 @@ impl World {
         self.outcome.is_some()
     }
 
-    pub fn vessel(&self, id: AgentId) -> Option<&SimVessel> {
-        self.vessels.iter().find(|v| v.id == id)
-    }
-
     /// Applies `inputs[i]` (clamped to the vessel's limits) to vessel i for one step; inputs of
     /// vessels that are done are ignored. Returns the outcome once the episode is over.
     pub fn step(&mut self, inputs: &[Thrust]) -> Result<Option<Outcome>, WorldError> {
@@ -426,40 +470,6 @@ impl World {
     }
 }
 
-/// Hooks called by [`run_episode`]; all default to doing nothing.
-pub trait Observer {
-    fn on_start(&mut self, _world: &World) {}
-    fn on_step(&mut self, _world: &World) {}
-    fn on_end(&mut self, _world: &World, _outcome: &Outcome) {}
-}
-
-/// Runs `world` to its end, asking `controller` for every vessel's input at each step.
-pub fn run_episode<C>(
-    world: &mut World,
-    mut controller: C,
-    observers: &mut [&mut dyn Observer],
-) -> Result<Outcome, WorldError>
-where
-    C: FnMut(&World) -> Result<Vec<Thrust>, WorldError>,
-{
-    for o in observers.iter_mut() {
-        o.on_start(world);
-    }
-    loop {
-        let inputs = controller(world)?;
-        let out = world.step(&inputs)?;
-        for o in observers.iter_mut() {
-            o.on_step(world);
-        }
-        if let Some(outcome) = out {
-            for o in observers.iter_mut() {
-                o.on_end(world, &outcome);
-            }
-            return Ok(outcome);
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -468,6 +478,16 @@ mod tests {
 
     fn full() -> VesselParams {
         VesselParams::preset("roboat-full").unwrap()
+    }
+
+    /// Steps `world` with the same inputs for every vessel until the episode ends.
+    fn run_to_end(world: &mut World, input: Thrust) -> Outcome {
+        loop {
+            let n = world.vessels.len();
+            if let Some(o) = world.step(&vec![input; n]).unwrap() {
+                return o;
+            }
+        }
     }
 
     fn world_with(starts: &[(Vec2, f64, Vec2)]) -> World {
@@ -498,7 +518,7 @@ mod tests {
             ),
         ]);
         let full_ahead = [225.0, 225.0, 0.0, 0.0];
-        let out = run_episode(&mut w, |_| Ok(vec![full_ahead; 2]), &mut []).unwrap();
+        let out = run_to_end(&mut w, full_ahead);
         match out {
             Outcome::Collision {
                 vessel: 0,
@@ -524,7 +544,7 @@ mod tests {
             -std::f64::consts::FRAC_PI_2,
             Vec2::new(90.0, 20.0),
         )]);
-        let out = run_episode(&mut w, |_| Ok(vec![[225.0, 225.0, 0.0, 0.0]]), &mut []).unwrap();
+        let out = run_to_end(&mut w, [225.0, 225.0, 0.0, 0.0]);
         assert!(
             matches!(
                 out,
@@ -547,12 +567,12 @@ mod tests {
     fn arrival_success_and_deadlock() {
         // Driven straight east along its route: done, success.
         let mut w = world_with(&[(Vec2::new(30.0, 20.0), 0.0, Vec2::new(60.0, 20.0))]);
-        let out = run_episode(&mut w, |_| Ok(vec![[100.0, 100.0, 0.0, 0.0]]), &mut []).unwrap();
+        let out = run_to_end(&mut w, [100.0, 100.0, 0.0, 0.0]);
         assert!(matches!(out, Outcome::Success { .. }), "{out:?}");
         assert!(w.vessels[0].distance_m > 27.0 && w.vessels[0].distance_m < 30.0);
         // Sitting still: no progress for 20 s ⇒ deadlock (stalled), long before the timeout.
         let mut w = world_with(&[(Vec2::new(30.0, 20.0), 0.0, Vec2::new(60.0, 20.0))]);
-        let out = run_episode(&mut w, |_| Ok(vec![[0.0; 4]]), &mut []).unwrap();
+        let out = run_to_end(&mut w, [0.0; 4]);
         assert_eq!(
             out,
             Outcome::Deadlock {

@@ -2,7 +2,7 @@
 
 use super::{
     DatasetConfig, ExperimentSummary, Metadata, Splits, TEST_ONLY_MAPS, VESSEL_ID_STRIDE,
-    make_splits, parquet_io, part_path, read_json,
+    make_splits, part_path, read_json,
 };
 use crate::error::ExperimentError;
 use serde::{Deserialize, Serialize};
@@ -78,7 +78,12 @@ pub fn stats_table(dir: &Path) -> Result<String, ExperimentError> {
     );
     s += &format!(
         "\nExcluded outcomes: {}. Frames are rows (one vessel at one instant, 10 Hz).\n",
-        meta.config.exclude_outcomes.join(", ")
+        meta.config
+            .exclude_outcomes
+            .iter()
+            .map(|o| o.label())
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     Ok(s)
 }
@@ -153,7 +158,7 @@ pub fn check(dir: &Path) -> Result<Vec<String>, ExperimentError> {
 
     // The records themselves.
     let path = dir.join("trajectories.parquet");
-    let recs = parquet_io::read(&path)?;
+    let recs = gracht_dataset::parquet::read(&path)?;
     let by_exp: BTreeMap<u64, &ExperimentSummary> = included.iter().map(|s| (s.id, *s)).collect();
     let mut frames: BTreeMap<u64, usize> = BTreeMap::new();
     let mut last: BTreeMap<u32, (u64, f64)> = BTreeMap::new();

@@ -3,7 +3,7 @@
 //! compressed. pandas and pyarrow read these files directly. Writing is deterministic: the same
 //! records give the same bytes.
 
-use crate::error::ExperimentError;
+use crate::error::DatasetError;
 use arrow_array::{
     Array, ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array,
 };
@@ -78,14 +78,14 @@ impl std::fmt::Debug for StreamWriter {
 }
 
 impl StreamWriter {
-    pub fn create(path: &Path) -> Result<Self, ExperimentError> {
-        let tmp = path.with_extension("parquet.tmp");
-        let file = std::fs::File::create(&tmp).map_err(|e| ExperimentError::io(&tmp, e))?;
+    pub fn create(path: &Path) -> Result<Self, DatasetError> {
+        let tmp = gracht_world::files::temporary_path(path);
+        let file = std::fs::File::create(&tmp).map_err(|e| DatasetError::io(&tmp, e))?;
         let props = WriterProperties::builder()
             .set_compression(Compression::SNAPPY)
             .build();
         let writer = ArrowWriter::try_new(file, Arc::new(schema()), Some(props))
-            .map_err(|e| ExperimentError::dataset(path, format!("cannot write Parquet: {e}")))?;
+            .map_err(|e| DatasetError::format(path, format!("cannot write Parquet: {e}")))?;
         Ok(Self {
             path: path.to_path_buf(),
             tmp,
@@ -93,24 +93,24 @@ impl StreamWriter {
         })
     }
 
-    pub fn write(&mut self, records: &[TrajectoryRecord]) -> Result<(), ExperimentError> {
+    pub fn write(&mut self, records: &[TrajectoryRecord]) -> Result<(), DatasetError> {
         let err = |e: &dyn std::fmt::Display| {
-            ExperimentError::dataset(&self.path, format!("cannot write Parquet: {e}"))
+            DatasetError::format(&self.path, format!("cannot write Parquet: {e}"))
         };
         let b = batch(records).map_err(|e| err(&e))?;
         self.writer.write(&b).map_err(|e| err(&e))
     }
 
-    pub fn finish(self) -> Result<(), ExperimentError> {
-        self.writer.close().map_err(|e| {
-            ExperimentError::dataset(&self.path, format!("cannot write Parquet: {e}"))
-        })?;
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| ExperimentError::io(&self.path, e))
+    pub fn finish(self) -> Result<(), DatasetError> {
+        self.writer
+            .close()
+            .map_err(|e| DatasetError::format(&self.path, format!("cannot write Parquet: {e}")))?;
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| DatasetError::io(&self.path, e))
     }
 }
 
 /// Writes `records` to `path` (through a temporary file and a rename).
-pub fn write(path: &Path, records: &[TrajectoryRecord]) -> Result<(), ExperimentError> {
+pub fn write(path: &Path, records: &[TrajectoryRecord]) -> Result<(), DatasetError> {
     let mut w = StreamWriter::create(path)?;
     w.write(records)?;
     w.finish()
@@ -118,9 +118,9 @@ pub fn write(path: &Path, records: &[TrajectoryRecord]) -> Result<(), Experiment
 
 /// Reads a dataset file. A missing column, a column of the wrong type, a null or a non-finite
 /// number is an error naming the file, the column and the row (0-based, over the whole file).
-pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, ExperimentError> {
-    let file = std::fs::File::open(path).map_err(|e| ExperimentError::io(path, e))?;
-    let bad = |m: String| ExperimentError::dataset(path, m);
+pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, DatasetError> {
+    let file = std::fs::File::open(path).map_err(|e| DatasetError::io(path, e))?;
+    let bad = |m: String| DatasetError::format(path, m);
     let reader = ParquetRecordBatchReaderBuilder::try_new(file)
         .map_err(|e| bad(format!("not a Parquet file: {e}")))?
         .build()
@@ -129,7 +129,7 @@ pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, ExperimentError> {
     for batch in reader {
         let batch = batch.map_err(|e| bad(e.to_string()))?;
         let row0 = out.len();
-        let col = |name: &str| -> Result<&ArrayRef, ExperimentError> {
+        let col = |name: &str| -> Result<&ArrayRef, DatasetError> {
             let c = batch
                 .column_by_name(name)
                 .ok_or_else(|| bad(format!("missing column `{name}`")))?;
@@ -145,7 +145,7 @@ pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, ExperimentError> {
             }
             Ok(c)
         };
-        let f = |name: &str| -> Result<Float64Array, ExperimentError> {
+        let f = |name: &str| -> Result<Float64Array, DatasetError> {
             let a = col(name)?
                 .as_any()
                 .downcast_ref::<Float64Array>()

@@ -1,0 +1,153 @@
+//! A suite's configuration (`config.toml`): the presets, the experiments and their seeds.
+
+use crate::error::ExperimentError;
+use crate::methods::Method;
+use gracht_mppi::{CostConfig, PlannerConfig};
+use gracht_world::seed::{fnv, splitmix};
+use gracht_world::{RegionTag, SimConfig, VesselParams, shipped_names};
+use serde::{Deserialize, Serialize};
+
+/// How a suite is run; written to `config.toml`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuiteConfig {
+    /// high, low or decoupled.
+    pub suite: String,
+    pub seed: u64,
+    /// Region tag the starts and goals are drawn in (`high` or `low`).
+    pub regions: String,
+    /// Maps, in the table's order.
+    pub maps: Vec<String>,
+    /// Experiments per map.
+    pub experiments: usize,
+    /// Method names (see [`crate::methods`]), in the table's order.
+    pub methods: Vec<String>,
+    pub n_vessels: usize,
+    /// Vessel preset.
+    pub vessel: String,
+    pub sim: SimConfig,
+    pub planner: PlannerConfig,
+    pub cost: CostConfig,
+}
+
+impl SuiteConfig {
+    /// A suite's defaults: the paper's maps, counts and regions, gracht's default planner
+    /// (K = 4500, T = 100) on one thread per episode.
+    pub fn preset(suite: &str) -> Result<SuiteConfig, ExperimentError> {
+        let all: Vec<String> = shipped_names().iter().map(|n| n.to_string()).collect();
+        let (regions, maps, experiments, methods): (&str, Vec<String>, usize, &[&str]) = match suite
+        {
+            "high" => (
+                "high",
+                all[..3].to_vec(),
+                20,
+                &["ia-mppi-cvm", "ia-mppi-comm"],
+            ),
+            "low" => ("low", all.clone(), 40, &["ia-mppi-cvm", "ia-mppi-comm"]),
+            "decoupled" => ("low", all, 20, &["mppi-cvm", "ia-mppi-cvm", "ia-mppi-comm"]),
+            other => {
+                return Err(ExperimentError::Invalid(format!(
+                    "unknown suite `{other}` (expected high, low or decoupled)"
+                )));
+            }
+        };
+        Ok(SuiteConfig {
+            suite: suite.to_string(),
+            seed: 1,
+            regions: regions.into(),
+            maps,
+            experiments,
+            methods: methods.iter().map(|m| m.to_string()).collect(),
+            n_vessels: 4,
+            vessel: "roboat-full".into(),
+            sim: SimConfig::default(),
+            planner: PlannerConfig {
+                n_threads: 1,
+                ..PlannerConfig::default()
+            },
+            cost: CostConfig::default(),
+        })
+    }
+
+    pub fn validate(&self) -> Result<(), ExperimentError> {
+        self.sim.validate("suite config")?;
+        self.planner.validate()?;
+        self.cost.validate()?;
+        self.region_tag()?;
+        if self.n_vessels == 0 || self.n_vessels > 9 {
+            return Err(ExperimentError::Invalid(format!(
+                "n_vessels must be in 1..=9, got {}",
+                self.n_vessels
+            )));
+        }
+        if self.maps.is_empty() || self.methods.is_empty() || self.experiments == 0 {
+            return Err(ExperimentError::Invalid(
+                "a suite needs at least one map, one method and one experiment".into(),
+            ));
+        }
+        for m in &self.methods {
+            Method::parse(m)?;
+        }
+        for (i, m) in self.methods.iter().enumerate() {
+            if self.methods[..i].contains(m) {
+                return Err(ExperimentError::Invalid(format!(
+                    "method `{m}` given twice"
+                )));
+            }
+        }
+        VesselParams::preset(&self.vessel)?;
+        Ok(())
+    }
+
+    pub(super) fn region_tag(&self) -> Result<RegionTag, ExperimentError> {
+        self.regions
+            .parse()
+            .map_err(|e: String| ExperimentError::Invalid(format!("regions: {e}")))
+    }
+
+    /// What makes two folders' rows comparable: everything but the selection of maps, methods
+    /// and experiment count.
+    pub(super) fn same_experiments(&self, other: &SuiteConfig) -> bool {
+        let strip = |c: &SuiteConfig| SuiteConfig {
+            maps: Vec::new(),
+            methods: Vec::new(),
+            experiments: 0,
+            suite: String::new(),
+            ..c.clone()
+        };
+        strip(self) == strip(other)
+    }
+
+    /// Every experiment of the selection, map by map.
+    pub fn plan(&self) -> Vec<SuiteExperiment> {
+        let mut out = Vec::new();
+        for map in &self.maps {
+            for index in 0..self.experiments {
+                let seed = splitmix(
+                    self.seed ^ splitmix(fnv(map) ^ splitmix(fnv(&self.regions) ^ index as u64)),
+                );
+                out.push(SuiteExperiment {
+                    map: map.clone(),
+                    index,
+                    seed,
+                });
+            }
+        }
+        out
+    }
+}
+
+/// One experiment (scenario) of a suite.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SuiteExperiment {
+    pub map: String,
+    pub index: usize,
+    pub seed: u64,
+}
+
+impl SuiteExperiment {
+    /// `prinsengracht-007`.
+    pub fn key(&self) -> String {
+        format!("{}-{:03}", self.map, self.index)
+    }
+}

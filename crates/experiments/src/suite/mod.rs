@@ -1,0 +1,185 @@
+//! Experiment suites (paper §IV, SPEC §8): the same random experiments for every method, run in
+//! parallel, one row per experiment and method, and the paper's tables.
+//!
+//! - `high`: HG, PG, BG × 20 experiments with `high` regions (paper Table I);
+//! - `low`: HG, PG, BG, OC, AM × 40 with `low` regions (Table II);
+//! - `decoupled`: 100 `low` experiments over the five maps, 20 per map (Table IV).
+//!
+//! Every experiment has four vessels. Experiment `index` of map `m` has the seed
+//! `mix(suite seed, regions, m, index)`: the same for every method, whichever maps or methods a
+//! call selects and however many cores run it (each episode plans on one thread), so results do
+//! not depend on the machine's core count.
+//!
+//! Layout of a suite folder:
+//! - `config.toml` — the resolved [`SuiteConfig`];
+//! - `rows/<map>-<index>.<method>.json` — one finished episode ([`RunRow`]), written atomically:
+//!   an interrupted suite resumes by skipping the rows that exist, and loses none;
+//! - `trajectories/<map>-<index>.<method>.csv` — the episode's states at 10 Hz (the log format of
+//!   `gracht run`), for pictures and re-scoring;
+//! - `runs.csv` — every row of the selection (rewritten, atomically, after each episode);
+//! - `table.md` — the paper-style table, written when the selection is complete.
+
+mod config;
+mod rescore;
+mod rows;
+mod table;
+
+pub use config::{SuiteConfig, SuiteExperiment};
+pub use gracht_world::map_code;
+pub use rescore::{rescore, rescore_rules};
+pub use rows::{CSV_HEADER, RunRow, load_rows, read_config, trajectory_path};
+pub use table::{Aggregate, aggregate, common_successes, table_markdown};
+
+use rows::{claim, row_path, write_csv};
+
+use crate::error::ExperimentError;
+use crate::methods::{Method, run_method};
+use crate::util::SeededExperiment;
+use gracht_world::files::write_atomic;
+use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder, write_csv as write_trajectory_csv};
+use gracht_world::{Map, load_shipped};
+use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// Runs experiment `e` with `method` and returns its row and its trajectory records.
+pub fn run_one(
+    cfg: &SuiteConfig,
+    maps: &BTreeMap<String, Arc<Map>>,
+    e: &SuiteExperiment,
+    method: &Method,
+) -> Result<(RunRow, Vec<TrajectoryRecord>), ExperimentError> {
+    let x = SeededExperiment::new(
+        maps,
+        &e.map,
+        &cfg.vessel,
+        cfg.n_vessels,
+        cfg.region_tag()?,
+        e.seed,
+        &cfg.planner,
+    )?;
+    let setup = x.setup(&cfg.sim, &cfg.cost);
+    let wall = Instant::now();
+    let (result, metrics) = run_method(
+        &setup,
+        method,
+        TrajectoryRecorder::new(0, 0.0, 0),
+        |_, _| {},
+    )?;
+    let row = RunRow {
+        experiment: e.key(),
+        map: e.map.clone(),
+        index: e.index,
+        seed: e.seed,
+        method: method.name().to_string(),
+        outcome: result.outcome.kind(),
+        sim_time_s: result.world.time_s,
+        n_vessels: x.scenario.vessels.len(),
+        head_on_violations: metrics.head_on_pairs.len(),
+        crossing_violations: metrics.crossing_pairs.len(),
+        goal_de_m: metrics.goal_de_m,
+        distance_m: metrics.distance_m,
+        time_s: metrics.time_s,
+        planner_failures: result.failures,
+        planner_ms: result.planner_ms.iter().sum::<f64>() / result.planner_ms.len().max(1) as f64,
+        wall_s: wall.elapsed().as_secs_f64(),
+    };
+    Ok((row, result.records))
+}
+
+/// What a `run_suite` call did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SuiteReport {
+    /// Episodes of the selection (experiments × methods).
+    pub planned: usize,
+    /// Already in the folder (resumed).
+    pub skipped: usize,
+    pub ran: usize,
+    /// Every row of the selection, in plan order.
+    pub rows: Vec<RunRow>,
+}
+
+/// Runs (or resumes) the suite into `dir` on the current rayon pool, one episode per worker;
+/// `progress` is called after each finished episode with its row. Writes `runs.csv` as rows
+/// arrive and `table.md` at the end.
+pub fn run_suite(
+    dir: &Path,
+    cfg: &SuiteConfig,
+    progress: &(dyn Fn(&RunRow) + Sync),
+) -> Result<SuiteReport, ExperimentError> {
+    cfg.validate()?;
+    claim(dir, cfg)?;
+    let methods: Vec<Method> = cfg
+        .methods
+        .iter()
+        .map(|m| Method::parse(m))
+        .collect::<Result<_, _>>()?;
+    let plan = cfg.plan();
+    let jobs: Vec<(&SuiteExperiment, &Method)> = plan
+        .iter()
+        .flat_map(|e| methods.iter().map(move |m| (e, m)))
+        .collect();
+    let pending: Vec<(&SuiteExperiment, &Method)> = jobs
+        .iter()
+        .copied()
+        .filter(|(e, m)| !row_path(dir, e, m.name()).exists())
+        .collect();
+    let maps: BTreeMap<String, Arc<Map>> = cfg
+        .maps
+        .iter()
+        .map(|n| Ok((n.clone(), Arc::new(load_shipped(n, None)?))))
+        .collect::<Result<_, ExperimentError>>()?;
+    // Workers take the next pending episode in plan order, so finished rows stay paired.
+    let next = AtomicUsize::new(0);
+    let first_error: Mutex<Option<ExperimentError>> = Mutex::new(None);
+    let csv_lock = Mutex::new(());
+    let workers = rayon::current_num_threads().min(pending.len().max(1));
+    (0..workers).into_par_iter().for_each(|_| {
+        loop {
+            if first_error.lock().map(|e| e.is_some()).unwrap_or(true) {
+                return;
+            }
+            let i = next.fetch_add(1, Ordering::SeqCst);
+            let Some((e, m)) = pending.get(i) else {
+                return;
+            };
+            let done = run_one(cfg, &maps, e, m).and_then(|(row, records)| {
+                // The trajectory first, the row last: a row marks a finished episode.
+                write_trajectory_csv(&trajectory_path(dir, e, m.name()), &records)?;
+                let json = serde_json::to_string_pretty(&row).map_err(|err| {
+                    ExperimentError::Invalid(format!("cannot serialise the row: {err}"))
+                })?;
+                write_atomic(&row_path(dir, e, m.name()), json.as_bytes())?;
+                let _guard = csv_lock.lock();
+                write_csv(dir, &load_rows(dir, cfg)?)?;
+                progress(&row);
+                Ok(())
+            });
+            if let Err(err) = done {
+                if let Ok(mut slot) = first_error.lock() {
+                    slot.get_or_insert(ExperimentError::Invalid(format!(
+                        "experiment {} with {}: {err}",
+                        e.key(),
+                        m.name()
+                    )));
+                }
+                return;
+            }
+        }
+    });
+    if let Some(err) = first_error.into_inner().ok().flatten() {
+        return Err(err);
+    }
+    let rows = load_rows(dir, cfg)?;
+    write_csv(dir, &rows)?;
+    write_atomic(&dir.join("table.md"), table_markdown(cfg, &rows).as_bytes())?;
+    Ok(SuiteReport {
+        planned: jobs.len(),
+        skipped: jobs.len() - pending.len(),
+        ran: pending.len(),
+        rows,
+    })
+}

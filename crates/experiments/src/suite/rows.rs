@@ -1,0 +1,139 @@
+//! Rows: one finished episode each (`rows/*.json`), `runs.csv`, and the folder they live in.
+
+use super::*;
+use crate::error::ExperimentError;
+use crate::util::claim_folder;
+use gracht_world::OutcomeKind;
+use gracht_world::files::write_atomic;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// One episode of one experiment with one method: a line of `runs.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunRow {
+    /// `<map>-<index>`.
+    pub experiment: String,
+    pub map: String,
+    pub index: usize,
+    pub seed: u64,
+    pub method: String,
+    /// success, collision or deadlock.
+    pub outcome: OutcomeKind,
+    pub sim_time_s: f64,
+    pub n_vessels: usize,
+    pub head_on_violations: usize,
+    pub crossing_violations: usize,
+    pub goal_de_m: Option<f64>,
+    /// Per vessel: distance sailed, m.
+    pub distance_m: Vec<f64>,
+    /// Per vessel: time to the goal (or the episode's length), s.
+    pub time_s: Vec<f64>,
+    pub planner_failures: usize,
+    /// Mean planner time per step (all of the step's planners), ms.
+    pub planner_ms: f64,
+    /// Wall time of the episode, s.
+    pub wall_s: f64,
+}
+
+impl RunRow {
+    pub fn rule_violations(&self) -> usize {
+        self.head_on_violations + self.crossing_violations
+    }
+}
+
+/// The header of `runs.csv`; per-vessel lists are `;`-separated.
+pub const CSV_HEADER: &str = "experiment,map,index,seed,method,outcome,sim_time_s,n_vessels,rule_violations,head_on_violations,crossing_violations,goal_de_m,distance_m,time_s,planner_failures,planner_ms,wall_s";
+
+pub(super) fn csv_line(r: &RunRow) -> String {
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.3}"))
+            .collect::<Vec<_>>()
+            .join(";")
+    };
+    format!(
+        "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{:.2},{:.1}",
+        r.experiment,
+        r.map,
+        r.index,
+        r.seed,
+        r.method,
+        r.outcome,
+        r.sim_time_s,
+        r.n_vessels,
+        r.rule_violations(),
+        r.head_on_violations,
+        r.crossing_violations,
+        r.goal_de_m.map(|g| format!("{g:.3}")).unwrap_or_default(),
+        list(&r.distance_m),
+        list(&r.time_s),
+        r.planner_failures,
+        r.planner_ms,
+        r.wall_s
+    )
+}
+
+pub(super) fn row_path(dir: &Path, e: &SuiteExperiment, method: &str) -> PathBuf {
+    dir.join("rows").join(format!("{}.{method}.json", e.key()))
+}
+
+/// Where an episode's trajectory log (the CSV of `gracht run`) is kept.
+pub fn trajectory_path(dir: &Path, e: &SuiteExperiment, method: &str) -> PathBuf {
+    dir.join("trajectories")
+        .join(format!("{}.{method}.csv", e.key()))
+}
+
+/// Reads a suite folder's `config.toml`.
+pub fn read_config(dir: &Path) -> Result<SuiteConfig, ExperimentError> {
+    let path = dir.join("config.toml");
+    let text = std::fs::read_to_string(&path).map_err(|e| ExperimentError::io(&path, e))?;
+    toml::from_str(&text).map_err(|e| ExperimentError::dataset(&path, e.to_string()))
+}
+
+/// Writes `config.toml`, or checks that the folder being resumed ran the same experiments.
+pub(super) fn claim(dir: &Path, cfg: &SuiteConfig) -> Result<(), ExperimentError> {
+    let text = toml::to_string_pretty(cfg)
+        .map_err(|e| ExperimentError::Invalid(format!("cannot write the suite config: {e}")))?;
+    let path = dir.join("config.toml");
+    claim_folder(
+        dir,
+        &["rows", "trajectories"],
+        "config.toml",
+        &text,
+        |old| {
+            let old: SuiteConfig =
+                toml::from_str(old).map_err(|e| ExperimentError::dataset(&path, e.to_string()))?;
+            Ok(old.same_experiments(cfg))
+        },
+        "this folder holds a suite run with a different seed, regions, vessel, simulator, planner or cost configuration; resume it with the same settings or use a new folder",
+    )
+}
+
+/// The rows of the selection that exist in `dir`, in plan order (experiment, then method).
+pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, ExperimentError> {
+    let mut rows = Vec::new();
+    for e in cfg.plan() {
+        for m in &cfg.methods {
+            let p = row_path(dir, &e, m);
+            if p.exists() {
+                let text =
+                    std::fs::read_to_string(&p).map_err(|err| ExperimentError::io(&p, err))?;
+                let row: RunRow = serde_json::from_str(&text)
+                    .map_err(|err| ExperimentError::dataset(&p, err.to_string()))?;
+                rows.push(row);
+            }
+        }
+    }
+    Ok(rows)
+}
+
+pub(super) fn write_csv(dir: &Path, rows: &[RunRow]) -> Result<(), ExperimentError> {
+    let mut s = String::from(CSV_HEADER);
+    s.push('\n');
+    for r in rows {
+        s.push_str(&csv_line(r));
+        s.push('\n');
+    }
+    Ok(write_atomic(&dir.join("runs.csv"), s.as_bytes())?)
+}

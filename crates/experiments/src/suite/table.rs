@@ -1,0 +1,239 @@
+//! Aggregates over common successes and the paper-style `table.md`.
+
+use super::*;
+use crate::methods::{Method, method_label};
+use gracht_world::OutcomeKind;
+use std::fmt::Write as _;
+
+/// One method on one map, aggregated as in the paper's tables.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Aggregate {
+    pub map: String,
+    pub method: String,
+    pub success: usize,
+    pub deadlock: usize,
+    pub collision: usize,
+    /// Experiments that succeeded with every method (the next fields are over these).
+    pub common: usize,
+    pub rule_violations: usize,
+    pub goal_de_m: Option<f64>,
+    /// Mean distance and time per vessel.
+    pub mean_distance_m: Option<f64>,
+    pub mean_time_s: Option<f64>,
+}
+
+/// Experiments of `map` that succeeded with every method of `cfg`.
+pub fn common_successes(cfg: &SuiteConfig, rows: &[RunRow], map: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for e in cfg.plan().iter().filter(|e| e.map == map) {
+        let key = e.key();
+        let ok = cfg.methods.iter().all(|m| {
+            rows.iter()
+                .any(|r| r.experiment == key && &r.method == m && r.outcome == OutcomeKind::Success)
+        });
+        if ok {
+            out.push(key);
+        }
+    }
+    out
+}
+
+/// Per map and method: outcomes over all rows, the rest over the common successes.
+pub fn aggregate(cfg: &SuiteConfig, rows: &[RunRow]) -> Vec<Aggregate> {
+    let mut out = Vec::new();
+    for map in &cfg.maps {
+        let common = common_successes(cfg, rows, map);
+        for m in &cfg.methods {
+            let mine: Vec<&RunRow> = rows
+                .iter()
+                .filter(|r| &r.map == map && &r.method == m)
+                .collect();
+            let count = |o: OutcomeKind| mine.iter().filter(|r| r.outcome == o).count();
+            let ok: Vec<&&RunRow> = mine
+                .iter()
+                .filter(|r| common.contains(&r.experiment))
+                .collect();
+            let mean =
+                |v: Vec<f64>| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+            out.push(Aggregate {
+                map: map.clone(),
+                method: m.clone(),
+                success: count(OutcomeKind::Success),
+                deadlock: count(OutcomeKind::Deadlock),
+                collision: count(OutcomeKind::Collision),
+                common: ok.len(),
+                rule_violations: ok.iter().map(|r| r.rule_violations()).sum(),
+                goal_de_m: mean(ok.iter().filter_map(|r| r.goal_de_m).collect()),
+                mean_distance_m: mean(ok.iter().flat_map(|r| r.distance_m.clone()).collect()),
+                mean_time_s: mean(ok.iter().flat_map(|r| r.time_s.clone()).collect()),
+            });
+        }
+    }
+    out
+}
+
+/// The paper's table (Table I / II / IV layout) as markdown, with the counts it is over.
+pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
+    let aggs = aggregate(cfg, rows);
+    let knows = |m: &str| Method::parse(m).map(|m| m.knows_goals()).unwrap_or(false);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Suite `{}`: {} experiments per map, {} vessels, `{}` regions, K = {}, T = {}, seed {}.\n",
+        cfg.suite,
+        cfg.experiments,
+        cfg.n_vessels,
+        cfg.regions,
+        cfg.planner.n_samples,
+        cfg.planner.n_steps,
+        cfg.seed
+    );
+    s.push_str("| Map | Method | Succ. / Deadl. / Coll. | Rule Viol. | Goal DE | Distance / vessel | Time / vessel | Common succ. |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|\n");
+    for a in &aggs {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} / {} / {} | {} | {} | {} | {} | {} |",
+            map_code(&a.map),
+            method_label(&a.method),
+            a.success,
+            a.deadlock,
+            a.collision,
+            a.rule_violations,
+            match a.goal_de_m {
+                Some(g) if !knows(&a.method) => format!("{g:.2} m"),
+                _ => "—".into(),
+            },
+            a.mean_distance_m
+                .map(|d| format!("{d:.1} m"))
+                .unwrap_or_else(|| "—".into()),
+            a.mean_time_s
+                .map(|t| format!("{t:.1} s"))
+                .unwrap_or_else(|| "—".into()),
+            a.common
+        );
+    }
+    let missing = cfg.plan().len() * cfg.methods.len() - rows.len();
+    s.push('\n');
+    s.push_str("Succ. / Deadl. / Coll. count every experiment; Rule Viol. (summed), Goal DE, distance and time (means per vessel) are over the experiments that succeeded with every method (Common succ.). Goal DE is blank for methods that know the true goals.\n");
+    if missing > 0 {
+        let _ = writeln!(s, "\n**Incomplete: {missing} episodes have not run yet.**");
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(
+        e: &str,
+        method: &str,
+        outcome: OutcomeKind,
+        viol: usize,
+        de: Option<f64>,
+        d: f64,
+    ) -> RunRow {
+        RunRow {
+            experiment: e.into(),
+            map: "prinsengracht".into(),
+            index: e[e.len() - 1..].parse().unwrap_or(0),
+            seed: 0,
+            method: method.into(),
+            outcome,
+            sim_time_s: 50.0,
+            n_vessels: 2,
+            head_on_violations: viol,
+            crossing_violations: 0,
+            goal_de_m: de,
+            distance_m: vec![d, d],
+            time_s: vec![40.0, 50.0],
+            planner_failures: 0,
+            planner_ms: 1.0,
+            wall_s: 1.0,
+        }
+    }
+
+    #[test]
+    fn aggregates_are_over_experiments_that_succeeded_with_every_method() {
+        let mut cfg = SuiteConfig::preset("high").unwrap_or_else(|e| panic!("{e}"));
+        cfg.maps = vec!["prinsengracht".into()];
+        cfg.experiments = 3;
+        cfg.methods = vec!["ia-mppi-cvm".into(), "ia-mppi-comm".into()];
+        let rows = vec![
+            row(
+                "prinsengracht-000",
+                "ia-mppi-cvm",
+                OutcomeKind::Success,
+                2,
+                Some(4.0),
+                60.0,
+            ),
+            row(
+                "prinsengracht-000",
+                "ia-mppi-comm",
+                OutcomeKind::Success,
+                1,
+                Some(0.0),
+                50.0,
+            ),
+            // Collided with CVM: left out of every method's aggregates.
+            row(
+                "prinsengracht-001",
+                "ia-mppi-cvm",
+                OutcomeKind::Collision,
+                9,
+                Some(20.0),
+                10.0,
+            ),
+            row(
+                "prinsengracht-001",
+                "ia-mppi-comm",
+                OutcomeKind::Success,
+                7,
+                Some(0.0),
+                99.0,
+            ),
+            row(
+                "prinsengracht-002",
+                "ia-mppi-cvm",
+                OutcomeKind::Success,
+                0,
+                Some(6.0),
+                80.0,
+            ),
+            row(
+                "prinsengracht-002",
+                "ia-mppi-comm",
+                OutcomeKind::Deadlock,
+                5,
+                Some(0.0),
+                99.0,
+            ),
+        ];
+        assert_eq!(
+            common_successes(&cfg, &rows, "prinsengracht"),
+            vec!["prinsengracht-000"]
+        );
+        let a = aggregate(&cfg, &rows);
+        assert_eq!((a[0].success, a[0].deadlock, a[0].collision), (2, 0, 1));
+        assert_eq!((a[1].success, a[1].deadlock, a[1].collision), (2, 1, 0));
+        assert_eq!((a[0].common, a[0].rule_violations), (1, 2));
+        assert_eq!(a[1].rule_violations, 1);
+        assert_eq!(a[0].goal_de_m, Some(4.0));
+        assert_eq!(a[0].mean_distance_m, Some(60.0));
+        assert_eq!(a[1].mean_time_s, Some(45.0));
+        let t = table_markdown(&cfg, &rows);
+        assert!(
+            t.contains("| PG | IA-MPPI-CVM | 2 / 0 / 1 | 2 | 4.00 m | 60.0 m | 45.0 s | 1 |"),
+            "{t}"
+        );
+        // Communication knows the goals: no Goal DE.
+        assert!(
+            t.contains("| PG | IA-MPPI-w/comm. | 2 / 1 / 0 | 1 | — |"),
+            "{t}"
+        );
+        assert!(!t.contains("Incomplete"));
+        assert!(table_markdown(&cfg, &rows[..5]).contains("Incomplete: 1 episodes"));
+    }
+}
