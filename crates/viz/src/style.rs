@@ -70,3 +70,18 @@ pub fn region_colour(tag: RegionTag) -> [u8; 3] {
 pub fn primary_tag(tags: &[RegionTag]) -> Option<RegionTag> {
     RegionTag::ALL.into_iter().find(|t| tags.contains(t))
 }
+
+/// Fill opacity and outline width (design px) of a region by tag: the many, overlapping dataset
+/// regions are the faintest (and dashed), the four high regions the strongest.
+pub(crate) fn region_look(tag: RegionTag) -> (f64, f64) {
+    match tag {
+        RegionTag::High => (0.10, 2.2),
+        RegionTag::Low => (0.08, 1.7),
+        RegionTag::Dataset => (0.05, 1.5),
+    }
+}
+
+/// A colour blended towards black.
+pub(crate) fn darken(c: [u8; 3], t: f64) -> [u8; 3] {
+    c.map(|v| (v as f64 * (1.0 - t)).round() as u8)
+}

@@ -1,20 +1,23 @@
 //! [`render_map`]: a map, optionally with a [`Scene`] over it, as a PNG or SVG picture.
 
 use crate::error::VizError;
-use crate::font::{self, FAMILY};
+use crate::font;
 use crate::layout::{Layout, LayoutInput, PxRect, tick_label, ticks};
 use crate::scene::{Scene, VesselTrack};
-use crate::style;
+use crate::style::{self, darken, region_look};
 use gracht_world::geometry::Aabb;
 use gracht_world::map::{MapPolygon, PolygonKind};
 use gracht_world::{Map, RegionTag, Vec2, VesselState};
+use paint::{fill, rgb, stroke, text_style};
 use plotters::coord::Shift;
 use plotters::element::{Circle, DashedPathElement, PathElement, Polygon, Rectangle, Text};
 use plotters::prelude::{BitMapBackend, DrawingArea, DrawingAreaErrorKind, DrawingBackend};
 use plotters::prelude::{IntoDrawingArea, SVGBackend};
-use plotters::style::text_anchor::{HPos, Pos, VPos};
-use plotters::style::{Color, FontTransform, IntoFont, RGBColor, ShapeStyle, TextStyle};
+use plotters::style::FontTransform;
+use plotters::style::text_anchor::{HPos, VPos};
 use std::path::Path;
+
+mod paint;
 
 /// How a picture is drawn.
 #[derive(Clone, Debug, PartialEq)]
@@ -342,44 +345,6 @@ pub(crate) struct Label {
 }
 
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
-
-fn rgb(c: [u8; 3]) -> RGBColor {
-    RGBColor(c[0], c[1], c[2])
-}
-fn fill(c: [u8; 3], alpha: f64) -> ShapeStyle {
-    ShapeStyle {
-        color: rgb(c).mix(alpha),
-        filled: true,
-        stroke_width: 0,
-    }
-}
-fn stroke(c: [u8; 3], alpha: f64, width: u32) -> ShapeStyle {
-    ShapeStyle {
-        color: rgb(c).mix(alpha),
-        filled: false,
-        stroke_width: width,
-    }
-}
-fn text_style(size: f64, c: [u8; 3], h: HPos, v: VPos) -> TextStyle<'static> {
-    TextStyle {
-        font: (FAMILY, size).into_font(),
-        color: rgb(c).to_backend_color(),
-        pos: Pos::new(h, v),
-    }
-}
-/// Fill opacity and outline width (design px) of a region by tag: the many, overlapping dataset
-/// regions are the faintest (and dashed), the four high regions the strongest.
-fn region_look(tag: RegionTag) -> (f64, f64) {
-    match tag {
-        RegionTag::High => (0.10, 2.2),
-        RegionTag::Low => (0.08, 1.7),
-        RegionTag::Dataset => (0.05, 1.5),
-    }
-}
-/// A colour blended towards black.
-fn darken(c: [u8; 3], t: f64) -> [u8; 3] {
-    c.map(|v| (v as f64 * (1.0 - t)).round() as u8)
-}
 
 fn obstacle_kinds(map: &Map) -> Vec<PolygonKind> {
     let order = [

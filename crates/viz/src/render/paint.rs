@@ -1,0 +1,37 @@
+//! Plotters styles from the crate's `[r, g, b]` colours: fills, strokes and text.
+
+use crate::font::FAMILY;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{Color, IntoFont, RGBColor, ShapeStyle, TextStyle};
+
+/// A plotters colour.
+pub(super) fn rgb(c: [u8; 3]) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
+}
+
+/// A filled shape, `alpha` opaque.
+pub(super) fn fill(c: [u8; 3], alpha: f64) -> ShapeStyle {
+    ShapeStyle {
+        color: rgb(c).mix(alpha),
+        filled: true,
+        stroke_width: 0,
+    }
+}
+
+/// An outline `width` canvas px wide, `alpha` opaque.
+pub(super) fn stroke(c: [u8; 3], alpha: f64, width: u32) -> ShapeStyle {
+    ShapeStyle {
+        color: rgb(c).mix(alpha),
+        filled: false,
+        stroke_width: width,
+    }
+}
+
+/// Text in the embedded font, `size` canvas px, anchored at `(h, v)`.
+pub(super) fn text_style(size: f64, c: [u8; 3], h: HPos, v: VPos) -> TextStyle<'static> {
+    TextStyle {
+        font: (FAMILY, size).into_font(),
+        color: rgb(c).to_backend_color(),
+        pos: Pos::new(h, v),
+    }
+}
