@@ -1,0 +1,140 @@
+//! The map layer: land and water, obstacle polygons or the occupancy grid, and the start/goal
+//! regions with their names.
+
+use super::paint::{fill, stroke, text_style};
+use super::{DrawResult, Picture};
+use crate::style::{self, darken, region_look};
+use gracht_world::geometry::Aabb;
+use gracht_world::map::MapPolygon;
+use gracht_world::{RegionTag, Vec2};
+use plotters::coord::Shift;
+use plotters::element::{DashedPathElement, PathElement, Polygon, Rectangle, Text};
+use plotters::prelude::{DrawingArea, DrawingBackend};
+use plotters::style::text_anchor::{HPos, VPos};
+
+impl Picture<'_> {
+    fn draw_polygon<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        poly: &MapPolygon,
+        colour: [u8; 3],
+        edge: Option<([u8; 3], u32)>,
+    ) -> DrawResult<DB> {
+        let ring = self.ring(&poly.polygon.points);
+        root.draw(&Polygon::new(ring.clone(), fill(colour, 1.0)))?;
+        if let Some((c, w)) = edge {
+            let mut closed = ring;
+            if let Some(first) = closed.first().copied() {
+                closed.push(first);
+            }
+            root.draw(&PathElement::new(closed, stroke(c, 1.0, w)))?;
+        }
+        Ok(())
+    }
+
+    pub(super) fn draw_map<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> DrawResult<DB> {
+        let map = self.map;
+        if map.water.is_empty() {
+            root.draw(&Rectangle::new(self.plot_rect(), fill(style::WATER, 1.0)))?;
+            return self.draw_grid(root);
+        }
+        root.draw(&Rectangle::new(self.plot_rect(), fill(style::LAND, 1.0)))?;
+        for w in &map.water {
+            self.draw_polygon(root, w, style::WATER, None)?;
+        }
+        // Wide enough to hide the fill's staircase along slanted edges.
+        let lw = self.layout.lw(1.5);
+        for o in &map.obstacles {
+            let c = style::obstacle_colour(o.kind);
+            self.draw_polygon(root, o, c, Some((darken(c, 0.35), lw)))?;
+        }
+        Ok(())
+    }
+
+    /// The occupancy grid as runs of obstacle cells, at most one sample per canvas pixel.
+    fn draw_grid<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let grid = &self.map.grid;
+        let p = self.layout.plot;
+        let b = Aabb {
+            min: self.layout.min,
+            max: self.layout.max,
+        };
+        let cells = |m: f64| (m / grid.resolution_m).ceil().max(1.0) as usize;
+        let rows = cells(b.height()).min(p.h.max(1) as usize);
+        let cols = cells(b.width()).min(p.w.max(1) as usize);
+        let (dx, dy) = (b.width() / cols as f64, b.height() / rows as f64);
+        let style_ = fill(style::RASTER_OBSTACLE, 1.0);
+        let col_px = |c: usize| p.x + (c as f64 * p.w as f64 / cols as f64).round() as i32;
+        for r in 0..rows {
+            // Row r counts from the top (north) of the picture.
+            let y = b.max.y - (r as f64 + 0.5) * dy;
+            let y0 = p.y + (r as f64 * p.h as f64 / rows as f64).round() as i32;
+            let y1 = p.y + ((r + 1) as f64 * p.h as f64 / rows as f64).round() as i32;
+            let mut run: Option<usize> = None;
+            for c in 0..=cols {
+                let occ =
+                    c < cols && grid.is_occupied(Vec2::new(b.min.x + (c as f64 + 0.5) * dx, y));
+                match (occ, run) {
+                    (true, None) => run = Some(c),
+                    (false, Some(c0)) => {
+                        root.draw(&Rectangle::new([(col_px(c0), y0), (col_px(c), y1)], style_))?;
+                        run = None;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub(super) fn draw_regions<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> DrawResult<DB> {
+        let l = &self.layout;
+        for r in &self.map.regions {
+            let Some(tag) = style::primary_tag(&r.tags) else {
+                continue;
+            };
+            let c = style::region_colour(tag);
+            let a = l.pxi(Vec2::new(r.bounds.min.x, r.bounds.max.y));
+            let b = l.pxi(Vec2::new(r.bounds.max.x, r.bounds.min.y));
+            let (alpha, width) = region_look(tag);
+            root.draw(&Rectangle::new([a, b], fill(c, alpha)))?;
+            if tag == RegionTag::Dataset {
+                let ring = vec![a, (b.0, a.1), b, (a.0, b.1), a];
+                let (dash, gap) = (l.sz(6.0).round() as i32, l.sz(4.0).round() as i32);
+                root.draw(&DashedPathElement::new(
+                    ring,
+                    dash.max(1),
+                    gap.max(1),
+                    stroke(c, 0.9, l.lw(width)),
+                ))?;
+            } else {
+                root.draw(&Rectangle::new([a, b], stroke(c, 0.9, l.lw(width))))?;
+            }
+        }
+        let pad = l.sz(3.0).round() as i32;
+        for label in &self.labels {
+            let bx = label.rect;
+            root.draw(&Rectangle::new(
+                [(bx.x, bx.y), (bx.x + bx.w, bx.y + bx.h)],
+                fill([255, 255, 255], 0.75),
+            ))?;
+            root.draw(&Text::new(
+                label.text.clone(),
+                (bx.x + pad, bx.y + bx.h / 2),
+                text_style(
+                    l.fonts.label,
+                    darken(label.colour, 0.2),
+                    HPos::Left,
+                    VPos::Center,
+                ),
+            ))?;
+        }
+        Ok(())
+    }
+}
