@@ -7,11 +7,11 @@ use crate::scene::{Scene, VesselTrack};
 use crate::style::{self, darken, region_look};
 use gracht_world::geometry::Aabb;
 use gracht_world::map::PolygonKind;
-use gracht_world::{Map, RegionTag, Vec2, VesselState};
+use gracht_world::{Map, RegionTag, Vec2};
 use paint::{fill, rgb, stroke, text_style};
 use placement::{Label, ScaleBar};
 use plotters::coord::Shift;
-use plotters::element::{Circle, DashedPathElement, PathElement, Polygon, Rectangle, Text};
+use plotters::element::{Circle, DashedPathElement, PathElement, Rectangle, Text};
 use plotters::prelude::{BitMapBackend, DrawingArea, DrawingAreaErrorKind, DrawingBackend};
 use plotters::prelude::{IntoDrawingArea, SVGBackend};
 use plotters::style::FontTransform;
@@ -21,6 +21,7 @@ use std::path::Path;
 mod map_layer;
 mod paint;
 mod placement;
+mod scene_layer;
 
 /// How a picture is drawn.
 #[derive(Clone, Debug, PartialEq)]
@@ -350,11 +351,6 @@ fn obstacle_kinds(map: &Map) -> Vec<PolygonKind> {
         .collect()
 }
 
-/// The pose shown as the filled hull: the last state at or before the scene's time.
-fn current_state(track: &VesselTrack, time_s: Option<f64>) -> Option<VesselState> {
-    track.states_until(time_s).last().map(|(_, s)| *s)
-}
-
 impl<'a> Picture<'a> {
     pub(crate) fn new(
         map: &'a Map,
@@ -540,220 +536,6 @@ impl<'a> Picture<'a> {
 
     fn ring(&self, pts: &[Vec2]) -> Vec<(i32, i32)> {
         pts.iter().map(|p| self.layout.pxi(*p)).collect()
-    }
-
-    fn hull_ring(&self, track: &VesselTrack, s: &VesselState) -> Vec<(i32, i32)> {
-        let hull = gracht_world::OrientedRect {
-            center: s.position(),
-            heading: s.heading,
-            half_length: 0.5 * track.length_m,
-            half_beam: 0.5 * track.beam_m,
-        };
-        self.ring(&hull.corners())
-    }
-
-    fn draw_scene<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        scene: &Scene,
-    ) -> DrawResult<DB> {
-        let l = &self.layout;
-        let t = scene.time_s;
-        // Tracks and faded hulls first, then plans, markers and the current poses on top.
-        for (i, v) in scene.vessels.iter().enumerate() {
-            let c = style::vessel_colour(i);
-            let states = v.states_until(t);
-            let pts: Vec<(i32, i32)> = states.iter().map(|(_, s)| l.pxi(s.position())).collect();
-            if pts.len() >= 2 {
-                root.draw(&PathElement::new(pts, stroke(c, 1.0, l.lw(2.5))))?;
-            }
-            if self.opts.hull_every_s > 0.0
-                && let (Some(first), Some(last)) = (states.first(), states.last())
-            {
-                let every = self.opts.hull_every_s;
-                let mut picks = Vec::new();
-                let mut k = 0usize;
-                loop {
-                    let tk = first.0 + k as f64 * every;
-                    if tk > last.0 - 0.5 * every {
-                        break;
-                    }
-                    let idx = states.partition_point(|(ts, _)| *ts < tk);
-                    if let Some(s) = states.get(idx) {
-                        picks.push(s.1);
-                    }
-                    k += 1;
-                }
-                let n = picks.len().max(2) as f64;
-                for (j, s) in picks.iter().enumerate() {
-                    let alpha = 0.15 + 0.45 * j as f64 / (n - 1.0);
-                    let ring = self.hull_ring(v, s);
-                    root.draw(&Polygon::new(ring.clone(), fill(c, alpha * 0.35)))?;
-                    let mut closed = ring;
-                    closed.push(closed[0]);
-                    root.draw(&PathElement::new(closed, stroke(c, alpha, l.lw(1.2))))?;
-                }
-            }
-        }
-        for (i, v) in scene.vessels.iter().enumerate() {
-            let c = style::vessel_colour(i);
-            if v.planned.len() >= 2 {
-                let pts = self.ring(&v.planned);
-                let (dash, gap) = (l.sz(7.0).round() as i32, l.sz(5.0).round() as i32);
-                root.draw(&DashedPathElement::new(
-                    pts,
-                    dash.max(1),
-                    gap.max(1),
-                    stroke(c, 0.95, l.lw(1.8)),
-                ))?;
-            }
-        }
-        for (i, v) in scene.vessels.iter().enumerate() {
-            let c = style::vessel_colour(i);
-            self.draw_start(root, v.start, c)?;
-            self.draw_goal(root, v.goal, c, scene.goal_tolerance_m)?;
-        }
-        for (i, v) in scene.vessels.iter().enumerate() {
-            let c = style::vessel_colour(i);
-            if let Some(s) = current_state(v, t) {
-                self.draw_pose(root, v, &s, c)?;
-            }
-            if let Some(g) = v.local_goal {
-                self.draw_diamond(root, l.pxi(g), c)?;
-            }
-        }
-        Ok(())
-    }
-
-    fn draw_start<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        p: Vec2,
-        c: [u8; 3],
-    ) -> DrawResult<DB> {
-        self.draw_start_px(root, self.layout.pxi(p), c)
-    }
-
-    fn draw_start_px<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        at: (i32, i32),
-        c: [u8; 3],
-    ) -> DrawResult<DB> {
-        let l = &self.layout;
-        let r = l.sz(5.5).round() as i32;
-        root.draw(&Circle::new(at, r, fill([255, 255, 255], 1.0)))?;
-        root.draw(&Circle::new(at, r, stroke(c, 1.0, l.lw(2.2))))
-    }
-
-    fn draw_goal<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        g: Vec2,
-        c: [u8; 3],
-        tolerance_m: f64,
-    ) -> DrawResult<DB> {
-        let l = &self.layout;
-        if tolerance_m > 0.0 {
-            let n = 72;
-            let circle: Vec<(i32, i32)> = (0..=n)
-                .map(|k| {
-                    let a = std::f64::consts::TAU * k as f64 / n as f64;
-                    l.pxi(g + Vec2::from_angle(a) * tolerance_m)
-                })
-                .collect();
-            let (dash, gap) = (l.sz(4.0).round() as i32, l.sz(3.0).round() as i32);
-            root.draw(&DashedPathElement::new(
-                circle,
-                dash.max(1),
-                gap.max(1),
-                stroke(c, 0.9, l.lw(1.3)),
-            ))?;
-        }
-        self.draw_star(root, l.pxi(g), c)
-    }
-
-    fn draw_star<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        at: (i32, i32),
-        c: [u8; 3],
-    ) -> DrawResult<DB> {
-        let l = &self.layout;
-        let (ro, ri) = (l.sz(9.0), l.sz(3.8));
-        let pts: Vec<(i32, i32)> = (0..10)
-            .map(|k| {
-                let r = if k % 2 == 0 { ro } else { ri };
-                let a = std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * k as f64 / 5.0;
-                (
-                    at.0 + (r * a.cos()).round() as i32,
-                    at.1 - (r * a.sin()).round() as i32,
-                )
-            })
-            .collect();
-        root.draw(&Polygon::new(pts.clone(), fill(c, 1.0)))?;
-        let mut closed = pts;
-        closed.push(closed[0]);
-        root.draw(&PathElement::new(
-            closed,
-            stroke(style::INK, 0.9, l.lw(1.0)),
-        ))
-    }
-
-    fn draw_diamond<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        at: (i32, i32),
-        c: [u8; 3],
-    ) -> DrawResult<DB> {
-        let l = &self.layout;
-        let r = l.sz(7.0).round() as i32;
-        let pts = vec![
-            (at.0, at.1 - r),
-            (at.0 + r, at.1),
-            (at.0, at.1 + r),
-            (at.0 - r, at.1),
-        ];
-        root.draw(&Polygon::new(pts.clone(), fill(c, 1.0)))?;
-        let mut closed = pts;
-        closed.push(closed[0]);
-        root.draw(&PathElement::new(
-            closed,
-            stroke([255, 255, 255], 1.0, l.lw(1.5)),
-        ))
-    }
-
-    /// The filled hull with a white chevron towards the bow.
-    fn draw_pose<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        track: &VesselTrack,
-        s: &VesselState,
-        c: [u8; 3],
-    ) -> DrawResult<DB> {
-        let l = &self.layout;
-        let ring = self.hull_ring(track, s);
-        root.draw(&Polygon::new(ring.clone(), fill(c, 1.0)))?;
-        let mut closed = ring;
-        closed.push(closed[0]);
-        root.draw(&PathElement::new(
-            closed,
-            stroke(style::INK, 1.0, l.lw(1.2)),
-        ))?;
-        let f = Vec2::from_angle(s.heading);
-        let side = f.perp();
-        let p = s.position();
-        let (hl, hb) = (0.5 * track.length_m, 0.5 * track.beam_m);
-        let tip = p + f * (0.8 * hl);
-        let chevron = [
-            p + f * (0.15 * hl) + side * (0.55 * hb),
-            tip,
-            p + f * (0.15 * hl) - side * (0.55 * hb),
-        ];
-        root.draw(&PathElement::new(
-            self.ring(&chevron),
-            stroke([255, 255, 255], 1.0, l.lw(1.4)),
-        ))
     }
 
     fn draw_scale_bar<DB: DrawingBackend>(
