@@ -1,7 +1,8 @@
 //! Where the scale bar and the region names go: spots that hide the least water, no obstacle and
 //! none of the run.
 
-use super::{Picture, X_DESC, fmt_m};
+use super::chrome::X_DESC;
+use super::{Picture, fmt_m};
 use crate::error::VizError;
 use crate::layout::PxRect;
 use crate::style;
