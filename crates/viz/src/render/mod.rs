@@ -1,16 +1,21 @@
 //! [`render_map`]: a map, optionally with a [`Scene`] over it, as a PNG or SVG picture.
+//!
+//! This file holds the options, the entry points, their checks and the PNG/SVG output. The
+//! drawing is split by job, each part an `impl Picture` of its own:
+//! - `picture`: the [`Picture`] (construction, world ↔ canvas transform, layer order);
+//! - `placement`: where the scale bar and the region names go;
+//! - `map_layer`: water, obstacles, the occupancy grid and the regions;
+//! - `scene_layer`: tracks, hulls, plans, starts, goals and poses;
+//! - `chrome`: margins, axes, the scale bar, title and caption;
+//! - `legend`: the legend's entries and swatches;
+//! - `paint`: plotters fills, strokes and text styles.
 
 use crate::error::VizError;
-use crate::font;
-use crate::layout::{Layout, LayoutInput};
 use crate::scene::{Scene, VesselTrack};
+use gracht_world::Map;
 use gracht_world::geometry::Aabb;
-use gracht_world::{Map, Vec2};
-use legend::{Swatch, legend_entries};
-use paint::rgb;
-use placement::{Label, ScaleBar};
-use plotters::coord::Shift;
-use plotters::prelude::{BitMapBackend, DrawingArea, DrawingAreaErrorKind, DrawingBackend};
+pub(crate) use picture::Picture;
+use plotters::prelude::{BitMapBackend, DrawingAreaErrorKind, DrawingBackend};
 use plotters::prelude::{IntoDrawingArea, SVGBackend};
 use std::path::Path;
 
@@ -18,6 +23,7 @@ mod chrome;
 mod legend;
 mod map_layer;
 mod paint;
+mod picture;
 mod placement;
 mod scene_layer;
 
@@ -292,103 +298,8 @@ fn downsample(buf: &[u8], w: u32, h: u32, ss: u32) -> (u32, u32, Vec<u8>) {
     (ow, oh, out)
 }
 
-/// Everything needed to draw one picture.
-pub(crate) struct Picture<'a> {
-    map: &'a Map,
-    scene: Option<&'a Scene>,
-    opts: &'a RenderOptions,
-    pub(crate) layout: Layout<Swatch>,
-    pub(crate) scale_bar: Option<ScaleBar>,
-    pub(crate) labels: Vec<Label>,
-}
-
+/// What drawing on a plotters backend returns.
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
-
-impl<'a> Picture<'a> {
-    pub(crate) fn new(
-        map: &'a Map,
-        scene: Option<&'a Scene>,
-        opts: &'a RenderOptions,
-        ss: u32,
-    ) -> Result<Picture<'a>, VizError> {
-        font::ensure_registered()?;
-        let map_title = if map.code.is_empty() {
-            map.title.clone()
-        } else {
-            format!("{} ({})", map.title, map.code)
-        };
-        let title = match scene.and_then(|s| s.title.as_ref()) {
-            Some(t) => format!("{t} — {map_title}"),
-            None => map_title,
-        };
-        let caption = scene.and_then(|s| s.caption.clone());
-
-        let legend = legend_entries(map, scene, opts);
-
-        let b = opts.view.unwrap_or_else(|| map.bounds());
-        let layout = Layout::new(LayoutInput {
-            min: b.min,
-            max: b.max,
-            width_px: opts.width_px,
-            supersample: ss,
-            title: Some(title),
-            caption,
-            legend,
-        })?;
-        let mut pic = Picture {
-            map,
-            scene,
-            opts,
-            layout,
-            scale_bar: None,
-            labels: Vec::new(),
-        };
-        if opts.show_scale_bar {
-            pic.scale_bar = Some(pic.place_scale_bar()?);
-        }
-        if opts.show_regions {
-            pic.labels = pic.place_labels()?;
-        }
-        Ok(pic)
-    }
-
-    /// The world point under a canvas position.
-    fn world(&self, x: f64, y: f64) -> Vec2 {
-        let l = &self.layout;
-        Vec2::new(
-            l.min.x + (x - l.plot.x as f64) / l.px_per_m,
-            l.min.y + (l.plot.y as f64 + l.plot.h as f64 - y) / l.px_per_m,
-        )
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-        root.fill(&rgb([255, 255, 255]))?;
-        self.draw_map(root)?;
-        if self.opts.show_regions {
-            self.draw_regions(root)?;
-        }
-        if let Some(scene) = self.scene {
-            self.draw_scene(root, scene)?;
-        }
-        self.cover_margins(root)?;
-        self.draw_axes(root)?;
-        if let Some(bar) = &self.scale_bar {
-            self.draw_scale_bar(root, bar)?;
-        }
-        self.draw_titles(root)?;
-        self.draw_legend(root)?;
-        Ok(())
-    }
-
-    fn plot_rect(&self) -> [(i32, i32); 2] {
-        let p = self.layout.plot;
-        [(p.x, p.y), (p.x + p.w, p.y + p.h)]
-    }
-
-    fn ring(&self, pts: &[Vec2]) -> Vec<(i32, i32)> {
-        pts.iter().map(|p| self.layout.pxi(*p)).collect()
-    }
-}
 
 /// A number of metres or seconds without needless decimals.
 fn fmt_m(v: f64) -> String {
