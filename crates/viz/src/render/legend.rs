@@ -1,6 +1,7 @@
 //! The legend: which entries a picture lists, and how each swatch is drawn.
 
 use super::paint::{fill, stroke, text_style};
+use super::scene_layer::Marker;
 use super::{DrawResult, Picture, RenderOptions, fmt_m};
 use crate::scene::Scene;
 use crate::style::{self, darken, region_look};
@@ -220,13 +221,13 @@ impl Picture<'_> {
                         root.draw(&Rectangle::new(r, stroke(*c, 0.8, l.lw(1.2))))?;
                     }
                 }
-                Swatch::Start(c) => self.draw_start_px(root, mid, *c)?,
+                Swatch::Start(c) => self.draw_marker(root, Marker::Start, mid, *c)?,
                 Swatch::Goal(c) => {
                     let rr = l.sz(13.0).round() as i32;
                     root.draw(&Circle::new(mid, rr, stroke(*c, 0.9, l.lw(1.3))))?;
-                    self.draw_star(root, mid, *c)?;
+                    self.draw_marker(root, Marker::Goal, mid, *c)?;
                 }
-                Swatch::LocalGoal(c) => self.draw_diamond(root, mid, *c)?,
+                Swatch::LocalGoal(c) => self.draw_marker(root, Marker::LocalGoal, mid, *c)?,
             }
             root.draw(&Text::new(
                 text.clone(),

@@ -1,37 +1,17 @@
 //! The map layer: land and water, obstacle polygons or the occupancy grid, and the start/goal
 //! regions with their names.
 
-use super::paint::{fill, stroke, text_style};
+use super::paint::{draw_filled, fill, stroke, text_style};
 use super::{DrawResult, Picture};
 use crate::style::{self, darken, region_look};
 use gracht_world::geometry::Aabb;
-use gracht_world::map::MapPolygon;
 use gracht_world::{RegionTag, Vec2};
 use plotters::coord::Shift;
-use plotters::element::{DashedPathElement, PathElement, Polygon, Rectangle, Text};
+use plotters::element::{DashedPathElement, Rectangle, Text};
 use plotters::prelude::{DrawingArea, DrawingBackend};
 use plotters::style::text_anchor::{HPos, VPos};
 
 impl Picture<'_> {
-    fn draw_polygon<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        poly: &MapPolygon,
-        colour: [u8; 3],
-        edge: Option<([u8; 3], u32)>,
-    ) -> DrawResult<DB> {
-        let ring = self.ring(&poly.polygon.points);
-        root.draw(&Polygon::new(ring.clone(), fill(colour, 1.0)))?;
-        if let Some((c, w)) = edge {
-            let mut closed = ring;
-            if let Some(first) = closed.first().copied() {
-                closed.push(first);
-            }
-            root.draw(&PathElement::new(closed, stroke(c, 1.0, w)))?;
-        }
-        Ok(())
-    }
-
     pub(super) fn draw_map<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
@@ -43,13 +23,19 @@ impl Picture<'_> {
         }
         root.draw(&Rectangle::new(self.plot_rect(), fill(style::LAND, 1.0)))?;
         for w in &map.water {
-            self.draw_polygon(root, w, style::WATER, None)?;
+            draw_filled(
+                root,
+                self.ring(&w.polygon.points),
+                fill(style::WATER, 1.0),
+                None,
+            )?;
         }
         // Wide enough to hide the fill's staircase along slanted edges.
         let lw = self.layout.lw(1.5);
         for o in &map.obstacles {
             let c = style::obstacle_colour(o.kind);
-            self.draw_polygon(root, o, c, Some((darken(c, 0.35), lw)))?;
+            let edge = stroke(darken(c, 0.35), 1.0, lw);
+            draw_filled(root, self.ring(&o.polygon.points), fill(c, 1.0), Some(edge))?;
         }
         Ok(())
     }

@@ -1,6 +1,11 @@
-//! Plotters styles from the crate's `[r, g, b]` colours: fills, strokes and text.
+//! Plotters styles from the crate's `[r, g, b]` colours (fills, strokes and text), and the outlined
+//! shape every layer draws with them.
 
+use super::DrawResult;
 use crate::font::FAMILY;
+use plotters::coord::Shift;
+use plotters::element::{PathElement, Polygon};
+use plotters::prelude::{DrawingArea, DrawingBackend};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{Color, IntoFont, RGBColor, ShapeStyle, TextStyle};
 
@@ -34,4 +39,22 @@ pub(super) fn text_style(size: f64, c: [u8; 3], h: HPos, v: VPos) -> TextStyle<'
         color: rgb(c).to_backend_color(),
         pos: Pos::new(h, v),
     }
+}
+
+/// A polygon filled with `inside` and, with `edge`, outlined (the outline closes the ring).
+pub(super) fn draw_filled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    ring: Vec<(i32, i32)>,
+    inside: ShapeStyle,
+    edge: Option<ShapeStyle>,
+) -> DrawResult<DB> {
+    root.draw(&Polygon::new(ring.clone(), inside))?;
+    if let Some(edge) = edge {
+        let mut closed = ring;
+        if let Some(first) = closed.first().copied() {
+            closed.push(first);
+        }
+        root.draw(&PathElement::new(closed, edge))?;
+    }
+    Ok(())
 }

@@ -1,14 +1,22 @@
 //! The scene layer: each vessel's track, faded hulls, planned trajectory, start, goal, local goal
 //! and current pose, and the marker shapes the legend shares.
 
-use super::paint::{fill, stroke};
+use super::paint::{draw_filled, fill, stroke};
 use super::{DrawResult, Picture};
 use crate::scene::{Scene, VesselTrack};
 use crate::style;
 use gracht_world::{Vec2, VesselState};
 use plotters::coord::Shift;
-use plotters::element::{Circle, DashedPathElement, PathElement, Polygon};
+use plotters::element::{Circle, DashedPathElement, PathElement};
 use plotters::prelude::{DrawingArea, DrawingBackend};
+
+/// The marker shapes of a scene, which the legend shows too.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Marker {
+    Start,
+    Goal,
+    LocalGoal,
+}
 
 /// The pose shown as the filled hull: the last state at or before the scene's time.
 fn current_state(track: &VesselTrack, time_s: Option<f64>) -> Option<VesselState> {
@@ -61,11 +69,13 @@ impl Picture<'_> {
                 let n = picks.len().max(2) as f64;
                 for (j, s) in picks.iter().enumerate() {
                     let alpha = 0.15 + 0.45 * j as f64 / (n - 1.0);
-                    let ring = self.hull_ring(v, s);
-                    root.draw(&Polygon::new(ring.clone(), fill(c, alpha * 0.35)))?;
-                    let mut closed = ring;
-                    closed.push(closed[0]);
-                    root.draw(&PathElement::new(closed, stroke(c, alpha, l.lw(1.2))))?;
+                    let edge = stroke(c, alpha, l.lw(1.2));
+                    draw_filled(
+                        root,
+                        self.hull_ring(v, s),
+                        fill(c, alpha * 0.35),
+                        Some(edge),
+                    )?;
                 }
             }
         }
@@ -84,7 +94,7 @@ impl Picture<'_> {
         }
         for (i, v) in scene.vessels.iter().enumerate() {
             let c = style::vessel_colour(i);
-            self.draw_start(root, v.start, c)?;
+            self.draw_marker(root, Marker::Start, l.pxi(v.start), c)?;
             self.draw_goal(root, v.goal, c, scene.goal_tolerance_m)?;
         }
         for (i, v) in scene.vessels.iter().enumerate() {
@@ -93,31 +103,10 @@ impl Picture<'_> {
                 self.draw_pose(root, v, &s, c)?;
             }
             if let Some(g) = v.local_goal {
-                self.draw_diamond(root, l.pxi(g), c)?;
+                self.draw_marker(root, Marker::LocalGoal, l.pxi(g), c)?;
             }
         }
         Ok(())
-    }
-
-    fn draw_start<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        p: Vec2,
-        c: [u8; 3],
-    ) -> DrawResult<DB> {
-        self.draw_start_px(root, self.layout.pxi(p), c)
-    }
-
-    pub(super) fn draw_start_px<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        at: (i32, i32),
-        c: [u8; 3],
-    ) -> DrawResult<DB> {
-        let l = &self.layout;
-        let r = l.sz(5.5).round() as i32;
-        root.draw(&Circle::new(at, r, fill([255, 255, 255], 1.0)))?;
-        root.draw(&Circle::new(at, r, stroke(c, 1.0, l.lw(2.2))))
     }
 
     fn draw_goal<DB: DrawingBackend>(
@@ -144,57 +133,52 @@ impl Picture<'_> {
                 stroke(c, 0.9, l.lw(1.3)),
             ))?;
         }
-        self.draw_star(root, l.pxi(g), c)
+        self.draw_marker(root, Marker::Goal, l.pxi(g), c)
     }
 
-    pub(super) fn draw_star<DB: DrawingBackend>(
+    /// A marker centred on a canvas point: a white disc ringed in `c` (start), a star (goal) or a
+    /// diamond (local goal) filled with `c`.
+    pub(super) fn draw_marker<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
+        marker: Marker,
         at: (i32, i32),
         c: [u8; 3],
     ) -> DrawResult<DB> {
         let l = &self.layout;
-        let (ro, ri) = (l.sz(9.0), l.sz(3.8));
-        let pts: Vec<(i32, i32)> = (0..10)
-            .map(|k| {
-                let r = if k % 2 == 0 { ro } else { ri };
-                let a = std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * k as f64 / 5.0;
-                (
-                    at.0 + (r * a.cos()).round() as i32,
-                    at.1 - (r * a.sin()).round() as i32,
-                )
-            })
-            .collect();
-        root.draw(&Polygon::new(pts.clone(), fill(c, 1.0)))?;
-        let mut closed = pts;
-        closed.push(closed[0]);
-        root.draw(&PathElement::new(
-            closed,
-            stroke(style::INK, 0.9, l.lw(1.0)),
-        ))
-    }
-
-    pub(super) fn draw_diamond<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        at: (i32, i32),
-        c: [u8; 3],
-    ) -> DrawResult<DB> {
-        let l = &self.layout;
-        let r = l.sz(7.0).round() as i32;
-        let pts = vec![
-            (at.0, at.1 - r),
-            (at.0 + r, at.1),
-            (at.0, at.1 + r),
-            (at.0 - r, at.1),
-        ];
-        root.draw(&Polygon::new(pts.clone(), fill(c, 1.0)))?;
-        let mut closed = pts;
-        closed.push(closed[0]);
-        root.draw(&PathElement::new(
-            closed,
-            stroke([255, 255, 255], 1.0, l.lw(1.5)),
-        ))
+        match marker {
+            Marker::Start => {
+                let r = l.sz(5.5).round() as i32;
+                root.draw(&Circle::new(at, r, fill([255, 255, 255], 1.0)))?;
+                root.draw(&Circle::new(at, r, stroke(c, 1.0, l.lw(2.2))))
+            }
+            Marker::Goal => {
+                let (ro, ri) = (l.sz(9.0), l.sz(3.8));
+                let pts: Vec<(i32, i32)> = (0..10)
+                    .map(|k| {
+                        let r = if k % 2 == 0 { ro } else { ri };
+                        let a = std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * k as f64 / 5.0;
+                        (
+                            at.0 + (r * a.cos()).round() as i32,
+                            at.1 - (r * a.sin()).round() as i32,
+                        )
+                    })
+                    .collect();
+                let edge = stroke(style::INK, 0.9, l.lw(1.0));
+                draw_filled(root, pts, fill(c, 1.0), Some(edge))
+            }
+            Marker::LocalGoal => {
+                let r = l.sz(7.0).round() as i32;
+                let pts = vec![
+                    (at.0, at.1 - r),
+                    (at.0 + r, at.1),
+                    (at.0, at.1 + r),
+                    (at.0 - r, at.1),
+                ];
+                let edge = stroke([255, 255, 255], 1.0, l.lw(1.5));
+                draw_filled(root, pts, fill(c, 1.0), Some(edge))
+            }
+        }
     }
 
     /// The filled hull with a white chevron towards the bow.
@@ -206,14 +190,8 @@ impl Picture<'_> {
         c: [u8; 3],
     ) -> DrawResult<DB> {
         let l = &self.layout;
-        let ring = self.hull_ring(track, s);
-        root.draw(&Polygon::new(ring.clone(), fill(c, 1.0)))?;
-        let mut closed = ring;
-        closed.push(closed[0]);
-        root.draw(&PathElement::new(
-            closed,
-            stroke(style::INK, 1.0, l.lw(1.2)),
-        ))?;
+        let edge = stroke(style::INK, 1.0, l.lw(1.2));
+        draw_filled(root, self.hull_ring(track, s), fill(c, 1.0), Some(edge))?;
         let f = Vec2::from_angle(s.heading);
         let side = f.perp();
         let p = s.position();
