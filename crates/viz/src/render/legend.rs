@@ -1,6 +1,6 @@
 //! The legend: which entries a picture lists, and how each swatch is drawn.
 
-use super::paint::{fill, stroke, text_style};
+use super::paint::{draw_dashed, fill, stroke, text_style};
 use super::scene_layer::Marker;
 use super::{DrawResult, Picture, RenderOptions, fmt_m};
 use crate::scene::Scene;
@@ -8,7 +8,7 @@ use crate::style::{self, darken, region_look};
 use gracht_world::map::PolygonKind;
 use gracht_world::{Map, RegionTag};
 use plotters::coord::Shift;
-use plotters::element::{Circle, DashedPathElement, PathElement, Rectangle, Text};
+use plotters::element::{Circle, PathElement, Rectangle, Text};
 use plotters::prelude::{DrawingArea, DrawingBackend};
 use plotters::style::text_anchor::{HPos, VPos};
 
@@ -180,20 +180,9 @@ impl Picture<'_> {
                         (x0 + sw - l.sz(4.0) as i32, y + hh),
                     );
                     root.draw(&Rectangle::new([a, b], fill(*f, *alpha)))?;
-                    match edge {
-                        Some((c, w)) if *dashed => {
-                            let ring = vec![a, (b.0, a.1), b, (a.0, b.1), a];
-                            root.draw(&DashedPathElement::new(
-                                ring,
-                                l.sz(6.0).round().max(1.0) as i32,
-                                l.sz(4.0).round().max(1.0) as i32,
-                                stroke(*c, 1.0, l.lw(*w)),
-                            ))?;
-                        }
-                        Some((c, w)) => {
-                            root.draw(&Rectangle::new([a, b], stroke(*c, 1.0, l.lw(*w))))?;
-                        }
-                        None => {}
+                    if let Some((c, w)) = edge {
+                        let edge = stroke(*c, 1.0, l.lw(*w));
+                        self.draw_box_edge(root, a, b, edge, *dashed)?;
                     }
                 }
                 Swatch::Track(c) => {
@@ -203,12 +192,8 @@ impl Picture<'_> {
                     ))?;
                 }
                 Swatch::Planned(c) => {
-                    root.draw(&DashedPathElement::new(
-                        vec![(x0, y), (x0 + sw, y)],
-                        l.sz(7.0).round().max(1.0) as i32,
-                        l.sz(5.0).round().max(1.0) as i32,
-                        stroke(*c, 1.0, l.lw(1.8)),
-                    ))?;
+                    let line = vec![(x0, y), (x0 + sw, y)];
+                    draw_dashed(root, line, l.sz(7.0), l.sz(5.0), stroke(*c, 1.0, l.lw(1.8)))?;
                 }
                 Swatch::Hull(c) | Swatch::Pose(c) => {
                     let (hl, hb) = (l.sz(12.0) as i32, l.sz(6.0) as i32);

@@ -1,14 +1,15 @@
 //! The map layer: land and water, obstacle polygons or the occupancy grid, and the start/goal
 //! regions with their names.
 
-use super::paint::{draw_filled, fill, stroke, text_style};
+use super::paint::{draw_dashed, draw_filled, fill, stroke, text_style};
 use super::{DrawResult, Picture};
 use crate::style::{self, darken, region_look};
 use gracht_world::geometry::Aabb;
 use gracht_world::{RegionTag, Vec2};
 use plotters::coord::Shift;
-use plotters::element::{DashedPathElement, Rectangle, Text};
+use plotters::element::{Rectangle, Text};
 use plotters::prelude::{DrawingArea, DrawingBackend};
+use plotters::style::ShapeStyle;
 use plotters::style::text_anchor::{HPos, VPos};
 
 impl Picture<'_> {
@@ -90,18 +91,8 @@ impl Picture<'_> {
             let b = l.pxi(Vec2::new(r.bounds.max.x, r.bounds.min.y));
             let (alpha, width) = region_look(tag);
             root.draw(&Rectangle::new([a, b], fill(c, alpha)))?;
-            if tag == RegionTag::Dataset {
-                let ring = vec![a, (b.0, a.1), b, (a.0, b.1), a];
-                let (dash, gap) = (l.sz(6.0).round() as i32, l.sz(4.0).round() as i32);
-                root.draw(&DashedPathElement::new(
-                    ring,
-                    dash.max(1),
-                    gap.max(1),
-                    stroke(c, 0.9, l.lw(width)),
-                ))?;
-            } else {
-                root.draw(&Rectangle::new([a, b], stroke(c, 0.9, l.lw(width))))?;
-            }
+            let edge = stroke(c, 0.9, l.lw(width));
+            self.draw_box_edge(root, a, b, edge, tag == RegionTag::Dataset)?;
         }
         let pad = l.sz(3.0).round() as i32;
         for label in &self.labels {
@@ -122,5 +113,23 @@ impl Picture<'_> {
             ))?;
         }
         Ok(())
+    }
+
+    /// The outline of a box, corner `a` to corner `b`: solid, or dashed as dataset regions are.
+    pub(super) fn draw_box_edge<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        a: (i32, i32),
+        b: (i32, i32),
+        edge: ShapeStyle,
+        dashed: bool,
+    ) -> DrawResult<DB> {
+        if dashed {
+            let l = &self.layout;
+            let ring = vec![a, (b.0, a.1), b, (a.0, b.1), a];
+            draw_dashed(root, ring, l.sz(6.0), l.sz(4.0), edge)
+        } else {
+            root.draw(&Rectangle::new([a, b], edge))
+        }
     }
 }

@@ -1,10 +1,10 @@
 //! Plotters styles from the crate's `[r, g, b]` colours (fills, strokes and text), and the outlined
-//! shape every layer draws with them.
+//! and dashed shapes every layer draws with them.
 
 use super::DrawResult;
 use crate::font::FAMILY;
 use plotters::coord::Shift;
-use plotters::element::{PathElement, Polygon};
+use plotters::element::{DashedPathElement, PathElement, Polygon};
 use plotters::prelude::{DrawingArea, DrawingBackend};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{Color, IntoFont, RGBColor, ShapeStyle, TextStyle};
@@ -57,4 +57,20 @@ pub(super) fn draw_filled<DB: DrawingBackend>(
         root.draw(&PathElement::new(closed, edge))?;
     }
     Ok(())
+}
+
+/// A dashed path; dash and gap lengths in canvas px (rounded, at least 1 px).
+pub(super) fn draw_dashed<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    pts: Vec<(i32, i32)>,
+    dash: f64,
+    gap: f64,
+    style: ShapeStyle,
+) -> DrawResult<DB> {
+    root.draw(&DashedPathElement::new(
+        pts,
+        (dash.round() as i32).max(1),
+        (gap.round() as i32).max(1),
+        style,
+    ))
 }

@@ -1,13 +1,13 @@
 //! The scene layer: each vessel's track, faded hulls, planned trajectory, start, goal, local goal
 //! and current pose, and the marker shapes the legend shares.
 
-use super::paint::{draw_filled, fill, stroke};
+use super::paint::{draw_dashed, draw_filled, fill, stroke};
 use super::{DrawResult, Picture};
 use crate::scene::{Scene, VesselTrack};
 use crate::style;
 use gracht_world::{Vec2, VesselState};
 use plotters::coord::Shift;
-use plotters::element::{Circle, DashedPathElement, PathElement};
+use plotters::element::{Circle, PathElement};
 use plotters::prelude::{DrawingArea, DrawingBackend};
 
 /// The marker shapes of a scene, which the legend shows too.
@@ -83,13 +83,7 @@ impl Picture<'_> {
             let c = style::vessel_colour(i);
             if v.planned.len() >= 2 {
                 let pts = self.ring(&v.planned);
-                let (dash, gap) = (l.sz(7.0).round() as i32, l.sz(5.0).round() as i32);
-                root.draw(&DashedPathElement::new(
-                    pts,
-                    dash.max(1),
-                    gap.max(1),
-                    stroke(c, 0.95, l.lw(1.8)),
-                ))?;
+                draw_dashed(root, pts, l.sz(7.0), l.sz(5.0), stroke(c, 0.95, l.lw(1.8)))?;
             }
         }
         for (i, v) in scene.vessels.iter().enumerate() {
@@ -125,13 +119,13 @@ impl Picture<'_> {
                     l.pxi(g + Vec2::from_angle(a) * tolerance_m)
                 })
                 .collect();
-            let (dash, gap) = (l.sz(4.0).round() as i32, l.sz(3.0).round() as i32);
-            root.draw(&DashedPathElement::new(
+            draw_dashed(
+                root,
                 circle,
-                dash.max(1),
-                gap.max(1),
+                l.sz(4.0),
+                l.sz(3.0),
                 stroke(c, 0.9, l.lw(1.3)),
-            ))?;
+            )?;
         }
         self.draw_marker(root, Marker::Goal, l.pxi(g), c)
     }
