@@ -2,8 +2,8 @@
 //! and the picture's title and caption.
 
 use super::paint::{fill, stroke, text_style};
-use super::placement::ScaleBar;
-use super::{DrawResult, Picture, fmt_m};
+use super::placement::{BarParts, ScaleBar};
+use super::{DrawResult, Picture};
 use crate::layout::{tick_label, ticks};
 use crate::style;
 use gracht_world::Vec2;
@@ -113,11 +113,13 @@ impl Picture<'_> {
     ) -> DrawResult<DB> {
         let l = &self.layout;
         let r = bar.rect;
-        let pad = l.sz(8.0).round() as i32;
-        let bar_h = l.sz(6.0).round() as i32;
-        let th = (l.fonts.tick * 1.1).round() as i32;
-        let bar_w = (bar.length_m * l.px_per_m).round() as i32;
-        let label = format!("{} m", fmt_m(bar.length_m));
+        let BarParts {
+            label,
+            bar_w,
+            bar_h,
+            pad,
+            text_h: th,
+        } = self.bar_parts(bar.length_m);
         let (bx, by, text_at, anchor) = if bar.inside {
             root.draw(&Rectangle::new(
                 [(r.x, r.y), (r.x + r.w, r.y + r.h)],

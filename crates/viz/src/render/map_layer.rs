@@ -87,8 +87,7 @@ impl Picture<'_> {
                 continue;
             };
             let c = style::region_colour(tag);
-            let a = l.pxi(Vec2::new(r.bounds.min.x, r.bounds.max.y));
-            let b = l.pxi(Vec2::new(r.bounds.max.x, r.bounds.min.y));
+            let (a, b) = self.box_px(&r.bounds);
             let (alpha, width) = region_look(tag);
             root.draw(&Rectangle::new([a, b], fill(c, alpha)))?;
             let edge = stroke(c, 0.9, l.lw(width));

@@ -9,6 +9,7 @@ use crate::error::VizError;
 use crate::font;
 use crate::layout::{Layout, LayoutInput};
 use crate::scene::Scene;
+use gracht_world::geometry::Aabb;
 use gracht_world::{Map, Vec2};
 use plotters::coord::Shift;
 use plotters::prelude::{DrawingArea, DrawingBackend};
@@ -102,6 +103,15 @@ impl<'a> Picture<'a> {
     pub(super) fn plot_rect(&self) -> [(i32, i32); 2] {
         let p = self.layout.plot;
         [(p.x, p.y), (p.x + p.w, p.y + p.h)]
+    }
+
+    /// The canvas corners of a world box: top-left (west, north) and bottom-right.
+    pub(super) fn box_px(&self, b: &Aabb) -> ((i32, i32), (i32, i32)) {
+        let l = &self.layout;
+        (
+            l.pxi(Vec2::new(b.min.x, b.max.y)),
+            l.pxi(Vec2::new(b.max.x, b.min.y)),
+        )
     }
 
     pub(super) fn ring(&self, pts: &[Vec2]) -> Vec<(i32, i32)> {

@@ -25,7 +25,31 @@ pub(crate) struct Label {
     pub(crate) rect: PxRect,
 }
 
+/// What a scale bar of a given length is made of; sizes in canvas px.
+#[derive(Clone, Debug)]
+pub(super) struct BarParts {
+    pub(super) label: String,
+    pub(super) bar_w: i32,
+    pub(super) bar_h: i32,
+    /// Padding inside the bar's box.
+    pub(super) pad: i32,
+    /// The label's line height.
+    pub(super) text_h: i32,
+}
+
 impl Picture<'_> {
+    /// The parts of a scale bar `length_m` long, for placing and for drawing it.
+    pub(super) fn bar_parts(&self, length_m: f64) -> BarParts {
+        let l = &self.layout;
+        BarParts {
+            label: format!("{} m", fmt_m(length_m)),
+            bar_w: (length_m * l.px_per_m).round() as i32,
+            bar_h: l.sz(6.0).round() as i32,
+            pad: l.sz(8.0).round() as i32,
+            text_h: (l.fonts.tick * 1.1).round() as i32,
+        }
+    }
+
     /// Shares of a canvas box that lie on open water and on obstacle polygons (sampled).
     fn coverage(&self, r: &PxRect) -> (f64, f64) {
         let (nx, ny) = (12, 5);
@@ -101,11 +125,14 @@ impl Picture<'_> {
         if length_m * l.px_per_m < l.sz(40.0) {
             length_m *= 2.0;
         }
-        let bar_w = (length_m * l.px_per_m).round() as i32;
-        let pad = l.sz(8.0).round() as i32;
-        let bar_h = l.sz(6.0).round() as i32;
-        let th = (l.fonts.tick * 1.1).round() as i32;
-        let text_w = crate::layout::text_width(&format!("{} m", fmt_m(length_m)), l.fonts.tick)?;
+        let BarParts {
+            label,
+            bar_w,
+            bar_h,
+            pad,
+            text_h: th,
+        } = self.bar_parts(length_m);
+        let text_w = crate::layout::text_width(&label, l.fonts.tick)?;
         let (w, h) = (bar_w.max(text_w) + 2 * pad, th + bar_h + 3 * pad);
         let inset = l.sz(10.0).round() as i32;
         let p = l.plot;
@@ -194,8 +221,7 @@ impl Picture<'_> {
             if !visible {
                 continue;
             }
-            let a = l.pxi(Vec2::new(r.bounds.min.x, r.bounds.max.y));
-            let b = l.pxi(Vec2::new(r.bounds.max.x, r.bounds.min.y));
+            let (a, b) = self.box_px(&r.bounds);
             let rb = PxRect {
                 x: a.0,
                 y: a.1,
