@@ -116,13 +116,7 @@ pub fn render_map(
                 ss -= 1;
                 continue;
             }
-            return Err(VizError::invalid(
-                path,
-                format!(
-                    "the picture would be {} × {} px; use a smaller width",
-                    pic.layout.width, pic.layout.height
-                ),
-            ));
+            return Err(too_large(path, pic.layout.width, pic.layout.height));
         }
         return match format {
             Format::Png => write_png(&pic, ss, path),
@@ -206,18 +200,17 @@ pub fn render_rgb(
     let pic = Picture::new(map, scene, opts, ss)?;
     let (w, h) = (pic.layout.width, pic.layout.height);
     if w as u64 * h as u64 > MAX_CANVAS_PX {
-        return Err(VizError::invalid(
-            path,
-            format!("the picture would be {w} × {h} px; use a smaller width"),
-        ));
+        return Err(too_large(path, w, h));
     }
-    let mut buf = vec![255u8; w as usize * h as usize * 3];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        pic.draw(&root).map_err(|e| VizError::draw(path, e))?;
-        root.present().map_err(|e| VizError::draw(path, e))?;
-    }
-    Ok(downsample(&buf, w, h, ss))
+    draw_rgb(&pic, ss, path)
+}
+
+/// The error for a canvas over [`MAX_CANVAS_PX`].
+fn too_large(path: &Path, w: u32, h: u32) -> VizError {
+    VizError::invalid(
+        path,
+        format!("the picture would be {w} × {h} px; use a smaller width"),
+    )
 }
 
 /// Encodes an RGB buffer as a PNG file, naming the file in any error.
@@ -242,7 +235,8 @@ pub(crate) fn save_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), Vi
     })
 }
 
-fn write_png(pic: &Picture<'_>, ss: u32, path: &Path) -> Result<(), VizError> {
+/// Draws `pic` on a white RGB canvas and averages it down by `ss`: `(width, height, rgb)`.
+fn draw_rgb(pic: &Picture<'_>, ss: u32, path: &Path) -> Result<(u32, u32, Vec<u8>), VizError> {
     let (w, h) = (pic.layout.width, pic.layout.height);
     let mut buf = vec![255u8; w as usize * h as usize * 3];
     {
@@ -250,8 +244,12 @@ fn write_png(pic: &Picture<'_>, ss: u32, path: &Path) -> Result<(), VizError> {
         pic.draw(&root).map_err(|e| VizError::draw(path, e))?;
         root.present().map_err(|e| VizError::draw(path, e))?;
     }
-    let (ow, oh, out) = downsample(&buf, w, h, ss);
-    save_png(path, &out, ow, oh)
+    Ok(downsample(&buf, w, h, ss))
+}
+
+fn write_png(pic: &Picture<'_>, ss: u32, path: &Path) -> Result<(), VizError> {
+    let (w, h, rgb) = draw_rgb(pic, ss, path)?;
+    save_png(path, &rgb, w, h)
 }
 
 fn write_svg(pic: &Picture<'_>, path: &Path) -> Result<(), VizError> {
