@@ -25,6 +25,8 @@ pub(crate) struct Picture<'a> {
 }
 
 impl<'a> Picture<'a> {
+    /// Lays the picture out: title, legend, plot at `ss` times the size, scale bar and region
+    /// names.
     pub(crate) fn new(
         map: &'a Map,
         scene: Option<&'a Scene>,
@@ -81,6 +83,8 @@ impl<'a> Picture<'a> {
         )
     }
 
+    /// Draws every layer, back to front: map, regions, scene, then margins, axes, scale bar,
+    /// titles and legend over them.
     pub(super) fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         root.fill(&rgb([255, 255, 255]))?;
         self.draw_map(root)?;
@@ -100,6 +104,7 @@ impl<'a> Picture<'a> {
         Ok(())
     }
 
+    /// The plot's corners on the canvas.
     pub(super) fn plot_rect(&self) -> [(i32, i32); 2] {
         let p = self.layout.plot;
         [(p.x, p.y), (p.x + p.w, p.y + p.h)]
@@ -114,6 +119,7 @@ impl<'a> Picture<'a> {
         )
     }
 
+    /// World points to canvas points.
     pub(super) fn ring(&self, pts: &[Vec2]) -> Vec<(i32, i32)> {
         pts.iter().map(|p| self.layout.pxi(*p)).collect()
     }
