@@ -191,9 +191,15 @@ impl RunSummary {
         }
         let mut s: RunSummary = serde_json::from_value(value).map_err(|e| parse(e.to_string()))?;
         if s.caption.is_empty() {
+            // What the replay of a version-1 run always showed.
+            let method = if s.method == "centralized" {
+                "centralized IA-MPPI"
+            } else {
+                &s.method
+            };
             s.caption = format!(
-                "{}, {} regions, seed {}: {}",
-                s.method, s.regions, s.seed, s.outcome
+                "{method}, {} regions, seed {}: {}",
+                s.regions, s.seed, s.outcome_label
             );
         }
         if !(s.dt_s.is_finite() && s.dt_s > 0.0) {
@@ -311,7 +317,7 @@ mod tests {
         assert_eq!((old.format_version, old.dt_s), (1, 0.1));
         assert_eq!(
             old.caption,
-            "centralized, high regions, seed 1: success after 88.8 s"
+            "centralized IA-MPPI, high regions, seed 1: success"
         );
     }
 

@@ -213,26 +213,22 @@ fn too_large(path: &Path, w: u32, h: u32) -> VizError {
     )
 }
 
-/// Encodes an RGB buffer as a PNG file, naming the file in any error.
+/// Encodes an RGB buffer as a PNG file (through a temporary file and a rename), naming the file
+/// in any error.
 pub(crate) fn save_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<(), VizError> {
-    image::save_buffer_with_format(
-        path,
+    let mut png = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut png),
         rgb,
         w,
         h,
         image::ExtendedColorType::Rgb8,
-        image::ImageFormat::Png,
     )
-    .map_err(|e| match e {
-        image::ImageError::IoError(source) => VizError::Io {
-            path: path.to_path_buf(),
-            source,
-        },
-        source => VizError::Encode {
-            path: path.to_path_buf(),
-            source,
-        },
-    })
+    .map_err(|source| VizError::Encode {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    gracht_world::files::write_atomic(path, &png).map_err(|e| VizError::writing(path, e))
 }
 
 /// Draws `pic` on a white RGB canvas and averages it down by `ss`: `(width, height, rgb)`.
@@ -260,10 +256,7 @@ fn write_svg(pic: &Picture<'_>, path: &Path) -> Result<(), VizError> {
         pic.draw(&root).map_err(|e| VizError::draw(path, e))?;
         root.present().map_err(|e| VizError::draw(path, e))?;
     }
-    std::fs::write(path, svg).map_err(|source| VizError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    gracht_world::files::write_atomic(path, svg.as_bytes()).map_err(|e| VizError::writing(path, e))
 }
 
 /// Box-filters an RGB canvas down by `ss` in both directions.
