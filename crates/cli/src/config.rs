@@ -17,6 +17,29 @@ pub struct RunConfig {
     pub cost: CostConfig,
 }
 
+/// The planner options `run` and `suite` share on the command line.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct PlannerArgs {
+    /// Override planner.n_samples (K).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Override planner.n_steps (T).
+    #[arg(long)]
+    pub steps: Option<usize>,
+}
+
+impl PlannerArgs {
+    /// Applies the given overrides to `planner`.
+    pub fn apply(&self, planner: &mut PlannerConfig) {
+        if let Some(k) = self.samples {
+            planner.n_samples = k;
+        }
+        if let Some(t) = self.steps {
+            planner.n_steps = t;
+        }
+    }
+}
+
 impl RunConfig {
     /// The defaults, or a user's file over them.
     pub fn load(path: Option<&Path>) -> Result<RunConfig> {

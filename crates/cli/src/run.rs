@@ -2,7 +2,7 @@
 //! the command line, samples the scenario, and lets `gracht_experiments::record_run` sail and
 //! record it; then draws the picture and the HTML replay from the written folder.
 
-use crate::config::RunConfig;
+use crate::config::{PlannerArgs, RunConfig};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use gracht_experiments::{EpisodeSetup, Method, RunInfo, record_run};
@@ -36,12 +36,8 @@ pub struct RunArgs {
     /// Configuration file overriding configs/default.toml.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Override planner.n_samples (K).
-    #[arg(long)]
-    pub samples: Option<usize>,
-    /// Override planner.n_steps (T).
-    #[arg(long)]
-    pub steps: Option<usize>,
+    #[command(flatten)]
+    pub planner: PlannerArgs,
     /// Override planner.n_threads.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -62,12 +58,7 @@ pub fn parse_tag(s: &str) -> Result<RegionTag, String> {
 pub fn run(args: RunArgs) -> Result<()> {
     let mut cfg = RunConfig::load(args.config.as_deref())?;
     cfg.planner.seed = args.seed;
-    if let Some(k) = args.samples {
-        cfg.planner.n_samples = k;
-    }
-    if let Some(t) = args.steps {
-        cfg.planner.n_steps = t;
-    }
+    args.planner.apply(&mut cfg.planner);
     if let Some(n) = args.threads {
         cfg.planner.n_threads = n;
     }

@@ -1,6 +1,7 @@
 //! `gracht suite high|low|decoupled`: the paper's experiment suites — the same random experiments
 //! for every method, in parallel, resumable — with `runs.csv`, `table.md` and box plots.
 
+use crate::config::PlannerArgs;
 use crate::dataset::override_from_file;
 use crate::progress::{self, OutcomeCounts};
 use anyhow::{Context, Result};
@@ -34,12 +35,8 @@ pub struct SuiteArgs {
     /// `[planner]`, `[cost]` keys of configs/default.toml.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Override planner.n_samples (K).
-    #[arg(long)]
-    pub samples: Option<usize>,
-    /// Override planner.n_steps (T).
-    #[arg(long)]
-    pub steps: Option<usize>,
+    #[command(flatten)]
+    pub planner: PlannerArgs,
     /// Episodes run in parallel (0 = all cores); results do not depend on it.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -78,12 +75,7 @@ pub fn resolve_config(a: &SuiteArgs) -> Result<SuiteConfig> {
             })
             .collect::<Result<_>>()?;
     }
-    if let Some(k) = a.samples {
-        cfg.planner.n_samples = k;
-    }
-    if let Some(t) = a.steps {
-        cfg.planner.n_steps = t;
-    }
+    a.planner.apply(&mut cfg.planner);
     cfg.validate()?;
     Ok(cfg)
 }

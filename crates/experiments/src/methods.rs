@@ -59,8 +59,13 @@ impl Method {
                 "method `{name}`: decoupled planning needs forecast trajectories, and communication gives only goals (use mppi-cvm)"
             )));
         }
+        let prefix = match coupling {
+            Coupling::Interactive => "ia-mppi-",
+            Coupling::Decoupled => "mppi-",
+        };
         Ok(Method::Decentralized {
-            name: name.to_string(),
+            // The estimator's own name (the predictor's), so that aliases read the same in rows.
+            name: format!("{prefix}{}", estimator.name()),
             estimator,
             coupling,
         })
