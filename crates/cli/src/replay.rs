@@ -42,6 +42,28 @@ fn load(dir: &std::path::Path) -> Result<(gracht_world::Map, Replay)> {
     Ok((map, replay))
 }
 
+/// Refuses an output that is one of the run's own files (it would overwrite the recording).
+fn refuse_input_as_output(run_dir: &std::path::Path, out: &std::path::Path) -> Result<()> {
+    use gracht_world::run_folder::files;
+    let canon = |p: &std::path::Path| std::fs::canonicalize(p).ok();
+    if let Some(o) = canon(out) {
+        for f in [
+            files::SUMMARY,
+            files::TRAJECTORY,
+            files::PLANS,
+            files::CONFIG,
+        ] {
+            if canon(&run_dir.join(f)).as_ref() == Some(&o) {
+                anyhow::bail!(
+                    "--out {} is the run's own {f}: writing there would destroy the recording; choose another file",
+                    out.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 fn ensure_parent(p: &std::path::Path) -> Result<()> {
     if let Some(d) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(d).with_context(|| format!("cannot create {}", d.display()))?;
@@ -50,6 +72,7 @@ fn ensure_parent(p: &std::path::Path) -> Result<()> {
 }
 
 pub fn animate(a: AnimateArgs) -> Result<()> {
+    refuse_input_as_output(&a.run_dir, &a.out)?;
     let (map, replay) = load(&a.run_dir)?;
     ensure_parent(&a.out)?;
     let t = Instant::now();
@@ -76,6 +99,7 @@ pub fn animate(a: AnimateArgs) -> Result<()> {
 }
 
 pub fn view(a: ViewArgs) -> Result<()> {
+    refuse_input_as_output(&a.run_dir, &a.out)?;
     let (map, replay) = load(&a.run_dir)?;
     ensure_parent(&a.out)?;
     write_replay_html(&map, &replay, &a.out)?;

@@ -733,3 +733,60 @@ fn suite_writes_rows_table_plots_and_config_and_resumes() {
     ]));
     assert!(e.contains("bad.toml") && e.contains("n_vesels"), "{e}");
 }
+
+#[test]
+fn players_refuse_damaged_logs_and_their_own_inputs_as_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = tiny_run(dir.path());
+    let log = run.join("trajectory.csv");
+    let original = std::fs::read_to_string(&log).unwrap();
+    // The run's own files are never outputs.
+    for own in ["trajectory.csv", "summary.json"] {
+        let target = run.join(own);
+        let before = std::fs::read(&target).unwrap();
+        for cmd in ["view", "animate"] {
+            let e = assert_error(&gracht(&[
+                cmd,
+                run.to_str().unwrap(),
+                "--out",
+                target.to_str().unwrap(),
+            ]));
+            assert!(e.contains("own") && e.contains(own), "{e}");
+            assert_eq!(
+                std::fs::read(&target).unwrap(),
+                before,
+                "{cmd} touched {own}"
+            );
+        }
+    }
+    // Truncated at a row boundary (the last 20 rows gone) and shuffled: both players refuse, and
+    // an existing output stays as it was.
+    let lines: Vec<&str> = original.lines().collect();
+    let truncated = lines[..lines.len() - 20].join("\n") + "\n";
+    let mut shuffled = lines.clone();
+    shuffled.swap(3, 9);
+    let shuffled = shuffled.join("\n") + "\n";
+    let keep = dir.path().join("keep.html");
+    std::fs::write(&keep, "old").unwrap();
+    for (what, text) in [("truncated", truncated), ("shuffled", shuffled)] {
+        std::fs::write(&log, text).unwrap();
+        for cmd in ["view", "animate"] {
+            let e = assert_error(&gracht(&[
+                cmd,
+                run.to_str().unwrap(),
+                "--out",
+                keep.to_str().unwrap(),
+            ]));
+            assert!(e.contains("trajectory.csv"), "{what} {cmd}: {e}");
+        }
+        assert_eq!(std::fs::read_to_string(&keep).unwrap(), "old");
+    }
+    std::fs::write(&log, &original).unwrap();
+    let o = gracht(&[
+        "view",
+        run.to_str().unwrap(),
+        "--out",
+        keep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

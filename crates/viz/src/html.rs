@@ -121,20 +121,67 @@ pub fn replay_json(map: &Map, replay: &Replay) -> Value {
     })
 }
 
-/// The whole page.
+/// The whole page. The data is JSON inside a `<script type="application/json">` block: every
+/// `<`, `>` and `&` in it is written as a `\u` escape (JSON allows them only inside strings), so no
+/// map, region or caption text can end the block or open a comment that swallows the viewer's
+/// script. The title and the data are put into the template in one pass, so a title that
+/// contains a placeholder stays text.
 pub fn replay_html(map: &Map, replay: &Replay) -> String {
-    // `</` inside a <script> block would end it: JSON allows `<\/`.
-    let data = replay_json(map, replay).to_string().replace("</", "<\\/");
-    let title = format!("gracht replay — {} ({})", map.title, replay.caption);
-    TEMPLATE
-        .replace("__TITLE__", &html_escape(&title))
-        .replace("__DATA__", &data)
+    let data = json_for_script(&replay_json(map, replay).to_string());
+    let title = html_escape(&format!(
+        "gracht replay — {} ({})",
+        map.title, replay.caption
+    ));
+    let mut out = String::with_capacity(TEMPLATE.len() + data.len() + title.len());
+    let mut rest = TEMPLATE;
+    while let Some(i) = rest.find("__") {
+        out.push_str(&rest[..i]);
+        let tail = &rest[i..];
+        if let Some(after) = tail.strip_prefix("__TITLE__") {
+            out.push_str(&title);
+            rest = after;
+        } else if let Some(after) = tail.strip_prefix("__DATA__") {
+            out.push_str(&data);
+            rest = after;
+        } else {
+            out.push_str("__");
+            rest = &tail[2..];
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+/// JSON text safe inside an HTML `<script>` element.
+fn json_for_script(json: &str) -> String {
+    json.replace('&', "\\u0026")
+        .replace('<', "\\u003c")
+        .replace('>', "\\u003e")
 }
 
 fn html_escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hostile_text_stays_data() {
+        let json = r#"{"name":"<!--<script>","t":"</script><b>&"}"#;
+        let safe = json_for_script(json);
+        assert!(!safe.contains('<') && !safe.contains('>'), "{safe}");
+        // Still the same JSON.
+        let a: Value = serde_json::from_str(json).unwrap();
+        let b: Value = serde_json::from_str(&safe).unwrap();
+        assert_eq!(a, b);
+        assert_eq!(TEMPLATE.matches("__TITLE__").count(), 1);
+        assert_eq!(TEMPLATE.matches("__DATA__").count(), 1);
+    }
 }
 
 /// Writes the viewer for `replay` to `path`.

@@ -67,6 +67,7 @@ impl Replay {
                     format!("no rows for vessel {}", v.id),
                 ));
             }
+            check_track(&cp, &summary, v, &states)?;
             vessels.push(ReplayVessel {
                 id: v.id,
                 label: format!("vessel {}", v.id),
@@ -152,4 +153,40 @@ impl Replay {
             goal_tolerance_m: self.goal_tolerance_m,
         }
     }
+}
+
+/// A vessel's rows must go forward in time, one frame apart, and end when the summary says the
+/// vessel arrived (or the episode ended): a shuffled, gappy or truncated log is refused, by the
+/// one reader both players use.
+fn check_track(
+    path: &Path,
+    summary: &RunSummary,
+    v: &gracht_world::run_folder::VesselSummary,
+    states: &[(f64, VesselState)],
+) -> Result<(), VizError> {
+    let dt = summary.dt_s;
+    for w in states.windows(2) {
+        let step = w[1].0 - w[0].0;
+        if !(step > 0.5 * dt && step < 1.5 * dt) {
+            return Err(VizError::invalid(
+                path,
+                format!(
+                    "vessel {}: rows at {:.3} s and {:.3} s are not one frame ({dt} s) apart: the log is out of order or has gaps",
+                    v.id, w[0].0, w[1].0
+                ),
+            ));
+        }
+    }
+    let last = states.last().map(|s| s.0).unwrap_or(0.0);
+    let end = v.time_s.unwrap_or(summary.sim_time_s);
+    if (last - end).abs() > 0.5 * dt {
+        return Err(VizError::invalid(
+            path,
+            format!(
+                "vessel {}: the log ends at {last:.1} s but the summary says {end:.1} s: the log is truncated or belongs to another run",
+                v.id
+            ),
+        ));
+    }
+    Ok(())
 }

@@ -367,3 +367,64 @@ fn a_view_shows_part_of_the_map() {
     let e = render_map(&map, None, &bad, &path).unwrap_err().to_string();
     assert!(e.contains("view") && e.contains("grid-view.png"), "{e}");
 }
+
+#[test]
+fn hostile_map_text_cannot_break_the_html_replay() {
+    let text = gracht_world::test_maps::STRAIGHT_WITH_PIER
+        .replace(
+            "title = \"Straight test canal\"",
+            "title = \"Canal __DATA__ & co\"",
+        )
+        .replace("name = \"west\"", "name = \"<!--<script>west</script>\"")
+        .replace(
+            "goals = [\"west\"]",
+            "goals = [\"<!--<script>west</script>\"]",
+        );
+    let map = gracht_world::Map::from_toml_str(&text, "hostile.toml", Some(0.25)).unwrap();
+    let p = VesselParams::preset("roboat-full").unwrap();
+    let replay = crate::Replay {
+        dir: std::path::PathBuf::from("."),
+        map: "hostile.toml".into(),
+        caption: "a caption with __TITLE__ and </script>".into(),
+        outcome: "success".into(),
+        dt_s: 0.1,
+        goal_tolerance_m: 2.0,
+        vessels: vec![crate::replay::ReplayVessel {
+            id: 0,
+            label: "vessel 0".into(),
+            length_m: p.length_m,
+            beam_m: p.beam_m,
+            start: Vec2::new(10.0, 20.0),
+            goal: Vec2::new(90.0, 20.0),
+            states: vec![(0.0, VesselState::at_rest(Vec2::new(10.0, 20.0), 0.0))],
+            status: "done".into(),
+            done_time_s: Some(0.0),
+        }],
+        plans: Vec::new(),
+    };
+    let html = crate::html::replay_html(&map, &replay);
+    let template = include_str!("viewer.html");
+    // As many script elements as the viewer has, and the data block is whole JSON.
+    assert_eq!(
+        html.matches("<script").count(),
+        template.matches("<script").count()
+    );
+    assert!(!html.contains("<!--<script>"));
+    let start = html
+        .find(r#"<script id="data" type="application/json">"#)
+        .unwrap();
+    let body = &html[start..];
+    let body = &body[body.find('>').unwrap() + 1..body.find("</script>").unwrap()];
+    let data: serde_json::Value = serde_json::from_str(body).unwrap();
+    assert_eq!(
+        data["map"]["regions"][0]["name"],
+        "<!--<script>west</script>"
+    );
+    // The title keeps the placeholder as text, escaped, and no JSON in it.
+    let title = &html[html.find("<title>").unwrap()..html.find("</title>").unwrap()];
+    assert!(
+        title.contains("Canal __DATA__ &amp; co") && !title.contains('{'),
+        "{title}"
+    );
+    assert!(title.contains("__TITLE__ and &lt;/script&gt;"), "{title}");
+}
