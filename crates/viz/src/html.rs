@@ -166,6 +166,12 @@ fn html_escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// Writes the viewer for `replay` to `path`.
+pub fn write_replay_html(map: &Map, replay: &Replay, path: &Path) -> Result<(), VizError> {
+    gracht_world::files::write_atomic(path, replay_html(map, replay).as_bytes())
+        .map_err(|e| VizError::writing(path, e))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -182,10 +188,4 @@ mod tests {
         assert_eq!(TEMPLATE.matches("__TITLE__").count(), 1);
         assert_eq!(TEMPLATE.matches("__DATA__").count(), 1);
     }
-}
-
-/// Writes the viewer for `replay` to `path`.
-pub fn write_replay_html(map: &Map, replay: &Replay, path: &Path) -> Result<(), VizError> {
-    gracht_world::files::write_atomic(path, replay_html(map, replay).as_bytes())
-        .map_err(|e| VizError::writing(path, e))
 }
