@@ -60,6 +60,21 @@ impl RunConfig {
         Ok(cfg)
     }
 
+    /// Whether the TOML file at `path` sets the key `path_keys` (e.g. `["planner", "seed"]`).
+    pub fn file_sets(path: &Path, keys: &[&str]) -> Result<bool> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read config {}", path.display()))?;
+        let mut v: toml::Value =
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        for k in keys {
+            match v.get(k) {
+                Some(next) => v = next.clone(),
+                None => return Ok(false),
+            }
+        }
+        Ok(true)
+    }
+
     pub fn to_toml(&self) -> Result<String> {
         Ok(toml::to_string_pretty(self)?)
     }

@@ -13,7 +13,7 @@ use gracht_world::{
     RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, VesselParams, resolve_map,
     sample_scenario,
 };
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 #[derive(Debug, Args)]
@@ -27,9 +27,10 @@ pub struct RunArgs {
     /// Start/goal regions to sample from.
     #[arg(long, default_value = "high", value_parser = parse_tag)]
     pub regions: RegionTag,
-    /// Seed of the scenario and of the planner's noise.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    /// Seed of the scenario and of the planner's noise [default: 1]. Without it, a
+    /// `planner.seed` in the --config file seeds the planner's noise.
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Output folder (created if missing).
     #[arg(long)]
     pub out: PathBuf,
@@ -49,6 +50,10 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Replace an existing, non-empty --out folder (it is only replaced once the new run is
+    /// complete).
+    #[arg(long)]
+    pub force: bool,
 }
 
 pub fn parse_tag(s: &str) -> Result<RegionTag, String> {
@@ -57,7 +62,14 @@ pub fn parse_tag(s: &str) -> Result<RegionTag, String> {
 
 pub fn run(args: RunArgs) -> Result<()> {
     let mut cfg = RunConfig::load(args.config.as_deref())?;
-    cfg.planner.seed = args.seed;
+    let seed = args.seed.unwrap_or(1);
+    let file_seeds_planner = match &args.config {
+        Some(p) => RunConfig::file_sets(p, &["planner", "seed"])?,
+        None => false,
+    };
+    if args.seed.is_some() || !file_seeds_planner {
+        cfg.planner.seed = seed;
+    }
     args.planner.apply(&mut cfg.planner);
     if let Some(n) = args.threads {
         cfg.planner.n_threads = n;
@@ -76,11 +88,13 @@ pub fn run(args: RunArgs) -> Result<()> {
     };
     let params = VesselParams::preset(&vessel_name)?;
     let rp = RoutePlanner::new(&map, RouteConfig::for_beam(params.beam_m));
-    let req = ScenarioRequest::new(args.vessels, args.regions, args.seed, &params);
+    let req = ScenarioRequest::new(args.vessels, args.regions, seed, &params);
     let scenario = sample_scenario(&map, &rp, &params, &req)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
-    write_atomic(&args.out.join(files::CONFIG), cfg.to_toml()?.as_bytes())?;
+    // The run is written into a staging folder beside --out and moved into place when complete:
+    // a run that fails or is killed leaves --out as it was.
+    let stage = OutputFolder::claim(&args.out, args.force)?;
+    let dir = stage.path();
+    write_atomic(&dir.join(files::CONFIG), cfg.to_toml()?.as_bytes())?;
 
     // The timeout bounds the episode's length: the progress bar's end.
     let longest = scenario
@@ -101,7 +115,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     let info = RunInfo {
         map_source: args.map.clone(),
         regions: args.regions,
-        seed: args.seed,
+        seed,
         vessel: vessel_name,
     };
     let run = record_run(&setup, &method, &info, |world, ms, failed| {
@@ -119,18 +133,19 @@ pub fn run(args: RunArgs) -> Result<()> {
         ));
     })?;
     bar.finish_and_clear();
-    run.write(&args.out)?;
+    run.write(dir)?;
 
     // The picture and the HTML replay, from the files just written (the reader `gracht view`
     // and `gracht animate` use).
-    let replay = Replay::load(&args.out)?;
+    let replay = Replay::load(dir)?;
     render_map(
         &map,
         Some(&replay.scene(None)),
         &RenderOptions::default(),
-        &args.out.join(files::PICTURE),
+        &dir.join(files::PICTURE),
     )?;
-    write_replay_html(&map, &replay, &args.out.join(files::REPLAY))?;
+    write_replay_html(&map, &replay, &dir.join(files::REPLAY))?;
+    stage.commit()?;
 
     let s = &run.summary;
     println!(
@@ -139,11 +154,63 @@ pub fn run(args: RunArgs) -> Result<()> {
         map.code,
         args.vessels,
         args.regions.as_str(),
-        args.seed,
+        seed,
         s.outcome,
         s.planner_ms_per_step.median,
         s.wall_time_s,
         args.out.display()
     );
     Ok(())
+}
+
+/// A run's output folder, written in a staging folder (`.NAME.partial` beside it) and moved into
+/// place by [`OutputFolder::commit`].
+#[derive(Debug)]
+struct OutputFolder {
+    target: PathBuf,
+    staging: PathBuf,
+}
+
+impl OutputFolder {
+    /// Refuses a non-empty `target` unless `force`; clears a stale staging folder.
+    fn claim(target: &Path, force: bool) -> Result<Self> {
+        let non_empty = std::fs::read_dir(target)
+            .map(|mut d| d.next().is_some())
+            .unwrap_or(false);
+        if non_empty && !force {
+            bail!(
+                "--out {} is not empty; use another folder, or --force to replace it once the new run is complete",
+                target.display()
+            );
+        }
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "run".into());
+        let staging = target.with_file_name(format!(".{name}.partial"));
+        if staging.exists() {
+            std::fs::remove_dir_all(&staging)
+                .with_context(|| format!("cannot clear {}", staging.display()))?;
+        }
+        std::fs::create_dir_all(&staging)
+            .with_context(|| format!("cannot create output folder {}", staging.display()))?;
+        Ok(Self {
+            target: target.to_path_buf(),
+            staging,
+        })
+    }
+
+    fn path(&self) -> &Path {
+        &self.staging
+    }
+
+    /// Moves the finished run into place (replacing what was there).
+    fn commit(self) -> Result<()> {
+        if self.target.exists() {
+            std::fs::remove_dir_all(&self.target)
+                .with_context(|| format!("cannot replace {}", self.target.display()))?;
+        }
+        std::fs::rename(&self.staging, &self.target)
+            .with_context(|| format!("cannot move the run into {}", self.target.display()))
+    }
 }

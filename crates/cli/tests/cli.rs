@@ -790,3 +790,120 @@ fn players_refuse_damaged_logs_and_their_own_inputs_as_outputs() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn a_config_files_planner_seed_is_used_unless_seed_is_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("seeded.toml");
+    let tiny = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/tiny.toml"
+    ))
+    .unwrap();
+    std::fs::write(&cfg, &tiny).unwrap();
+    let with_seed = |extra: &[&str], name: &str| -> toml::Value {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "run",
+            "--map",
+            "open-crossing",
+            "--vessels",
+            "1",
+            "--regions",
+            "low",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        let o = gracht(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        toml::from_str(&std::fs::read_to_string(out.join("config.toml")).unwrap()).unwrap()
+    };
+    // The file does not set planner.seed: the run's seed (default 1) seeds the planner.
+    assert_eq!(with_seed(&[], "a")["planner"]["seed"].as_integer(), Some(1));
+    // The file sets it: used, unless --seed is given.
+    let mut v: toml::Value = toml::from_str(&tiny).unwrap();
+    v["planner"]
+        .as_table_mut()
+        .unwrap()
+        .insert("seed".into(), toml::Value::Integer(7));
+    std::fs::write(&cfg, toml::to_string(&v).unwrap()).unwrap();
+    assert_eq!(with_seed(&[], "b")["planner"]["seed"].as_integer(), Some(7));
+    assert_eq!(
+        with_seed(&["--seed", "3"], "c")["planner"]["seed"].as_integer(),
+        Some(3)
+    );
+}
+
+#[test]
+fn run_never_mixes_two_runs_in_one_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("summary.json"), "old run").unwrap();
+    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/tiny.toml");
+    let args = |force: bool| {
+        let mut a = vec![
+            "run",
+            "--map",
+            "open-crossing",
+            "--vessels",
+            "2",
+            "--regions",
+            "low",
+            "--config",
+            cfg,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ];
+        if force {
+            a.push("--force");
+        }
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    // A non-empty folder needs --force.
+    let e = assert_error(
+        &Command::new(env!("CARGO_BIN_EXE_gracht"))
+            .args(args(false))
+            .output()
+            .unwrap(),
+    );
+    assert!(e.contains("not empty") && e.contains("--force"), "{e}");
+    // Killed mid-episode (at the paper's K the episode takes many seconds): the old run is intact.
+    let mut slow = args(true);
+    slow.extend([
+        "--samples".into(),
+        "4500".into(),
+        "--steps".into(),
+        "100".into(),
+    ]);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gracht"))
+        .args(&slow)
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(
+        std::fs::read_to_string(out.join("summary.json")).unwrap(),
+        "old run"
+    );
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
+    // With --force to the end: the new run replaces it whole, and no staging folder is left.
+    let o = Command::new(env!("CARGO_BIN_EXE_gracht"))
+        .args(args(true))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(s.contains("format_version"), "{s}");
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, vec!["r".to_string()], "{names:?}");
+}
