@@ -100,7 +100,7 @@ fn planner(b: PlannerBench) -> Result<()> {
         .fold(f64::INFINITY, f64::min);
     let sampled = if b.decoupled { 1 } else { b.vessels };
     let rate = (b.samples * b.steps * sampled) as f64 / (total * 1e-3);
-    println!(
+    crate::say!(
         "{} planner on {} (K = {}, T = {}, N = {}, threads = {}): {:.2} ms per iteration (median of {}, fastest {:.2}; noise {:.2}, rollout {:.2}, update {:.2}); {:.1} M joint sample-steps/s",
         if b.decoupled {
             "decoupled MPPI"
@@ -123,6 +123,6 @@ fn planner(b: PlannerBench) -> Result<()> {
         med(|t| t.rollout_ms),
         med(|t| t.update_ms),
         rate / 1e6
-    );
+    )?;
     Ok(())
 }

@@ -83,13 +83,13 @@ pub fn run(cmd: DatasetCommand) -> Result<()> {
     match cmd {
         DatasetCommand::Generate(a) => generate(a),
         DatasetCommand::Stats { dir } => {
-            print!("{}", dataset::stats_table(&dir)?);
+            crate::say_raw!("{}", dataset::stats_table(&dir)?)?;
             Ok(())
         }
         DatasetCommand::Check { dir } => {
             let problems = dataset::check(&dir)?;
             if problems.is_empty() {
-                println!("{}: valid", dir.display());
+                crate::say!("{}: valid", dir.display())?;
                 Ok(())
             } else {
                 for p in &problems {
@@ -107,13 +107,13 @@ pub fn run(cmd: DatasetCommand) -> Result<()> {
         } => show(&dir, &out, per_map, seed, width),
         DatasetCommand::Merge { out, shards } => {
             let cfg = dataset::merge(&out, &shards)?;
-            println!(
+            crate::say!(
                 "merged {} shard(s): {} experiments of preset {} in {}",
                 shards.len(),
                 cfg.plan().len(),
                 cfg.preset,
                 out.display()
-            );
+            )?;
             Ok(())
         }
     }
@@ -228,7 +228,7 @@ fn generate(a: GenerateArgs) -> Result<()> {
     })?;
     bar.finish_and_clear();
     let wall = t0.elapsed().as_secs_f64();
-    println!(
+    crate::say!(
         "dataset {} (preset {}, shard {}/{}): {} experiments, {} already done, ran {} in {:.1} s ({:.0} frames/s){}",
         a.out.display(),
         cfg.preset,
@@ -244,7 +244,7 @@ fn generate(a: GenerateArgs) -> Result<()> {
         } else {
             "; incomplete (other shards): join them with `gracht dataset merge`"
         }
-    );
+    )?;
     Ok(())
 }
 
@@ -328,7 +328,7 @@ fn show(dir: &Path, out: &Path, per_map: usize, seed: u64, width: u32) -> Result
             },
             &path,
         )?;
-        println!("{}", path.display());
+        crate::say!("{}", path.display())?;
     }
     Ok(())
 }

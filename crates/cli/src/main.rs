@@ -6,12 +6,14 @@ mod bench;
 mod config;
 mod dataset;
 mod maps;
+mod output;
 mod progress;
 mod replay;
 mod run;
 mod suite;
 
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::process::ExitCode;
 
 /// Interaction-aware motion planning for autonomous surface vessels in urban canals.
@@ -60,8 +62,15 @@ fn main() -> ExitCode {
     };
     match run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
+        // A reader that closed the pipe early wants no more output, not an error.
+        Err(e)
+            if e.downcast_ref::<output::StdoutError>()
+                .is_some_and(|s| s.is_closed_pipe()) =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
-            eprintln!("error: {}", error_chain(&e));
+            let _ = writeln!(std::io::stderr(), "error: {}", error_chain(&e));
             ExitCode::from(EXIT_ERROR)
         }
     }

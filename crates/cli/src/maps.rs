@@ -4,7 +4,6 @@ use anyhow::Context;
 use clap::{Args, Subcommand};
 use gracht_viz::{RenderOptions, render_map};
 use gracht_world::{RegionTag, load_shipped, resolve_map, shipped_names};
-use std::io::Write;
 use std::path::PathBuf;
 
 /// Cell size for `maps list`: coarse, since only extents and shares are shown.
@@ -101,10 +100,9 @@ fn list() -> anyhow::Result<()> {
         }
         s
     };
-    let mut out = std::io::stdout().lock();
-    writeln!(out, "{}", line(&header.map(String::from)))?;
+    crate::say!("{}", line(&header.map(String::from)))?;
     for r in &rows {
-        writeln!(out, "{}", line(r))?;
+        crate::say!("{}", line(r))?;
     }
     Ok(())
 }
@@ -121,6 +119,6 @@ fn show(args: &ShowArgs) -> anyhow::Result<()> {
         ..RenderOptions::default()
     };
     render_map(&map, None, &opts, &args.out)?;
-    println!("{}", args.out.display());
+    crate::say!("{}", args.out.display())?;
     Ok(())
 }

@@ -86,7 +86,7 @@ pub fn animate(a: AnimateArgs) -> Result<()> {
         },
         &a.out,
     )?;
-    println!(
+    crate::say!(
         "{}: {} frames of {} × {} px, {:.1} MB, in {:.1} s",
         a.out.display(),
         r.frames,
@@ -94,7 +94,7 @@ pub fn animate(a: AnimateArgs) -> Result<()> {
         r.height,
         r.bytes as f64 / 1e6,
         t.elapsed().as_secs_f64()
-    );
+    )?;
     Ok(())
 }
 
@@ -103,6 +103,6 @@ pub fn view(a: ViewArgs) -> Result<()> {
     let (map, replay) = load(&a.run_dir)?;
     ensure_parent(&a.out)?;
     write_replay_html(&map, &replay, &a.out)?;
-    println!("{}", a.out.display());
+    crate::say!("{}", a.out.display())?;
     Ok(())
 }

@@ -148,7 +148,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     stage.commit()?;
 
     let s = &run.summary;
-    println!(
+    crate::say!(
         "{} ({}), {} vessels, {} regions, seed {}: {}; planner {:.1} ms/step (median), {:.1} s wall; wrote {}",
         map.name,
         map.code,
@@ -159,7 +159,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         s.planner_ms_per_step.median,
         s.wall_time_s,
         args.out.display()
-    );
+    )?;
     Ok(())
 }
 

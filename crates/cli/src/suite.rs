@@ -97,11 +97,11 @@ pub fn run(a: SuiteArgs) -> Result<()> {
         };
         let rows = suite::rescore(&a.out, &cfg)?;
         write_plots(&a.out, &cfg, &rows)?;
-        print!(
+        crate::say_raw!(
             "{}",
             std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
-        );
-        println!("rescored {} rows in {}", rows.len(), a.out.display());
+        )?;
+        crate::say!("rescored {} rows in {}", rows.len(), a.out.display())?;
         return Ok(());
     }
     let total = cfg.plan().len() * cfg.methods.len();
@@ -138,11 +138,11 @@ pub fn run(a: SuiteArgs) -> Result<()> {
     bar.finish_and_clear();
     write_plots(&a.out, &cfg, &report.rows)?;
     let wall = t0.elapsed().as_secs_f64();
-    print!(
+    crate::say_raw!(
         "{}",
         std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
-    );
-    println!(
+    )?;
+    crate::say!(
         "suite {} in {}: {} episodes, {} already done, ran {} in {:.1} s; wrote runs.csv, table.md, distance.png, time.png, config.toml",
         cfg.suite,
         a.out.display(),
@@ -150,7 +150,7 @@ pub fn run(a: SuiteArgs) -> Result<()> {
         report.skipped,
         report.ran,
         wall
-    );
+    )?;
     Ok(())
 }
 

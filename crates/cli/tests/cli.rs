@@ -907,3 +907,44 @@ fn run_never_mixes_two_runs_in_one_folder() {
         .collect();
     assert_eq!(names, vec!["r".to_string()], "{names:?}");
 }
+
+#[test]
+fn closed_or_full_stdout_is_no_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("pg.png");
+    let cmds: [&[&str]; 2] = [
+        &["maps", "list"],
+        &["maps", "show", "PG", "--out", png.to_str().unwrap()],
+    ];
+    for args in cmds {
+        // A reader that has gone: the command ends quietly.
+        let mut child = Command::new(env!("CARGO_BIN_EXE_gracht"))
+            .args(args)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+        // A full device: an error message and exit code 2.
+        if Path::new("/dev/full").exists() {
+            let full = std::fs::OpenOptions::new()
+                .write(true)
+                .open("/dev/full")
+                .unwrap();
+            let o = Command::new(env!("CARGO_BIN_EXE_gracht"))
+                .args(args)
+                .stdout(full)
+                .output()
+                .unwrap();
+            assert_eq!(o.status.code(), Some(2), "{args:?}");
+            let e = stderr(&o);
+            assert!(
+                e.contains("standard output") && !e.contains("panicked"),
+                "{e}"
+            );
+        }
+    }
+}
