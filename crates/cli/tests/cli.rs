@@ -948,3 +948,36 @@ fn closed_or_full_stdout_is_no_panic() {
         }
     }
 }
+
+#[test]
+fn animate_bounds_its_frames_and_keeps_the_old_file_on_bad_options() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = tiny_run(dir.path());
+    let keep = dir.path().join("keep.gif");
+    std::fs::write(&keep, "old gif").unwrap();
+    for bad in [
+        &["--speed", "1e-9"][..],
+        &["--width", "0"][..],
+        &["--fps", "0"][..],
+    ] {
+        let mut args = vec![
+            "animate",
+            run.to_str().unwrap(),
+            "--out",
+            keep.to_str().unwrap(),
+        ];
+        args.extend_from_slice(bad);
+        let e = assert_error(&gracht(&args));
+        assert!(e.contains("keep.gif"), "{bad:?}: {e}");
+        assert_eq!(
+            std::fs::read_to_string(&keep).unwrap(),
+            "old gif",
+            "{bad:?}"
+        );
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            2,
+            "{bad:?}: leftovers"
+        );
+    }
+}

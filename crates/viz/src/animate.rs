@@ -113,6 +113,21 @@ impl Palette {
     }
 }
 
+/// The most frames an animation may have (an hour at 10 fps): a bound on time and disk that a
+/// slow `speed` or a hostile timestamp cannot exceed.
+pub const MAX_FRAMES: usize = 36_000;
+
+/// How every frame is drawn.
+fn frame_options(opts: &AnimateOptions) -> RenderOptions {
+    RenderOptions {
+        width_px: opts.width_px,
+        show_regions: false,
+        hull_every_s: 0.0,
+        supersample: 1,
+        ..RenderOptions::default()
+    }
+}
+
 /// Writes the animation of `replay` on `map` to `path` (a `.gif`).
 pub fn write_gif(
     map: &Map,
@@ -126,6 +141,25 @@ pub fn write_gif(
             format!(
                 "fps must be in (0, 50] and speed positive, got {} and {}",
                 opts.fps, opts.speed
+            ),
+        ));
+    }
+    // Every input checked before the target is touched: the frame options and the scene too.
+    crate::render::validate(
+        map,
+        Some(&replay.scene(Some(0.0))),
+        &frame_options(opts),
+        path,
+    )?;
+    let frames = replay.duration_s() / opts.speed * opts.fps;
+    if !(frames.is_finite() && frames < MAX_FRAMES as f64) {
+        return Err(VizError::invalid(
+            path,
+            format!(
+                "{:.0} s of recording at speed {} and {} fps would be {frames:.0} frames (at most {MAX_FRAMES}); raise --speed or lower --fps",
+                replay.duration_s(),
+                opts.speed,
+                opts.fps
             ),
         ));
     }
@@ -153,13 +187,7 @@ fn encode_gif(
     path: &Path,
     file: &Path,
 ) -> Result<AnimationReport, VizError> {
-    let render = RenderOptions {
-        width_px: opts.width_px,
-        show_regions: false,
-        hull_every_s: 0.0,
-        supersample: 1,
-        ..RenderOptions::default()
-    };
+    let render = frame_options(opts);
     let duration = replay.duration_s();
     let n = (duration / opts.speed * opts.fps).floor() as usize + 1;
     let delay_cs = (100.0 / opts.fps).round().max(2.0) as u16;

@@ -125,7 +125,7 @@ pub fn render_map(
     }
 }
 
-fn validate(
+pub(crate) fn validate(
     map: &Map,
     scene: Option<&Scene>,
     opts: &RenderOptions,
