@@ -4,7 +4,7 @@
 use anyhow::{Context, Result};
 use clap::Args;
 use gracht_viz::{AnimateOptions, Replay, write_gif, write_replay_html};
-use gracht_world::resolve_map;
+use gracht_world::resolve_map_in;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -37,8 +37,9 @@ pub struct ViewArgs {
 
 fn load(dir: &std::path::Path) -> Result<(gracht_world::Map, Replay)> {
     let replay = Replay::load(dir)?;
-    let map =
-        resolve_map(&replay.map, None).with_context(|| format!("the map of {}", dir.display()))?;
+    // A relative map path in summary.json is relative to the run folder, not to where gracht runs.
+    let map = resolve_map_in(&replay.map, dir, None)
+        .with_context(|| format!("the map of {}", dir.display()))?;
     Ok((map, replay))
 }
 

@@ -113,7 +113,14 @@ pub fn run(args: RunArgs) -> Result<()> {
         scenario: &scenario,
     };
     let info = RunInfo {
-        map_source: args.map.clone(),
+        // A map file is recorded by its absolute path: the replay resolves relative paths
+        // against the run folder, wherever it is opened from.
+        map_source: match gracht_world::shipped::find_shipped(&args.map) {
+            Some(_) => args.map.clone(),
+            None => std::fs::canonicalize(&args.map)
+                .map(|p| p.display().to_string())
+                .unwrap_or_else(|_| args.map.clone()),
+        },
         regions: args.regions,
         seed,
         vessel: vessel_name,

@@ -981,3 +981,46 @@ fn animate_bounds_its_frames_and_keeps_the_old_file_on_bad_options() {
         );
     }
 }
+
+#[test]
+fn a_summarys_map_source_is_never_echoed_and_is_relative_to_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = tiny_run(dir.path());
+    let sp = run.join("summary.json");
+    let original = std::fs::read_to_string(&sp).unwrap();
+    let with_source = |src: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(&original).unwrap();
+        v["map_source"] = src.into();
+        std::fs::write(&sp, v.to_string()).unwrap();
+    };
+    // A secret-looking file outside the run: refused without quoting it.
+    let secret = dir.path().join("passwd");
+    std::fs::write(&secret, "root:x:0:0:TOPSECRET\n").unwrap();
+    with_source(secret.to_str().unwrap());
+    let out = dir.path().join("v.html");
+    let e = assert_error(&gracht(&[
+        "view",
+        run.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(
+        !e.contains("TOPSECRET") && e.contains("not a map file"),
+        "{e}"
+    );
+    // A relative map file is looked up beside the run, not in the working directory.
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../maps/open-crossing.toml"
+    ))
+    .unwrap();
+    std::fs::write(run.join("oc.toml"), text).unwrap();
+    with_source("oc.toml");
+    let o = gracht(&[
+        "view",
+        run.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

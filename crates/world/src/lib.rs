@@ -34,7 +34,7 @@ pub use map::{Map, Region, RegionTag};
 pub use predict::{AgentHistory, ConstantVelocity, Forecast, PredictionScene, Predictor};
 pub use route::{Route, RouteConfig, RouteFollower, RoutePlanner};
 pub use scenario::{Scenario, ScenarioRequest, ScenarioVessel, sample_scenario};
-pub use shipped::{load_shipped, map_code, resolve_map, shipped_names};
+pub use shipped::{load_shipped, map_code, resolve_map, resolve_map_in, shipped_names};
 pub use sim::{
     AgentId, Contact, DeadlockReason, Outcome, OutcomeKind, SimConfig, SimVessel, VesselStatus,
     World,

@@ -169,6 +169,14 @@ impl Map {
         if ext == "yaml" || ext == "yml" {
             return crate::map_server::load(path);
         }
+        // Only map files are read: a path to any other file is refused before its content is
+        // read (a parse error would quote it).
+        if ext != "toml" {
+            return Err(WorldError::Parse {
+                origin: path.display().to_string(),
+                message: "not a map file: expected a .toml map or a map_server .yaml".into(),
+            });
+        }
         let text = std::fs::read_to_string(path).map_err(|e| WorldError::io(path, e))?;
         Self::from_toml_str(&text, &path.display().to_string(), resolution_m)
     }

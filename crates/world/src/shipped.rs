@@ -78,15 +78,32 @@ pub fn load_shipped(name: &str, resolution_m: Option<f64>) -> Result<Map, WorldE
     }
 }
 
-/// A shipped map by name or code, or a map file by path (`.toml` or map_server `.yaml`).
-pub fn resolve_map(name_or_path: &str, resolution_m: Option<f64>) -> Result<Map, WorldError> {
+/// A map named inside a file (a run's `summary.json`): a shipped name or code, or a map file
+/// whose relative path is taken from `base` (the folder of the file that names it).
+pub fn resolve_map_in(
+    name_or_path: &str,
+    base: &Path,
+    resolution_m: Option<f64>,
+) -> Result<Map, WorldError> {
     let p = Path::new(name_or_path);
-    let looks_like_file = name_or_path.contains('/')
+    if find_shipped(name_or_path).is_none() && p.is_relative() && looks_like_file(name_or_path) {
+        return Map::load_with_resolution(&base.join(p), resolution_m);
+    }
+    resolve_map(name_or_path, resolution_m)
+}
+
+fn looks_like_file(name_or_path: &str) -> bool {
+    let p = Path::new(name_or_path);
+    name_or_path.contains('/')
         || name_or_path.contains('\\')
         || p.extension()
-            .is_some_and(|e| e == "toml" || e == "yaml" || e == "yml");
-    if looks_like_file {
-        Map::load_with_resolution(p, resolution_m)
+            .is_some_and(|e| e == "toml" || e == "yaml" || e == "yml")
+}
+
+/// A shipped map by name or code, or a map file by path (`.toml` or map_server `.yaml`).
+pub fn resolve_map(name_or_path: &str, resolution_m: Option<f64>) -> Result<Map, WorldError> {
+    if looks_like_file(name_or_path) {
+        Map::load_with_resolution(Path::new(name_or_path), resolution_m)
     } else {
         load_shipped(name_or_path, resolution_m)
     }
