@@ -216,9 +216,7 @@ fn generate(a: GenerateArgs) -> Result<()> {
         .count();
     let bar = progress::bar(pending as u64, "experiments", a.quiet);
     let counts = OutcomeCounts::default();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
-        .build()?;
+    let pool = progress::worker_pool(a.threads)?;
     let t0 = Instant::now();
     let report = pool.install(|| {
         dataset::generate(&a.out, &cfg, a.shard, &|s| {

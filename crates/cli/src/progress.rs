@@ -3,6 +3,7 @@
 
 use gracht_world::OutcomeKind;
 use indicatif::{ProgressBar, ProgressStyle};
+use std::io::Write;
 use std::sync::Mutex;
 
 /// A bar of `len` steps (hidden when `quiet`), `{unit}` after the count, and a message.
@@ -25,6 +26,24 @@ pub fn bar(len: u64, unit: &str, quiet: bool) -> ProgressBar {
             .progress_chars("=> "),
     );
     bar
+}
+
+/// The worker pool of a parallel command: `requested` threads (0 = every core), at most the
+/// machine's core count — more would only time-slice the same cores (said on stderr).
+pub fn worker_pool(requested: usize) -> anyhow::Result<rayon::ThreadPool> {
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let n = if requested > cores {
+        let _ = writeln!(
+            std::io::stderr(),
+            "note: --threads {requested} is more than this machine's {cores} cores; using {cores}"
+        );
+        cores
+    } else {
+        requested
+    };
+    Ok(rayon::ThreadPoolBuilder::new().num_threads(n).build()?)
 }
 
 /// Outcomes counted as episodes finish, from any thread.

@@ -114,9 +114,7 @@ pub fn run(a: SuiteArgs) -> Result<()> {
     bar.set_position(done_before as u64);
     bar.reset_eta();
     let counts = OutcomeCounts::default();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads)
-        .build()?;
+    let pool = progress::worker_pool(a.threads)?;
     let t0 = Instant::now();
     let progress = |row: &RunRow| {
         bar.set_message(counts.add(row.outcome));

@@ -1024,3 +1024,58 @@ fn a_summarys_map_source_is_never_echoed_and_is_relative_to_the_run() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn thread_counts_are_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("threads.toml");
+    std::fs::write(&cfg, "[planner]\nn_threads = 100000\n").unwrap();
+    let out = dir.path().join("r");
+    let e = assert_error(&gracht(&[
+        "run",
+        "--map",
+        "OC",
+        "--regions",
+        "low",
+        "--vessels",
+        "1",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("planner.n_threads") && e.contains("256"), "{e}");
+    let e = assert_error(&gracht(&[
+        "run",
+        "--map",
+        "OC",
+        "--regions",
+        "low",
+        "--vessels",
+        "1",
+        "--threads",
+        "100000",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    assert!(e.contains("planner.n_threads"), "{e}");
+    // Parallel commands use at most the machine's cores, and say so.
+    let ds = dir.path().join("tiny");
+    let o = gracht(&[
+        "dataset",
+        "generate",
+        "--preset",
+        "tiny",
+        "--threads",
+        "100000",
+        "--quiet",
+        "--out",
+        ds.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("more than this machine's"),
+        "{}",
+        stderr(&o)
+    );
+}

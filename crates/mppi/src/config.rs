@@ -5,6 +5,10 @@ use crate::error::PlanError;
 use serde::{Deserialize, Serialize};
 
 /// IA-MPPI sampling settings. Defaults are the paper's K and T with λ, ν, Σ tuned for `roboat-full`
+/// The most planner threads a configuration may ask for: beyond the cores they only add
+/// scheduling, and thousands of threads make a machine unusable.
+pub const MAX_THREADS: usize = 256;
+
 /// (see ARCHITECTURE.md, "Tuning").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -89,6 +93,15 @@ impl PlannerConfig {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(k, format!("must be a positive number, got {v}")));
             }
+        }
+        if self.n_threads > MAX_THREADS {
+            return Err(bad(
+                "planner.n_threads",
+                format!(
+                    "must be in [0, {MAX_THREADS}] (0 = all cores), got {}",
+                    self.n_threads
+                ),
+            ));
         }
         if self.sigma_n.iter().any(|s| !(s.is_finite() && *s >= 0.0)) {
             return Err(bad(
