@@ -2,6 +2,7 @@
 //! its own route); each vessel applies its own first input. Used to generate the dataset and as the
 //! main job of `gracht run`.
 
+use crate::goals::route_goal;
 use crate::optimizer::{Plan, Planner};
 use crate::system::PlanAgent;
 use gracht_world::{Thrust, World};
@@ -17,17 +18,17 @@ impl CentralizedController {
         Self { planner }
     }
 
-    /// The system handed to the planner: every active vessel with its local goal.
-    pub fn agents(world: &World) -> Vec<PlanAgent> {
+    /// The system handed to the planner: every active vessel with its local goal in sight.
+    pub fn agents(&self, world: &World) -> Vec<PlanAgent> {
         world
             .vessels
             .iter()
-            .zip(&world.followers)
-            .filter(|(v, _)| v.is_active())
-            .map(|(v, f)| PlanAgent {
+            .enumerate()
+            .filter(|(_, v)| v.is_active())
+            .map(|(i, v)| PlanAgent {
                 id: v.id,
                 state: v.state,
-                goal: f.goal_ahead(v.params.local_goal_radius_m),
+                goal: route_goal(world, i, self.planner.config()),
                 goal_estimated: false,
             })
             .collect()
@@ -35,7 +36,7 @@ impl CentralizedController {
 
     /// Inputs for every vessel of `world` (zeros for those that are done) and the plan.
     pub fn control(&mut self, world: &World) -> (Vec<Thrust>, Plan) {
-        let agents = Self::agents(world);
+        let agents = self.agents(world);
         let plan = self.planner.plan(&agents);
         let inputs = world
             .vessels

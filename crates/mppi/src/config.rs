@@ -38,6 +38,13 @@ pub struct PlannerConfig {
     /// Cell size of the planner's copy of the distance field, m: coarser than the map's 0.1 m
     /// keeps it in cache; coarsening is conservative (default: 0.2).
     pub field_resolution_m: f64,
+    /// The straight line from a vessel to its own local goal keeps at least its half-beam plus
+    /// this from every quay (or as much as the line's ends have), m: the local goal is the
+    /// farthest route point within r_pg that is in sight this way (see
+    /// `gracht_world::RouteFollower::goal_in_sight`) (default: 2.0).
+    pub goal_sight_margin_m: f64,
+    /// Arc-length step of the search for the local goal in sight, m (default: 0.5).
+    pub goal_sight_step_m: f64,
 }
 
 impl Default for PlannerConfig {
@@ -55,6 +62,8 @@ impl Default for PlannerConfig {
             seed: 0,
             block_size: 64,
             field_resolution_m: 0.2,
+            goal_sight_margin_m: 2.0,
+            goal_sight_step_m: 0.5,
         }
     }
 }
@@ -85,6 +94,7 @@ impl PlannerConfig {
             ("planner.lambda", self.lambda),
             ("planner.nu", self.nu),
             ("planner.sensing_radius_m", self.sensing_radius_m),
+            ("planner.goal_sight_step_m", self.goal_sight_step_m),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(k, format!("must be a positive number, got {v}")));
@@ -94,6 +104,15 @@ impl PlannerConfig {
             return Err(bad(
                 "planner.sigma_n",
                 "must be four non-negative numbers".into(),
+            ));
+        }
+        if !(self.goal_sight_margin_m.is_finite() && self.goal_sight_margin_m >= 0.0) {
+            return Err(bad(
+                "planner.goal_sight_margin_m",
+                format!(
+                    "must be a non-negative number, got {}",
+                    self.goal_sight_margin_m
+                ),
             ));
         }
         if self.noise_knot_interval == 0 || self.noise_knot_interval > self.n_steps {

@@ -5,8 +5,25 @@
 //! point on that circle nearest to it (by angle, searching both ways) that is free. A forecast that
 //! leaves the radius at once gives the point at `r_pg` towards its first position; a vessel with no
 //! free point on the circle keeps its own position as its goal.
+//!
+//! A vessel's *own* local goal comes from its route instead: [`route_goal`].
 
-use gracht_world::{Map, Vec2, VesselState};
+use crate::config::PlannerConfig;
+use gracht_world::{Map, Vec2, VesselState, World};
+
+/// Vessel `i`'s own local goal in `world`: the farthest point of its route within r_pg that it
+/// can sail to in a straight line with clearance (`RouteFollower::goal_in_sight`). The centralized
+/// planner, every navigator and the communicated goals all use it.
+pub fn route_goal(world: &World, i: usize, config: &PlannerConfig) -> Vec2 {
+    let v = &world.vessels[i];
+    world.followers[i].goal_in_sight(
+        &world.map,
+        v.state.position(),
+        v.params.local_goal_radius_m,
+        0.5 * v.params.beam_m + config.goal_sight_margin_m,
+        config.goal_sight_step_m,
+    )
+}
 
 /// Settings of the extraction.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,7 +4,7 @@
 //! decoupled (the paper's MPPI-LBM baseline), its own single-vessel MPPI among the neighbours'
 //! forecast trajectories as fixed moving obstacles ([`Planner::plan_among`]).
 
-use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states};
+use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states, route_goal};
 use crate::optimizer::{MovingObstacle, Plan, Planner, select_system};
 use crate::system::PlanAgent;
 use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
@@ -78,8 +78,8 @@ impl Navigator {
             .position(|v| v.id == self.id && v.is_active())?;
         let ego_v = &world.vessels[k];
         let r_pg = ego_v.params.local_goal_radius_m;
-        let own =
-            |i: usize| world.followers[i].goal_ahead(world.vessels[i].params.local_goal_radius_m);
+        let planner_config = self.planner.config().clone();
+        let own = |i: usize| route_goal(world, i, &planner_config);
         let ego = PlanAgent {
             id: ego_v.id,
             state: ego_v.state,

@@ -146,9 +146,70 @@ impl RouteFollower {
         self.route.point_at(self.progress_m + radius_m)
     }
 
+    /// The local goal of a vessel at `p` that it can sail to in a straight line: the farthest
+    /// point of the route, searched every `step_m` of arc length from `radius_m` ahead of the
+    /// progress back to `radius_m` behind it, that lies within `radius_m` of `p` and whose segment
+    /// from `p` keeps at least `clearance_m` from every obstacle (or as much as the nearer of its
+    /// two ends has: a vessel or a goal already closer to a quay may still sail along it).
+    ///
+    /// Why not [`Self::goal_ahead`]: at a sharp bend the point r_pg ahead along the route lies
+    /// behind the quay corner; tracking it pulls the vessel straight into the corner, where the
+    /// static-obstacle cost holds it at the free point nearest the goal for good (HG-014). A goal in
+    /// sight is one the tracking term can reach without crossing land. The search goes back to
+    /// `radius_m` behind the progress because progress can jump ahead of the vessel (it follows
+    /// the nearest route point within 30 m ahead) and never decreases. Without any point in sight
+    /// (a vessel pushed off its route), the route point nearest to the vessel is the goal.
+    pub fn goal_in_sight(
+        &self,
+        map: &Map,
+        p: Vec2,
+        radius_m: f64,
+        clearance_m: f64,
+        step_m: f64,
+    ) -> Vec2 {
+        let end = self.route.length();
+        let hi = (self.progress_m + radius_m).min(end);
+        let lo = (self.progress_m - radius_m).max(0.0);
+        let step = step_m.max(0.05);
+        let own = map.clearance(p);
+        let n = ((hi - lo) / step).ceil() as usize;
+        for k in 0..=n {
+            let s = (hi - k as f64 * step).max(lo);
+            let g = self.route.point_at(s);
+            if g.distance(p) > radius_m + 1e-9 {
+                continue;
+            }
+            let need = clearance_m.min(own).min(map.clearance(g));
+            if segment_clear(map, p, g, need) {
+                return g;
+            }
+        }
+        let s = self.route.project(p, lo, hi);
+        self.route.point_at(s)
+    }
+
     /// Route length still to go, m.
     pub fn remaining_m(&self) -> f64 {
         (self.route.length() - self.progress_m).max(0.0)
+    }
+}
+
+/// Whether the segment `a`–`b` keeps at least `need` from every obstacle. Walks it by sphere
+/// tracing: the clearance is 1-Lipschitz, so from a point with clearance c the next c − need
+/// metres are clear too; steps are at least half a map cell (the resolution of the field).
+fn segment_clear(map: &Map, a: Vec2, b: Vec2, need: f64) -> bool {
+    let len = a.distance(b);
+    let min_step = 0.5 * map.grid.resolution_m;
+    let mut t = 0.0;
+    loop {
+        let c = map.clearance(a.lerp(b, if len > 0.0 { t / len } else { 0.0 }));
+        if c < need - 1e-6 {
+            return false;
+        }
+        if t >= len {
+            return true;
+        }
+        t = (t + (c - need).max(min_step)).min(len);
     }
 }
 
@@ -406,6 +467,58 @@ mod tests {
         );
         let g = f.local_goal(Vec2::new(85.0, 20.0), 15.0);
         assert_eq!(g, Vec2::new(92.0, 20.0));
+    }
+
+    /// An L-shaped canal, 10 m wide: east along y ∈ [0, 10] to x = 40, then north along
+    /// x ∈ [30, 40]. The inner quay corner is at (30, 10).
+    const L_BEND: &str = r#"
+code = "LB"
+name = "l-bend"
+description = "A 90° bend (test fixture)"
+width_m = 50.0
+height_m = 50.0
+[[water]]
+name = "canal"
+points = [[0.0, 0.0], [40.0, 0.0], [40.0, 45.0], [30.0, 45.0], [30.0, 10.0], [0.0, 10.0], [0.0, 0.0]]
+"#;
+
+    #[test]
+    fn local_goal_in_sight_never_lies_behind_a_corner() {
+        let m = Map::from_toml_str(L_BEND, "l-bend.toml", Some(0.1)).unwrap();
+        // A route hugging the inner corner (clearance 1.5 m there, as shortening allows).
+        let route = Route::from_points(vec![
+            Vec2::new(5.0, 5.0),
+            Vec2::new(28.94, 8.94),
+            Vec2::new(31.06, 11.06),
+            Vec2::new(35.0, 40.0),
+        ]);
+        let mut f = RouteFollower::new(route);
+        // The vessel is wide of the corner, 3 m short of it along the route.
+        let p = Vec2::new(26.0, 6.0);
+        f.update(p);
+        // The point 15 m ahead along the route is behind the quay corner: the chord crosses land.
+        let ahead = f.goal_ahead(15.0);
+        assert!(m.segment_clearance(p, ahead) < 0.0, "{ahead:?}");
+        // The goal in sight is within 15 m, and the straight line to it stays 2 m from the quays
+        // (or as close as its ends are).
+        let g = f.goal_in_sight(&m, p, 15.0, 2.0, 0.5);
+        assert!(g.distance(p) <= 15.0 + 1e-9, "{g:?}");
+        let need = 2.0f64.min(m.clearance(p)).min(m.clearance(g));
+        assert!(m.segment_clearance(p, g) >= need - 0.05, "{g:?}");
+        // …and it still leads along the route (not back to the start).
+        assert!(
+            f.route.project(g, 0.0, f.route.length()) > f.progress_m,
+            "{g:?}"
+        );
+        // In a straight reach the goal in sight is the point r_pg ahead.
+        let mut f = RouteFollower::new(Route::from_points(vec![
+            Vec2::new(2.0, 5.0),
+            Vec2::new(38.0, 5.0),
+        ]));
+        let p = Vec2::new(10.0, 5.0);
+        f.update(p);
+        let g = f.goal_in_sight(&m, p, 15.0, 2.0, 0.5);
+        assert!(g.distance(Vec2::new(25.0, 5.0)) < 1e-6, "{g:?}");
     }
 
     #[test]
