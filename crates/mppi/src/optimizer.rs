@@ -14,7 +14,7 @@ use crate::costs::{CostTerm, StepContext, all_terms, compute_pairs};
 use crate::dynamics::{InputLanes, step_first_lanes};
 use crate::error::PlanError;
 use crate::noise::fill_lanes;
-use crate::rules::find_crossings;
+use crate::rules::{find_crossings, find_head_on};
 use crate::system::{
     AgentInfo, Footprint, Lanes, ModelF32, PairLanes, PlanAgent, PlannerField, SystemInfo,
 };
@@ -405,14 +405,16 @@ impl Planner {
             })
             .collect();
         let n = infos.len();
-        let pairs = (0..n)
+        let pairs: Vec<(usize, usize)> = (0..n)
             .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
             .collect();
         let crossings = find_crossings(&infos, &self.cost_config);
+        let head_on = find_head_on(&infos, &pairs, &self.cost_config);
         SystemInfo {
             agents: infos,
             pairs,
             crossings,
+            head_on,
             footprint: self.footprint,
             v_ref: self.v_ref,
             dt: self.config.dt_s as f32,

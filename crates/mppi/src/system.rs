@@ -105,6 +105,8 @@ pub struct SystemInfo {
     /// Unordered pairs (i < j), in a fixed order; pair-lane index p refers to `pairs[p]`.
     pub pairs: Vec<(usize, usize)>,
     pub crossings: Vec<Crossing>,
+    /// Per pair of `pairs`: a head-on encounter at t0 ([`crate::rules::find_head_on`]).
+    pub head_on: Vec<bool>,
     pub footprint: Footprint,
     pub v_ref: f32,
     pub dt: f32,

@@ -1,7 +1,10 @@
-//! Head-on rule: oncoming vessels pass port to port. For every ordered pair (i, j) — both moving
-//! faster than `rule_min_speed_mps`, headings at least `head_on_angle_deg` apart, j ahead of i
-//! (`ĥ_i · (p_j − p_i) > 0`) and within `head_on_radius_m` — vessel i pays
+//! Head-on rule: oncoming vessels pass port to port. For every ordered pair (i, j) that is
+//! oncoming — in a head-on encounter at t0 ([`crate::rules::find_head_on`]), or, in the sampled
+//! state, both moving faster than `rule_min_speed_mps` with headings at least `head_on_angle_deg`
+//! apart — with j ahead of i (`ĥ_i · (p_j − p_i) > 0`) and within `head_on_radius_m`, vessel i pays
 //! `head_on · (1 − d/radius)` when j is on its starboard side (`ĥ_i × (p_j − p_i) < 0`).
+//! An encounter open at t0 holds whatever a sample does with headings and speeds, as the
+//! violation metric judges it when j comes abeam however the vessels turned or slowed meanwhile.
 //! Vector algebra only: no angles, nothing to wrap.
 
 use super::{CostTerm, StepContext};
@@ -40,6 +43,7 @@ impl CostTerm for HeadOnCost {
                 &ctx.pairs.dist[rp],
             );
             let n = cost.len();
+            let at_t0 = ctx.system.head_on.get(p).copied().unwrap_or(false);
             let (ci, si, cj, sj) = (&ci[..n], &si[..n], &cj[..n], &sj[..n]);
             let (vxi, vyi, vxj, vyj) = (&vxi[..n], &vyi[..n], &vxj[..n], &vyj[..n]);
             let (dx, dy, d) = (&dx[..n], &dy[..n], &d[..n]);
@@ -47,9 +51,10 @@ impl CostTerm for HeadOnCost {
                 // Masks with `&` and arithmetic instead of `&&`/`if`: no branches, so the loop
                 // vectorises.
                 let oncoming = (d[l] < radius)
-                    & (ci[l] * cj[l] + si[l] * sj[l] <= cos_max)
-                    & (vxi[l] * vxi[l] + vyi[l] * vyi[l] >= vmin2)
-                    & (vxj[l] * vxj[l] + vyj[l] * vyj[l] >= vmin2);
+                    & (at_t0
+                        | ((ci[l] * cj[l] + si[l] * sj[l] <= cos_max)
+                            & (vxi[l] * vxi[l] + vyi[l] * vyi[l] >= vmin2)
+                            & (vxj[l] * vxj[l] + vyj[l] * vyj[l] >= vmin2)));
                 // i's view of j: relative position (dx, dy); j's view of i: (−dx, −dy).
                 let i_sees =
                     (ci[l] * dx[l] + si[l] * dy[l] > 0.0) & (ci[l] * dy[l] - si[l] * dx[l] < 0.0);
@@ -110,5 +115,17 @@ mod tests {
             &[[30.0, 0.0], [-20.0, -2.0]],
         );
         assert_eq!(f.eval(&HeadOnCost, 0), 0.0);
+        // Oncoming at t0, then in the sample 1 has stopped and turned 90°, still on 0's
+        // starboard bow: the encounter holds (only 0 sees the other on its starboard side).
+        let mut f = Fixture::new(
+            &[
+                moving(0.0, 0.0, 0.0, 1.0),
+                moving(10.0, -2.0, PI / 2.0, 0.0),
+            ],
+            &[[30.0, 0.0], [-20.0, -2.0]],
+        );
+        assert_eq!(f.eval(&HeadOnCost, 0), 0.0);
+        f.system.head_on = vec![true];
+        assert!((f.eval(&HeadOnCost, 0) - 20.0 * (1.0 - d / 15.0)).abs() < 1e-4);
     }
 }

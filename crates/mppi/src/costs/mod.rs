@@ -206,6 +206,7 @@ pub(crate) mod test_support {
                 agents,
                 pairs: pairs.clone(),
                 crossings: Vec::new(),
+                head_on: vec![false; pairs.len()],
                 footprint: Footprint::new(&p),
                 v_ref: 1.5,
                 dt: 0.1,
