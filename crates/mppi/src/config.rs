@@ -177,11 +177,16 @@ pub struct CostConfig {
     pub head_on_radius_m: f64,
     /// Headings at least this far from parallel count as oncoming, deg (default: 135).
     pub head_on_angle_deg: f64,
-    /// Cost per step of a give-way vessel ahead of the stand-on vessel's constant-velocity position
-    /// (default: 20).
+    /// Cost per step of a give-way vessel on the stand-on vessel's lane ahead of its
+    /// constant-velocity position, ramping down to 0 at `crossing_ahead_m` (default: 20).
     pub crossing: f64,
-    /// Range of the crossing rule around the stand-on vessel's predicted position, m (default: 15).
+    /// Crossing encounters are decided within twice this distance, m (default: 15).
     pub crossing_radius_m: f64,
+    /// Length of the stand-on vessel's lane, ahead of its predicted position, that the give-way
+    /// vessel must not cross, m (default: 30: the range at which crossings are decided).
+    pub crossing_ahead_m: f64,
+    /// Half-width of that lane, m (default: 5: half a hull length plus a safety margin each side).
+    pub crossing_lane_m: f64,
     /// Weight of the stand-on vessel's course change `2·(1 − cos Δψ)` ≈ Δψ² per step (default: 5).
     pub stand_on: f64,
     /// Vessels slower than this have no course for the rules, m/s (default: 0.2).
@@ -211,6 +216,8 @@ impl Default for CostConfig {
             head_on_angle_deg: 135.0,
             crossing: 20.0,
             crossing_radius_m: 15.0,
+            crossing_ahead_m: 30.0,
+            crossing_lane_m: 5.0,
             stand_on: 5.0,
             rule_min_speed_mps: 0.2,
         }
@@ -251,6 +258,8 @@ impl CostConfig {
             ("proximity_m", self.proximity_m),
             ("head_on_radius_m", self.head_on_radius_m),
             ("crossing_radius_m", self.crossing_radius_m),
+            ("crossing_ahead_m", self.crossing_ahead_m),
+            ("crossing_lane_m", self.crossing_lane_m),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(
