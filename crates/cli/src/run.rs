@@ -273,6 +273,8 @@ pub fn run(args: RunArgs) -> Result<()> {
             "crossing": metrics.crossing_pairs.len(),
             "head_on_pairs": metrics.head_on_pairs,
             "crossing_pairs": metrics.crossing_pairs,
+            "head_on_encounters": metrics.head_on_encounters,
+            "crossing_encounters": metrics.crossing_encounters,
         },
         "goal_de_m": metrics.goal_de_m,
         "n_samples": cfg.planner.n_samples,

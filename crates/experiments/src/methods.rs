@@ -131,6 +131,9 @@ pub struct EpisodeMetrics {
     pub head_on_pairs: Vec<(AgentId, AgentId)>,
     /// Give-way vessels (first) that crossed ahead of the stand-on vessel's bow.
     pub crossing_pairs: Vec<(AgentId, AgentId)>,
+    /// Head-on and crossing encounters with a violation (each once, see [`crate::metrics`]).
+    pub head_on_encounters: usize,
+    pub crossing_encounters: usize,
     /// Mean distance between estimated and true neighbour goals over all planning steps, m;
     /// `None` when the method estimates no goals.
     pub goal_de_m: Option<f64>,
@@ -141,8 +144,14 @@ pub struct EpisodeMetrics {
 }
 
 impl EpisodeMetrics {
+    /// Rule violations per ordered pair (SPEC §8).
     pub fn rule_violations(&self) -> usize {
         self.head_on_pairs.len() + self.crossing_pairs.len()
+    }
+
+    /// Rule violations per encounter.
+    pub fn encounter_violations(&self) -> usize {
+        self.head_on_encounters + self.crossing_encounters
     }
 }
 
@@ -189,6 +198,8 @@ pub fn run_method(
     let metrics = EpisodeMetrics {
         head_on_pairs: rules.head_on_violations.iter().copied().collect(),
         crossing_pairs: rules.crossing_violations.iter().copied().collect(),
+        head_on_encounters: rules.head_on_encounter_count(),
+        crossing_encounters: rules.crossing_encounter_count(),
         goal_de_m: match method {
             Method::Centralized => None,
             Method::Decentralized { .. } => goal_de.mean_m(),

@@ -15,6 +15,14 @@
 //!   Judging by the tracks rather than by j's momentary heading keeps a stand-on vessel that turns
 //!   (at a junction) from sweeping its bow line across a give-way vessel that never crossed its
 //!   path.
+//!
+//! Two counts of the same violations: per **ordered pair** (SPEC §8: each ordered pair at most
+//! once per episode, so a starboard-to-starboard pass is two violations, one for each vessel) and
+//! per **encounter** (each encounter with a violation once, however many of its vessels broke the
+//! rule; a pair that meets twice and breaks the rule twice counts twice). An encounter is the time
+//! an ordered pair is open; the reverse pair's encounter, opened while the first is open, is the
+//! same encounter. The paper does not say which it counts; its words ("rule violations" of a
+//! method, 3–16 in 20 four-vessel experiments) read most naturally as encounters.
 use gracht_world::{AgentId, Vec2, VesselState};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -26,13 +34,21 @@ fn heading(q: &VesselState) -> Vec2 {
     Vec2::from_angle(q.heading)
 }
 
+/// An open crossing encounter: both tracks since it began and its encounter number.
+type OpenCrossing = (Vec<Vec2>, Vec<Vec2>, u64);
+
 /// Watches an episode, state by state, for rule violations.
 #[derive(Clone, Debug, Default)]
 pub struct RuleMonitor {
-    /// Ordered pairs currently in a head-on encounter.
-    head_on: BTreeSet<(AgentId, AgentId)>,
-    /// Open crossing encounters (give way, stand on) with both tracks since they began.
-    crossing: BTreeMap<(AgentId, AgentId), (Vec<Vec2>, Vec<Vec2>)>,
+    /// Ordered pairs currently in a head-on encounter, with the encounter's number.
+    head_on: BTreeMap<(AgentId, AgentId), u64>,
+    /// Open crossing encounters (give way, stand on).
+    crossing: BTreeMap<(AgentId, AgentId), OpenCrossing>,
+    /// Encounters numbered so far.
+    encounters: u64,
+    /// Head-on and crossing encounters (by number) with a violation.
+    head_on_encounters: BTreeSet<u64>,
+    crossing_encounters: BTreeSet<u64>,
     /// Ordered pairs (the violating vessel first) that passed starboard to starboard.
     pub head_on_violations: BTreeSet<(AgentId, AgentId)>,
     /// Give-way vessels (first) that crossed ahead of the stand-on vessel's bow.
@@ -55,7 +71,7 @@ impl RuleMonitor {
         // encounters are judged on the tracks so far.
         let present: BTreeSet<AgentId> = vessels.iter().map(|(id, _)| *id).collect();
         self.head_on
-            .retain(|(a, b)| present.contains(a) && present.contains(b));
+            .retain(|(a, b), _| present.contains(a) && present.contains(b));
         let gone: Vec<(AgentId, AgentId)> = self
             .crossing
             .keys()
@@ -76,12 +92,22 @@ impl RuleMonitor {
     }
 
     fn close_crossing(&mut self, key: (AgentId, AgentId)) {
-        if let Some((ti, tj)) = self.crossing.remove(&key)
+        if let Some((ti, tj, n)) = self.crossing.remove(&key)
             && let Some((si, sj)) = first_crossing(&ti, &tj)
             && si < sj
         {
             self.crossing_violations.insert(key);
+            self.crossing_encounters.insert(n);
         }
+    }
+
+    /// The number of a new encounter of ordered pair `key`: that of the reverse pair's encounter
+    /// if it is open (one encounter seen from both vessels), else a new one.
+    fn encounter_number(&mut self, open: Option<u64>) -> u64 {
+        open.unwrap_or_else(|| {
+            self.encounters += 1;
+            self.encounters
+        })
     }
 
     fn head_on_step(&mut self, key: (AgentId, AgentId), qi: &VesselState, qj: &VesselState) {
@@ -91,18 +117,21 @@ impl RuleMonitor {
         let moving = qi.speed() > MIN_SPEED && qj.speed() > MIN_SPEED;
         let oncoming =
             moving && hi.dot(hj) <= (135f64).to_radians().cos() && rel.norm() < HEAD_ON_RANGE;
-        if self.head_on.contains(&key) {
+        if let Some(&n) = self.head_on.get(&key) {
             if !ahead {
                 // Abeam: which side did j pass on?
                 if hi.cross(rel) < 0.0 {
                     self.head_on_violations.insert(key);
+                    self.head_on_encounters.insert(n);
                 }
                 self.head_on.remove(&key);
             } else if rel.norm() > 2.0 * HEAD_ON_RANGE {
                 self.head_on.remove(&key);
             }
         } else if oncoming && ahead {
-            self.head_on.insert(key);
+            let reverse = self.head_on.get(&(key.1, key.0)).copied();
+            let n = self.encounter_number(reverse);
+            self.head_on.insert(key, n);
         }
     }
 
@@ -110,7 +139,7 @@ impl RuleMonitor {
         let (hi, hj) = (heading(qi), heading(qj));
         let rel = qj.position() - qi.position();
         let d = rel.norm();
-        if let Some((ti, tj)) = self.crossing.get_mut(&key) {
+        if let Some((ti, tj, _)) = self.crossing.get_mut(&key) {
             ti.push(qi.position());
             tj.push(qj.position());
             if d > CROSSING_RANGE * 1.5 {
@@ -125,17 +154,31 @@ impl RuleMonitor {
             cos > (135f64).to_radians().cos() && cos < (22.5f64).to_radians().cos();
         let starboard_bow = hi.cross(rel) < 0.0 && hi.dot(rel) > -(22.5f64).to_radians().sin() * d;
         if moving && closing && crossing_angle && starboard_bow && d < CROSSING_RANGE {
+            let reverse = self.crossing.get(&(key.1, key.0)).map(|c| c.2);
+            let n = self.encounter_number(reverse);
             self.crossing
-                .insert(key, (vec![qi.position()], vec![qj.position()]));
+                .insert(key, (vec![qi.position()], vec![qj.position()], n));
         }
     }
 
+    /// Head-on violations per ordered pair.
     pub fn head_on_count(&self) -> usize {
         self.head_on_violations.len()
     }
 
+    /// Crossing violations per ordered pair.
     pub fn crossing_count(&self) -> usize {
         self.crossing_violations.len()
+    }
+
+    /// Head-on encounters with a violation.
+    pub fn head_on_encounter_count(&self) -> usize {
+        self.head_on_encounters.len()
+    }
+
+    /// Crossing encounters with a violation.
+    pub fn crossing_encounter_count(&self) -> usize {
+        self.crossing_encounters.len()
     }
 }
 
@@ -213,9 +256,12 @@ mod tests {
         // Vessel 1 north of vessel 0's east-bound track: on 0's port side.
         let m = pass(4.0);
         assert_eq!(m.head_on_count(), 0, "{:?}", m.head_on_violations);
-        // South: starboard to starboard, a violation for each of them.
+        // South: starboard to starboard, a violation for each of them: two ordered pairs, one
+        // encounter.
         let m = pass(-4.0);
         assert_eq!(m.head_on_violations, [(0, 1), (1, 0)].into_iter().collect());
+        assert_eq!(m.head_on_encounter_count(), 1);
+        assert_eq!(pass(4.0).head_on_encounter_count(), 0);
         // Far apart laterally (30 m): never head-on within range.
         assert_eq!(pass(-30.0).head_on_count(), 0);
     }
@@ -245,8 +291,10 @@ mod tests {
             "{:?}",
             m.crossing_violations
         );
+        assert_eq!(m.crossing_encounter_count(), 1);
         // 0 lets 1 pass first: it crosses behind.
         assert_eq!(crossing(-4.0).crossing_count(), 0);
+        assert_eq!(crossing(-4.0).crossing_encounter_count(), 0);
     }
 
     #[test]

@@ -213,8 +213,12 @@ pub struct RunRow {
     pub outcome: String,
     pub sim_time_s: f64,
     pub n_vessels: usize,
+    /// Rule violations per ordered pair (see [`crate::metrics`]).
     pub head_on_violations: usize,
     pub crossing_violations: usize,
+    /// Rule violations per encounter (rows written before this count existed read 0).
+    #[serde(default)]
+    pub encounter_violations: usize,
     pub goal_de_m: Option<f64>,
     /// Per vessel: distance sailed, m.
     pub distance_m: Vec<f64>,
@@ -234,7 +238,7 @@ impl RunRow {
 }
 
 /// The header of `runs.csv`; per-vessel lists are `;`-separated.
-pub const CSV_HEADER: &str = "experiment,map,index,seed,method,outcome,sim_time_s,n_vessels,rule_violations,head_on_violations,crossing_violations,goal_de_m,distance_m,time_s,planner_failures,planner_ms,wall_s";
+pub const CSV_HEADER: &str = "experiment,map,index,seed,method,outcome,sim_time_s,n_vessels,rule_violations,head_on_violations,crossing_violations,encounter_violations,goal_de_m,distance_m,time_s,planner_failures,planner_ms,wall_s";
 
 fn csv_line(r: &RunRow) -> String {
     let list = |v: &[f64]| {
@@ -244,7 +248,7 @@ fn csv_line(r: &RunRow) -> String {
             .join(";")
     };
     format!(
-        "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{:.2},{:.1}",
+        "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{},{:.2},{:.1}",
         r.experiment,
         r.map,
         r.index,
@@ -256,6 +260,7 @@ fn csv_line(r: &RunRow) -> String {
         r.rule_violations(),
         r.head_on_violations,
         r.crossing_violations,
+        r.encounter_violations,
         r.goal_de_m.map(|g| format!("{g:.3}")).unwrap_or_default(),
         list(&r.distance_m),
         list(&r.time_s),
@@ -375,6 +380,7 @@ pub fn run_one(
         n_vessels: scenario.vessels.len(),
         head_on_violations: metrics.head_on_pairs.len(),
         crossing_violations: metrics.crossing_pairs.len(),
+        encounter_violations: metrics.encounter_violations(),
         goal_de_m: metrics.goal_de_m,
         distance_m: metrics.distance_m,
         time_s: metrics.time_s,
@@ -526,6 +532,8 @@ pub fn rescore(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, ExperimentE
             let rules = rescore_rules(&records);
             row.head_on_violations = rules.head_on_count();
             row.crossing_violations = rules.crossing_count();
+            row.encounter_violations =
+                rules.head_on_encounter_count() + rules.crossing_encounter_count();
             let json = serde_json::to_string_pretty(&row).unwrap_or_default();
             write_atomic(&path, json.as_bytes())?;
         }
@@ -546,7 +554,9 @@ pub struct Aggregate {
     pub collision: usize,
     /// Experiments that succeeded with every method (the next fields are over these).
     pub common: usize,
+    /// Summed per ordered pair, and per encounter.
     pub rule_violations: usize,
+    pub encounter_violations: usize,
     pub goal_de_m: Option<f64>,
     /// Mean distance and time per vessel.
     pub mean_distance_m: Option<f64>,
@@ -594,6 +604,7 @@ pub fn aggregate(cfg: &SuiteConfig, rows: &[RunRow]) -> Vec<Aggregate> {
                 collision: count("collision"),
                 common: ok.len(),
                 rule_violations: ok.iter().map(|r| r.rule_violations()).sum(),
+                encounter_violations: ok.iter().map(|r| r.encounter_violations).sum(),
                 goal_de_m: mean(ok.iter().filter_map(|r| r.goal_de_m).collect()),
                 mean_distance_m: mean(ok.iter().flat_map(|r| r.distance_m.clone()).collect()),
                 mean_time_s: mean(ok.iter().flat_map(|r| r.time_s.clone()).collect()),
@@ -619,18 +630,19 @@ pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
         cfg.planner.n_steps,
         cfg.seed
     );
-    s.push_str("| Map | Method | Succ. / Deadl. / Coll. | Rule Viol. | Goal DE | Distance / vessel | Time / vessel | Common succ. |\n");
-    s.push_str("|---|---|---|---|---|---|---|---|\n");
+    s.push_str("| Map | Method | Succ. / Deadl. / Coll. | Rule Viol. | Viol. / encounter | Goal DE | Distance / vessel | Time / vessel | Common succ. |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|\n");
     for a in &aggs {
         let _ = writeln!(
             s,
-            "| {} | {} | {} / {} / {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} / {} / {} | {} | {} | {} | {} | {} | {} |",
             map_code(&a.map),
             method_label(&a.method),
             a.success,
             a.deadlock,
             a.collision,
             a.rule_violations,
+            a.encounter_violations,
             match a.goal_de_m {
                 Some(g) if !knows(&a.method) => format!("{g:.2} m"),
                 _ => "—".into(),
@@ -646,7 +658,7 @@ pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
     }
     let missing = cfg.plan().len() * cfg.methods.len() - rows.len();
     s.push('\n');
-    s.push_str("Succ. / Deadl. / Coll. count every experiment; Rule Viol. (summed), Goal DE, distance and time (means per vessel) are over the experiments that succeeded with every method (Common succ.). Goal DE is blank for methods that know the true goals.\n");
+    s.push_str("Succ. / Deadl. / Coll. count every experiment; Rule Viol. (summed per ordered pair, as SPEC §8 counts them) and Viol. / encounter (each encounter with a violation once), Goal DE, distance and time (means per vessel) are over the experiments that succeeded with every method (Common succ.). Goal DE is blank for methods that know the true goals.\n");
     if missing > 0 {
         let _ = writeln!(s, "\n**Incomplete: {missing} episodes have not run yet.**");
     }
@@ -669,6 +681,7 @@ mod tests {
             n_vessels: 2,
             head_on_violations: viol,
             crossing_violations: 0,
+            encounter_violations: viol,
             goal_de_m: de,
             distance_m: vec![d, d],
             time_s: vec![40.0, 50.0],
@@ -744,17 +757,18 @@ mod tests {
         assert_eq!((a[1].success, a[1].deadlock, a[1].collision), (2, 1, 0));
         assert_eq!((a[0].common, a[0].rule_violations), (1, 2));
         assert_eq!(a[1].rule_violations, 1);
+        assert_eq!(a[0].encounter_violations, 2);
         assert_eq!(a[0].goal_de_m, Some(4.0));
         assert_eq!(a[0].mean_distance_m, Some(60.0));
         assert_eq!(a[1].mean_time_s, Some(45.0));
         let t = table_markdown(&cfg, &rows);
         assert!(
-            t.contains("| PG | IA-MPPI-CVM | 2 / 0 / 1 | 2 | 4.00 m | 60.0 m | 45.0 s | 1 |"),
+            t.contains("| PG | IA-MPPI-CVM | 2 / 0 / 1 | 2 | 2 | 4.00 m | 60.0 m | 45.0 s | 1 |"),
             "{t}"
         );
         // Communication knows the goals: no Goal DE.
         assert!(
-            t.contains("| PG | IA-MPPI-w/comm. | 2 / 1 / 0 | 1 | — |"),
+            t.contains("| PG | IA-MPPI-w/comm. | 2 / 1 / 0 | 1 | 1 | — |"),
             "{t}"
         );
         assert!(!t.contains("Incomplete"));
