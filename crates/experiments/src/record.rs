@@ -149,6 +149,8 @@ pub fn record_run(
             crossing: metrics.crossing_pairs.len(),
             head_on_pairs: metrics.head_on_pairs.clone(),
             crossing_pairs: metrics.crossing_pairs.clone(),
+            head_on_encounters: metrics.head_on_encounters,
+            crossing_encounters: metrics.crossing_encounters,
         },
         goal_de_m: metrics.goal_de_m,
         n_samples: setup.planner.n_samples,

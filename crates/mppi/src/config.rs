@@ -42,6 +42,13 @@ pub struct PlannerConfig {
     /// Cell size of the planner's copy of the distance field, m: coarser than the map's 0.1 m
     /// keeps it in cache; coarsening is conservative (default: 0.2).
     pub field_resolution_m: f64,
+    /// The straight line from a vessel to its own local goal keeps at least its half-beam plus
+    /// this from every quay (or as much as the line's ends have), m: the local goal is the
+    /// farthest route point within r_pg that is in sight this way (see
+    /// `gracht_world::RouteFollower::goal_in_sight`) (default: 2.0).
+    pub goal_sight_margin_m: f64,
+    /// Arc-length step of the search for the local goal in sight, m (default: 0.5).
+    pub goal_sight_step_m: f64,
 }
 
 impl Default for PlannerConfig {
@@ -59,6 +66,8 @@ impl Default for PlannerConfig {
             seed: 0,
             block_size: 64,
             field_resolution_m: 0.2,
+            goal_sight_margin_m: 2.0,
+            goal_sight_step_m: 0.5,
         }
     }
 }
@@ -89,6 +98,7 @@ impl PlannerConfig {
             ("planner.lambda", self.lambda),
             ("planner.nu", self.nu),
             ("planner.sensing_radius_m", self.sensing_radius_m),
+            ("planner.goal_sight_step_m", self.goal_sight_step_m),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(k, format!("must be a positive number, got {v}")));
@@ -107,6 +117,15 @@ impl PlannerConfig {
             return Err(bad(
                 "planner.sigma_n",
                 "must be four non-negative numbers".into(),
+            ));
+        }
+        if !(self.goal_sight_margin_m.is_finite() && self.goal_sight_margin_m >= 0.0) {
+            return Err(bad(
+                "planner.goal_sight_margin_m",
+                format!(
+                    "must be a non-negative number, got {}",
+                    self.goal_sight_margin_m
+                ),
             ));
         }
         if self.noise_knot_interval == 0 || self.noise_knot_interval > self.n_steps {
@@ -171,11 +190,16 @@ pub struct CostConfig {
     pub head_on_radius_m: f64,
     /// Headings at least this far from parallel count as oncoming, deg (default: 135).
     pub head_on_angle_deg: f64,
-    /// Cost per step of a give-way vessel ahead of the stand-on vessel's constant-velocity position
-    /// (default: 20).
+    /// Cost per step of a give-way vessel on the stand-on vessel's lane ahead of its
+    /// constant-velocity position, ramping down to 0 at `crossing_ahead_m` (default: 20).
     pub crossing: f64,
-    /// Range of the crossing rule around the stand-on vessel's predicted position, m (default: 15).
+    /// Crossing encounters are decided within twice this distance, m (default: 15).
     pub crossing_radius_m: f64,
+    /// Length of the stand-on vessel's lane, ahead of its predicted position, that the give-way
+    /// vessel must not cross, m (default: 30: the range at which crossings are decided).
+    pub crossing_ahead_m: f64,
+    /// Half-width of that lane, m (default: 5: half a hull length plus a safety margin each side).
+    pub crossing_lane_m: f64,
     /// Weight of the stand-on vessel's course change `2·(1 − cos Δψ)` ≈ Δψ² per step (default: 5).
     pub stand_on: f64,
     /// Vessels slower than this have no course for the rules, m/s (default: 0.2).
@@ -205,6 +229,8 @@ impl Default for CostConfig {
             head_on_angle_deg: 135.0,
             crossing: 20.0,
             crossing_radius_m: 15.0,
+            crossing_ahead_m: 30.0,
+            crossing_lane_m: 5.0,
             stand_on: 5.0,
             rule_min_speed_mps: 0.2,
         }
@@ -245,6 +271,8 @@ impl CostConfig {
             ("proximity_m", self.proximity_m),
             ("head_on_radius_m", self.head_on_radius_m),
             ("crossing_radius_m", self.crossing_radius_m),
+            ("crossing_ahead_m", self.crossing_ahead_m),
+            ("crossing_lane_m", self.crossing_lane_m),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(bad(

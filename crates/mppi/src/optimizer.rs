@@ -14,7 +14,7 @@ use crate::costs::{CostTerm, StepContext, all_terms, compute_pairs};
 use crate::dynamics::{InputLanes, step_first_lanes};
 use crate::error::PlanError;
 use crate::noise::fill_lanes;
-use crate::rules::find_crossings;
+use crate::rules::{find_crossings, find_head_on};
 use crate::system::{
     AgentInfo, Footprint, Lanes, ModelF32, PairLanes, PlanAgent, PlannerField, SystemInfo,
 };
@@ -211,6 +211,12 @@ impl Planner {
         &self.config
     }
 
+    /// Forgets all warm starts (the next call starts every vessel from a zero prior), e.g. to
+    /// reuse one planner for unrelated episodes.
+    pub fn reset(&mut self) {
+        self.priors.clear();
+    }
+
     fn n_blocks(&self) -> usize {
         self.config.n_samples.div_ceil(self.config.block_size)
     }
@@ -392,14 +398,16 @@ impl Planner {
             })
             .collect();
         let n = infos.len();
-        let pairs = (0..n)
+        let pairs: Vec<(usize, usize)> = (0..n)
             .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
             .collect();
         let crossings = find_crossings(&infos, &self.cost_config);
+        let head_on = find_head_on(&infos, &pairs, &self.cost_config);
         SystemInfo {
             agents: infos,
             pairs,
             crossings,
+            head_on,
             footprint: self.footprint,
             v_ref: self.v_ref,
             dt: self.config.dt_s as f32,

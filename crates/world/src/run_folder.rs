@@ -119,6 +119,12 @@ pub struct RuleViolations {
     pub head_on_pairs: Vec<(AgentId, AgentId)>,
     /// Give-way vessels (first) that crossed ahead of the stand-on vessel.
     pub crossing_pairs: Vec<(AgentId, AgentId)>,
+    /// Head-on and crossing encounters with a violation, each counted once (absent in summaries
+    /// written before this count existed: 0).
+    #[serde(default)]
+    pub head_on_encounters: usize,
+    #[serde(default)]
+    pub crossing_encounters: usize,
 }
 
 /// One vessel of a run.

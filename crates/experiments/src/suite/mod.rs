@@ -80,6 +80,7 @@ pub fn run_one(
         n_vessels: x.scenario.vessels.len(),
         head_on_violations: metrics.head_on_pairs.len(),
         crossing_violations: metrics.crossing_pairs.len(),
+        encounter_violations: metrics.encounter_violations(),
         goal_de_m: metrics.goal_de_m,
         distance_m: metrics.distance_m,
         time_s: metrics.time_s,

@@ -52,6 +52,8 @@ pub fn rescore(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, ExperimentE
             let rules = rescore_rules(&records);
             row.head_on_violations = rules.head_on_count();
             row.crossing_violations = rules.crossing_count();
+            row.encounter_violations =
+                rules.head_on_encounter_count() + rules.crossing_encounter_count();
             let json = serde_json::to_string_pretty(&row).unwrap_or_default();
             write_atomic(&path, json.as_bytes())?;
         }

@@ -22,8 +22,12 @@ pub struct RunRow {
     pub outcome: OutcomeKind,
     pub sim_time_s: f64,
     pub n_vessels: usize,
+    /// Rule violations per ordered pair (see [`crate::metrics`]).
     pub head_on_violations: usize,
     pub crossing_violations: usize,
+    /// Rule violations per encounter (rows written before this count existed read 0).
+    #[serde(default)]
+    pub encounter_violations: usize,
     pub goal_de_m: Option<f64>,
     /// Per vessel: distance sailed, m.
     pub distance_m: Vec<f64>,
@@ -43,7 +47,7 @@ impl RunRow {
 }
 
 /// The header of `runs.csv`; per-vessel lists are `;`-separated.
-pub const CSV_HEADER: &str = "experiment,map,index,seed,method,outcome,sim_time_s,n_vessels,rule_violations,head_on_violations,crossing_violations,goal_de_m,distance_m,time_s,planner_failures,planner_ms,wall_s";
+pub const CSV_HEADER: &str = "experiment,map,index,seed,method,outcome,sim_time_s,n_vessels,rule_violations,head_on_violations,crossing_violations,encounter_violations,goal_de_m,distance_m,time_s,planner_failures,planner_ms,wall_s";
 
 pub(super) fn csv_line(r: &RunRow) -> String {
     let list = |v: &[f64]| {
@@ -53,7 +57,7 @@ pub(super) fn csv_line(r: &RunRow) -> String {
             .join(";")
     };
     format!(
-        "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{:.2},{:.1}",
+        "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{},{:.2},{:.1}",
         r.experiment,
         r.map,
         r.index,
@@ -65,6 +69,7 @@ pub(super) fn csv_line(r: &RunRow) -> String {
         r.rule_violations(),
         r.head_on_violations,
         r.crossing_violations,
+        r.encounter_violations,
         r.goal_de_m.map(|g| format!("{g:.3}")).unwrap_or_default(),
         list(&r.distance_m),
         list(&r.time_s),
