@@ -1,0 +1,163 @@
+//! Timings: ms per training step (batch of synthetic windows at the configured widths) and ms
+//! per forecast (an ego's 3 neighbours, one forward pass), for `gracht bench predictor` and the
+//! `bench` example. Run them inside a one-thread rayon pool to measure one core.
+
+use crate::data::Normalisation;
+use crate::error::{PredictError, write_json};
+use crate::features::FeatureConfig;
+use crate::inference::LbmPredictor;
+use crate::model::{Init, Lbm, MapAutoencoder, SequentialIds};
+use crate::training::{
+    self, CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE, TrainingConfig,
+};
+use crate::{loss, synthetic};
+use burn::module::Module;
+use burn::optim::{GradientsParams, RmsPropConfig};
+use burn::tensor::{Device, Tensor, TensorData};
+use gracht_world::predict::{AgentHistory, PredictionScene};
+use gracht_world::{Map, VesselState};
+use std::path::Path;
+use std::time::Instant;
+
+fn inputs(b: usize, fc: &FeatureConfig, e: usize, d: &Device) -> [Tensor<3>; 3] {
+    let t = fc.obs_steps;
+    let mk = |n: usize, k: usize| -> Vec<f32> {
+        (0..n)
+            .map(|i| ((i * 37 + k) % 17) as f32 / 17.0 - 0.5)
+            .collect()
+    };
+    [
+        Tensor::from_data(TensorData::new(mk(b * t * 2, 1), [b, t, 2]), d),
+        Tensor::from_data(TensorData::new(mk(b * t * e, 2), [b, t, e]), d),
+        Tensor::from_data(
+            TensorData::new(
+                mk(b * t * fc.interaction_dim(), 3),
+                [b, t, fc.interaction_dim()],
+            ),
+            d,
+        ),
+    ]
+}
+
+/// Mean ms per training step (forward, loss, backward, clipping, RMSProp) at `cfg`'s widths and
+/// batch size, after `warmup` untimed steps.
+pub fn train_step_ms(cfg: &TrainingConfig, warmup: usize, steps: usize) -> f64 {
+    let d = training::training_device();
+    let fc = &cfg.features;
+    let e = cfg.model.autoencoder.embedding;
+    let b = cfg.batch_size;
+    let mut model = Lbm::new(&mut Init::new(1, &d), &cfg.model, fc);
+    let [v, emb, i] = inputs(b, fc, e, &d);
+    let tgt = Tensor::<4>::zeros([b, fc.obs_steps, fc.pred_steps, 2], &d);
+    let eps = Tensor::<3>::zeros([b, fc.obs_steps, cfg.model.latent], &d);
+    let mut optim = RmsPropConfig::new()
+        .with_alpha(cfg.rmsprop.alpha as f32)
+        .with_momentum(cfg.rmsprop.momentum as f32)
+        .init();
+    let mut start = Instant::now();
+    for s in 0..warmup + steps {
+        if s == warmup {
+            start = Instant::now();
+        }
+        let out = model.forward(v.clone(), emb.clone(), i.clone(), Some(eps.clone()));
+        let l = loss::loss(out, tgt.clone(), 0.5, cfg.l2, &model, false);
+        let _ = l.total.clone().into_scalar::<f32>();
+        let mut g = GradientsParams::from_grads(l.total.backward(), &model);
+        training::clip_global_norm(&model, &mut g, cfg.grad_clip_norm);
+        model = optim.step(1e-4, model, g);
+    }
+    start.elapsed().as_secs_f64() * 1e3 / steps.max(1) as f64
+}
+
+/// Writes a model folder with untrained weights (for timing and tests of the loading path).
+pub fn write_untrained(dir: &Path, cfg: &TrainingConfig) -> Result<(), PredictError> {
+    std::fs::create_dir_all(dir).map_err(|e| PredictError::io(dir, e))?;
+    let d = Device::flex();
+    let fc = &cfg.features;
+    write_json(&dir.join(CONFIG_FILE), cfg)?;
+    write_json(
+        &dir.join(NORMALISATION_FILE),
+        &Normalisation {
+            velocity_scale_mps: 1.0,
+        },
+    )?;
+    let ae = MapAutoencoder::new(
+        &mut Init::new(1, &d),
+        &cfg.model.autoencoder,
+        fc.patch_cells,
+    )
+    .map(&mut SequentialIds::default());
+    training::save_module(&ae.encoder, &dir.join(ENCODER_FILE))?;
+    let model = Lbm::new(&mut Init::new(2, &d), &cfg.model, fc);
+    training::save_module(&model, &dir.join(MODEL_FILE))
+}
+
+/// Forecast timings on a moving 4-vessel scene (6 s of 10 Hz history, advanced 0.1 s per call).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForecastTiming {
+    /// The ego's 3 neighbours in one forward pass, ms per call.
+    pub batched_3_ms: f64,
+    /// One vessel per call, ms.
+    pub single_ms: f64,
+}
+
+/// Times `predictor` on synthetic arcs in `map` (the embedding cache warm after `warmup` calls).
+pub fn forecast_ms(
+    predictor: &LbmPredictor,
+    map: &Map,
+    warmup: usize,
+    calls: usize,
+) -> Result<ForecastTiming, PredictError> {
+    let recs = synthetic::arcs(
+        &map.name,
+        1,
+        4,
+        6.0 + (warmup + calls) as f64 * 0.2,
+        10.0,
+        5,
+    );
+    let mut by_vessel: std::collections::BTreeMap<u32, Vec<(f64, VesselState)>> =
+        Default::default();
+    for r in &recs {
+        by_vessel
+            .entry(r.vessel_id)
+            .or_default()
+            .push((r.timestamp, r.state()));
+    }
+    let tracks: Vec<(u32, Vec<(f64, VesselState)>)> = by_vessel.into_iter().collect();
+    let scene_at = |c: usize| -> Vec<AgentHistory> {
+        tracks
+            .iter()
+            .map(|(id, s)| AgentHistory {
+                id: *id,
+                states: s[c..c + 61].to_vec(),
+            })
+            .collect()
+    };
+    let time = |batched: bool, offset: usize| -> Result<f64, PredictError> {
+        let mut total = 0.0;
+        for c in 0..warmup + calls {
+            let agents = scene_at(offset + c);
+            let scene = PredictionScene {
+                map,
+                agents: &agents,
+            };
+            let t0 = Instant::now();
+            if batched {
+                predictor.predict_many(&scene, &[1, 2, 3])?;
+            } else {
+                predictor.predict_many(&scene, &[1])?;
+            }
+            if c >= warmup {
+                total += t0.elapsed().as_secs_f64();
+            }
+        }
+        Ok(total * 1e3 / calls.max(1) as f64)
+    };
+    let batched_3_ms = time(true, 0)?;
+    let single_ms = time(false, calls)?;
+    Ok(ForecastTiming {
+        batched_3_ms,
+        single_ms,
+    })
+}

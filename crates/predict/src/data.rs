@@ -1,0 +1,363 @@
+//! Training windows from any trajectory dataset: records → per-vessel tracks on the 0.4 s grid →
+//! per-step features (velocity, interaction vector, later the map embedding), computed once and
+//! kept in memory for every epoch (the pre-processed cache) → windows of T_O observed steps, each
+//! step with its own T_H future velocities as target.
+
+use crate::error::PredictError;
+use crate::features::{self, FeatureConfig, GridTrack, Neighbour};
+use gracht_world::log::TrajectoryRecord;
+use gracht_world::{Map, Vec2};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// Scales stored with the weights (`normalisation.json`): velocities (inputs and targets, and
+/// the neighbours' relative velocities) are divided by `velocity_scale_mps`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Normalisation {
+    /// RMS of the velocity components over the training tracks, m/s.
+    pub velocity_scale_mps: f64,
+}
+
+/// One vessel's track on the grid with its per-step features.
+#[derive(Clone, Debug)]
+pub struct TrackData {
+    pub experiment_id: u64,
+    pub vessel_id: u32,
+    pub map: String,
+    pub track: GridTrack,
+    /// `[len, 2]` scaled backward-difference velocities (step 0 has none: zero).
+    pub vel: Vec<f32>,
+    /// `[len, 5N]` interaction vectors.
+    pub inter: Vec<f32>,
+    /// `[len, E]` map embeddings of the patch at each position (empty until embedded).
+    pub emb: Vec<f32>,
+}
+
+/// Tracks of a dataset, grouped by experiment and vessel, resampled onto the grid.
+#[derive(Clone, Debug, Default)]
+pub struct Tracks {
+    pub tracks: Vec<TrackData>,
+}
+
+/// Groups records by (experiment, vessel), sorts them by time and resamples each onto the grid.
+/// Tracks too short for one window are dropped later, by [`Tracks::windows`]; only records of
+/// the given experiments are used (`None`: all).
+pub fn tracks_from_records(
+    records: &[TrajectoryRecord],
+    cfg: &FeatureConfig,
+    experiments: Option<&[u64]>,
+) -> Result<Tracks, PredictError> {
+    let mut groups: BTreeMap<(u64, u32), Vec<&TrajectoryRecord>> = BTreeMap::new();
+    for r in records {
+        if experiments.is_some_and(|ids| !ids.contains(&r.experiment_id)) {
+            continue;
+        }
+        if !(r.timestamp.is_finite() && r.x.is_finite() && r.y.is_finite()) {
+            return Err(PredictError::Data(format!(
+                "vessel {} of experiment {}: non-finite time or position at t = {}",
+                r.vessel_id, r.experiment_id, r.timestamp
+            )));
+        }
+        groups
+            .entry((r.experiment_id, r.vessel_id))
+            .or_default()
+            .push(r);
+    }
+    let mut tracks = Vec::new();
+    for ((experiment_id, vessel_id), mut rows) in groups {
+        rows.sort_by(|a, b| a.timestamp.total_cmp(&b.timestamp));
+        rows.dedup_by(|b, a| a.timestamp == b.timestamp);
+        if let Some(r) = rows.iter().find(|r| r.map != rows[0].map) {
+            return Err(PredictError::Data(format!(
+                "vessel {vessel_id} of experiment {experiment_id} is on two maps ({} and {})",
+                rows[0].map, r.map
+            )));
+        }
+        let times: Vec<f64> = rows.iter().map(|r| r.timestamp).collect();
+        let pos: Vec<Vec2> = rows.iter().map(|r| Vec2::new(r.x, r.y)).collect();
+        for track in features::resample(&times, &pos, cfg.dt_s, cfg.max_gap_s) {
+            tracks.push(TrackData {
+                experiment_id,
+                vessel_id,
+                map: rows[0].map.clone(),
+                track,
+                vel: Vec::new(),
+                inter: Vec::new(),
+                emb: Vec::new(),
+            });
+        }
+    }
+    Ok(Tracks { tracks })
+}
+
+/// A window: track index and the local index of its last observed step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WindowRef {
+    pub track: u32,
+    pub end: u32,
+}
+
+/// A batch in plain arrays (row-major), ready to become tensors.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Batch {
+    pub batch: usize,
+    /// `[B, T_O, 2]`
+    pub vel: Vec<f32>,
+    /// `[B, T_O, E]`
+    pub emb: Vec<f32>,
+    /// `[B, T_O, 5N]`
+    pub inter: Vec<f32>,
+    /// `[B, T_O, T_H, 2]`: for each observed step, its next T_H scaled velocities.
+    pub target: Vec<f32>,
+}
+
+impl Tracks {
+    /// The RMS velocity component over all tracks (the normalisation of the training split).
+    pub fn normalisation(&self, cfg: &FeatureConfig) -> Result<Normalisation, PredictError> {
+        let (mut s, mut n) = (0.0f64, 0usize);
+        for t in &self.tracks {
+            for k in t.track.k0 + 1..t.track.k0 + t.track.len() as i64 {
+                if let Some(v) = t.track.velocity(k, cfg.dt_s) {
+                    s += v.x * v.x + v.y * v.y;
+                    n += 2;
+                }
+            }
+        }
+        if n == 0 {
+            return Err(PredictError::Data(
+                "no velocities in the training tracks (every track shorter than two grid steps)"
+                    .into(),
+            ));
+        }
+        let rms = (s / n as f64).sqrt();
+        Ok(Normalisation {
+            velocity_scale_mps: if rms > 1e-3 { rms } else { 1.0 },
+        })
+    }
+
+    /// Computes every track's velocities and interaction vectors (neighbours: the other
+    /// vessels of the same experiment at the same grid instant).
+    pub fn compute_features(&mut self, cfg: &FeatureConfig, norm: &Normalisation) {
+        let dt = cfg.dt_s;
+        let v = norm.velocity_scale_mps;
+        let mut by_exp: BTreeMap<u64, Vec<usize>> = BTreeMap::new();
+        for (i, t) in self.tracks.iter().enumerate() {
+            by_exp.entry(t.experiment_id).or_default().push(i);
+        }
+        let dim = cfg.interaction_dim();
+        let mut buf = Vec::new();
+        let mut others = Vec::new();
+        for idx in by_exp.values() {
+            for &i in idx {
+                let t = &self.tracks[i];
+                let len = t.track.len();
+                let mut vel = vec![0.0f32; len * 2];
+                let mut inter = vec![0.0f32; len * dim];
+                for j in 0..len {
+                    let k = t.track.k0 + j as i64;
+                    let p = t.track.positions[j];
+                    let ego_v = t.track.velocity(k, dt).unwrap_or(Vec2::new(0.0, 0.0));
+                    vel[2 * j] = (ego_v.x / v) as f32;
+                    vel[2 * j + 1] = (ego_v.y / v) as f32;
+                    others.clear();
+                    for &o in idx {
+                        let ot = &self.tracks[o];
+                        if o == i || ot.vessel_id == t.vessel_id || ot.map != t.map {
+                            continue;
+                        }
+                        if let (Some(op), Some(ov)) = (ot.track.at(k), ot.track.velocity(k, dt)) {
+                            others.push(Neighbour {
+                                id: ot.vessel_id as u64,
+                                position: op,
+                                velocity: ov,
+                            });
+                        }
+                    }
+                    features::interaction(cfg, v, p, ego_v, &mut others, &mut buf);
+                    inter[j * dim..(j + 1) * dim].copy_from_slice(&buf);
+                }
+                let t = &mut self.tracks[i];
+                t.vel = vel;
+                t.inter = inter;
+            }
+        }
+    }
+
+    /// Every window (stride `stride` over end steps): the end `e` needs `e − T_O + 1 ≥ 1`
+    /// (a velocity at the first observed step) and `e + T_H ≤ len − 1`.
+    pub fn windows(&self, cfg: &FeatureConfig, stride: usize) -> Vec<WindowRef> {
+        let mut out = Vec::new();
+        for (ti, t) in self.tracks.iter().enumerate() {
+            let len = t.track.len();
+            if len < cfg.obs_steps + cfg.pred_steps + 1 {
+                continue;
+            }
+            let mut e = cfg.obs_steps;
+            while e + cfg.pred_steps < len {
+                out.push(WindowRef {
+                    track: ti as u32,
+                    end: e as u32,
+                });
+                e += stride.max(1);
+            }
+        }
+        out
+    }
+
+    /// Positions `(track, local step)` of every step that can appear in a window, for
+    /// embedding: `(track, step, position)`.
+    pub fn steps(&self) -> impl Iterator<Item = (usize, usize, Vec2)> + '_ {
+        self.tracks.iter().enumerate().flat_map(|(ti, t)| {
+            t.track
+                .positions
+                .iter()
+                .enumerate()
+                .map(move |(j, p)| (ti, j, *p))
+        })
+    }
+
+    /// The maps every track refers to, from `maps`; an unknown map is an error naming it.
+    pub fn check_maps(&self, maps: &BTreeMap<String, Arc<Map>>) -> Result<(), PredictError> {
+        for t in &self.tracks {
+            if !maps.contains_key(&t.map) {
+                return Err(PredictError::Data(format!(
+                    "vessel {} of experiment {} is on map `{}`, which is not loaded (loaded: {})",
+                    t.vessel_id,
+                    t.experiment_id,
+                    t.map,
+                    maps.keys().cloned().collect::<Vec<_>>().join(", ")
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Assembles the batch of `windows` (features and embeddings must be computed).
+    pub fn batch(&self, cfg: &FeatureConfig, emb_dim: usize, windows: &[WindowRef]) -> Batch {
+        let (to, th, id) = (cfg.obs_steps, cfg.pred_steps, cfg.interaction_dim());
+        let b = windows.len();
+        let mut out = Batch {
+            batch: b,
+            vel: Vec::with_capacity(b * to * 2),
+            emb: Vec::with_capacity(b * to * emb_dim),
+            inter: Vec::with_capacity(b * to * id),
+            target: Vec::with_capacity(b * to * th * 2),
+        };
+        for w in windows {
+            let t = &self.tracks[w.track as usize];
+            let first = w.end as usize + 1 - to;
+            for s in first..=w.end as usize {
+                out.vel.extend_from_slice(&t.vel[2 * s..2 * s + 2]);
+                out.emb
+                    .extend_from_slice(&t.emb[s * emb_dim..(s + 1) * emb_dim]);
+                out.inter.extend_from_slice(&t.inter[s * id..(s + 1) * id]);
+                out.target
+                    .extend_from_slice(&t.vel[2 * (s + 1)..2 * (s + th + 1)]);
+            }
+        }
+        out
+    }
+}
+
+/// Embeds `n` patches (`[n, P·P]`, row-major) with the encoder, 256 at a time: `[n, E]`.
+pub fn embed_patches(
+    encoder: &crate::model::MapEncoder,
+    patches: &[f32],
+    cells: usize,
+    device: &burn::tensor::Device,
+) -> Vec<f32> {
+    use burn::tensor::{Tensor, TensorData};
+    let per = cells * cells;
+    let n = patches.len() / per.max(1);
+    let mut out = Vec::new();
+    let mut start = 0;
+    while start < n {
+        let m = (n - start).min(256);
+        let x = Tensor::<4>::from_data(
+            TensorData::new(
+                patches[start * per..(start + m) * per].to_vec(),
+                [m, 1, cells, cells],
+            ),
+            device,
+        );
+        let e = encoder.forward(x).into_data();
+        out.extend(e.iter::<f32>());
+        start += m;
+    }
+    out
+}
+
+impl Tracks {
+    /// Fills every track's map embeddings: one patch per distinct patch cell (see
+    /// [`features::patch_cell`]), embedded once.
+    pub fn embed(
+        &mut self,
+        encoder: &crate::model::MapEncoder,
+        maps: &BTreeMap<String, Arc<Map>>,
+        cfg: &FeatureConfig,
+        emb_dim: usize,
+        device: &burn::tensor::Device,
+    ) -> Result<(), PredictError> {
+        self.check_maps(maps)?;
+        let mut index: BTreeMap<(String, i64, i64), usize> = BTreeMap::new();
+        let mut order: Vec<(String, (i64, i64))> = Vec::new();
+        for t in &self.tracks {
+            for p in &t.track.positions {
+                let c = features::patch_cell(*p, cfg);
+                let key = (t.map.clone(), c.0, c.1);
+                if let std::collections::btree_map::Entry::Vacant(v) = index.entry(key) {
+                    v.insert(order.len());
+                    order.push((t.map.clone(), c));
+                }
+            }
+        }
+        let mut emb = vec![0.0f32; order.len() * emb_dim];
+        let mut buf = Vec::new();
+        let chunk = 1024;
+        for (ci, part) in order.chunks(chunk).enumerate() {
+            let mut patches = Vec::with_capacity(part.len() * cfg.patch_len());
+            for (map, c) in part {
+                let m = maps
+                    .get(map)
+                    .ok_or_else(|| PredictError::Data(format!("map `{map}` is not loaded")))?;
+                features::patch(
+                    m,
+                    features::patch_centre(*c, cfg),
+                    cfg.patch_cells,
+                    cfg.patch_size_m,
+                    &mut buf,
+                );
+                patches.extend_from_slice(&buf);
+            }
+            let e = embed_patches(encoder, &patches, cfg.patch_cells, device);
+            emb[ci * chunk * emb_dim..ci * chunk * emb_dim + e.len()].copy_from_slice(&e);
+        }
+        for t in &mut self.tracks {
+            let mut v = Vec::with_capacity(t.track.len() * emb_dim);
+            for p in &t.track.positions {
+                let c = features::patch_cell(*p, cfg);
+                let i = index[&(t.map.clone(), c.0, c.1)];
+                v.extend_from_slice(&emb[i * emb_dim..(i + 1) * emb_dim]);
+            }
+            t.emb = v;
+        }
+        Ok(())
+    }
+
+    /// Patch cells `(map, cell)` of the tracks, distinct, in first-seen order.
+    pub fn patch_cells(&self, cfg: &FeatureConfig) -> Vec<(String, (i64, i64))> {
+        let mut seen = std::collections::BTreeSet::new();
+        let mut out = Vec::new();
+        for t in &self.tracks {
+            for p in &t.track.positions {
+                let c = features::patch_cell(*p, cfg);
+                if seen.insert((t.map.clone(), c)) {
+                    out.push((t.map.clone(), c));
+                }
+            }
+        }
+        out
+    }
+}

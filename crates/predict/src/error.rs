@@ -1,0 +1,93 @@
+//! Errors of the predictor crate. Every variant names the file (or the input) and what is wrong.
+
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum PredictError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A file that exists but is not what it should be (bad JSON, wrong tensors, wrong shapes).
+    #[error("{path}: {message}")]
+    File { path: PathBuf, message: String },
+    /// A model folder lacks a file it needs.
+    #[error(
+        "{path}: missing (a model folder holds config.json, normalisation.json, encoder.safetensors and model.safetensors)"
+    )]
+    Missing { path: PathBuf },
+    /// A configuration value that is not acceptable.
+    #[error("configuration: `{key}` {message}")]
+    Config { key: String, message: String },
+    /// Training or evaluation data that cannot be used.
+    #[error("data: {0}")]
+    Data(String),
+    /// A scene the predictor cannot forecast.
+    #[error("scene: {0}")]
+    Scene(String),
+}
+
+impl PredictError {
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        PredictError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+    pub fn file(path: &Path, message: impl Into<String>) -> Self {
+        PredictError::File {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
+    }
+    pub fn config(key: &str, message: impl Into<String>) -> Self {
+        PredictError::Config {
+            key: key.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Writes through a temporary file in the same folder and a rename, so a reader (or a resumed
+/// run) never sees half a file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PredictError> {
+    let mut name = path
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
+    name.push(".tmp");
+    let tmp = path.with_file_name(name);
+    std::fs::write(&tmp, bytes).map_err(|e| PredictError::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| PredictError::io(path, e))
+}
+
+/// Serialises `value` as pretty JSON and writes it atomically.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), PredictError> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| PredictError::file(path, format!("cannot serialise: {e}")))?;
+    write_atomic(path, text.as_bytes())
+}
+
+/// Reads a JSON file; a missing file is [`PredictError::Missing`].
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, PredictError> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(PredictError::Missing {
+                path: path.to_path_buf(),
+            });
+        }
+        Err(e) => return Err(PredictError::io(path, e)),
+    };
+    serde_json::from_str(&text).map_err(|e| PredictError::file(path, format!("invalid JSON: {e}")))
+}
+
+/// SplitMix64's finaliser: a well-mixed seed from any integer.
+pub(crate) fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}

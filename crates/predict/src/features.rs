@@ -1,0 +1,372 @@
+//! What the model sees, computed from tracks on the 0.4 s grid: resampling, backward-difference
+//! velocities, the occupancy patch around a vessel and the interaction vector of its nearest
+//! neighbours. Shared by training windows ([`crate::data`]) and inference ([`crate::inference`]),
+//! so both see exactly the same definitions.
+
+use crate::error::PredictError;
+use gracht_world::{Map, Vec2};
+use serde::{Deserialize, Serialize};
+
+/// Feature definitions (stored with the weights; a model only accepts the features it was
+/// trained on).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeatureConfig {
+    /// Time step of the model's grid, s (ΔT).
+    pub dt_s: f64,
+    /// Observed steps T_O (velocities fed to the model, oldest first).
+    pub obs_steps: usize,
+    /// Predicted steps T_H.
+    pub pred_steps: usize,
+    /// Cells per side of the occupancy patch.
+    pub patch_cells: usize,
+    /// Side of the patch, m (world-aligned, centred on the vessel).
+    pub patch_size_m: f64,
+    /// Neighbours in the interaction vector, nearest first (N).
+    pub neighbours: usize,
+    /// Relative positions are divided by this, m.
+    pub neighbour_position_scale_m: f64,
+    /// Neighbours farther than this are left out, m.
+    pub neighbour_max_range_m: f64,
+    /// A gap between two samples of a track longer than this splits the track, s.
+    pub max_gap_s: f64,
+}
+
+impl Default for FeatureConfig {
+    fn default() -> Self {
+        Self {
+            dt_s: 0.4,
+            obs_steps: 14,
+            pred_steps: 24,
+            patch_cells: 60,
+            patch_size_m: 14.0,
+            neighbours: 3,
+            neighbour_position_scale_m: 10.0,
+            neighbour_max_range_m: 50.0,
+            max_gap_s: 2.0,
+        }
+    }
+}
+
+/// Values per neighbour slot: Δx, Δy, Δvx, Δvy (scaled).
+pub const NEIGHBOUR_FEATURES: usize = 4;
+
+impl FeatureConfig {
+    pub fn validate(&self) -> Result<(), PredictError> {
+        let pos = |k: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(PredictError::config(k, format!("must be > 0, got {v}")))
+            }
+        };
+        pos("features.dt_s", self.dt_s)?;
+        pos("features.patch_size_m", self.patch_size_m)?;
+        pos(
+            "features.neighbour_position_scale_m",
+            self.neighbour_position_scale_m,
+        )?;
+        pos("features.neighbour_max_range_m", self.neighbour_max_range_m)?;
+        pos("features.max_gap_s", self.max_gap_s)?;
+        if self.obs_steps == 0 || self.pred_steps == 0 {
+            return Err(PredictError::config(
+                "features.obs_steps/pred_steps",
+                "must be at least 1",
+            ));
+        }
+        // The autoencoder's three stride-2 convolutions need W/4 odd (…, 20, 28, …, 60).
+        if self.patch_cells < 12
+            || !self.patch_cells.is_multiple_of(4)
+            || (self.patch_cells / 4).is_multiple_of(2)
+        {
+            return Err(PredictError::config(
+                "features.patch_cells",
+                format!(
+                    "must be a multiple of 4 whose quarter is odd (20, 28, …, 60), got {}",
+                    self.patch_cells
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Length of the interaction input per step: N slots of 4 features, then N mask values.
+    pub fn interaction_dim(&self) -> usize {
+        self.neighbours * (NEIGHBOUR_FEATURES + 1)
+    }
+
+    /// Cells of one patch.
+    pub fn patch_len(&self) -> usize {
+        self.patch_cells * self.patch_cells
+    }
+}
+
+/// Grid index of a time: `t ≈ k·dt`, tolerant to the rounding of decimal timestamps.
+pub fn grid_index_ceil(t: f64, dt: f64) -> i64 {
+    (t / dt - 1e-6).ceil() as i64
+}
+
+/// Grid index at or before `t`.
+pub fn grid_index_floor(t: f64, dt: f64) -> i64 {
+    (t / dt + 1e-6).floor() as i64
+}
+
+/// Linear interpolation of a sampled track (`times` strictly increasing) at `t`; `None` outside
+/// the samples or inside a gap longer than `max_gap`.
+pub fn interpolate(times: &[f64], pos: &[Vec2], t: f64, max_gap: f64) -> Option<Vec2> {
+    const EPS: f64 = 1e-6;
+    let n = times.len().min(pos.len());
+    if n == 0 || t < times[0] - EPS || t > times[n - 1] + EPS {
+        return None;
+    }
+    // First sample at or after t.
+    let i = times[..n].partition_point(|&s| s < t - EPS);
+    if i < n && (times[i] - t).abs() <= EPS {
+        return Some(pos[i]);
+    }
+    if i == 0 || i >= n {
+        return if i == 0 {
+            Some(pos[0])
+        } else {
+            Some(pos[n - 1])
+        };
+    }
+    let (t0, t1) = (times[i - 1], times[i]);
+    if t1 - t0 > max_gap {
+        return None;
+    }
+    let f = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+    Some(pos[i - 1].lerp(pos[i], f))
+}
+
+/// A track resampled onto the grid: positions at `(k0 + j)·dt`, `j = 0..len`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GridTrack {
+    pub k0: i64,
+    pub positions: Vec<Vec2>,
+}
+
+impl GridTrack {
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+    /// Position at global grid index `k`.
+    pub fn at(&self, k: i64) -> Option<Vec2> {
+        let j = k - self.k0;
+        (j >= 0).then(|| self.positions.get(j as usize).copied())?
+    }
+    /// Backward-difference velocity at global grid index `k` (needs `k` and `k − 1`).
+    pub fn velocity(&self, k: i64, dt: f64) -> Option<Vec2> {
+        Some((self.at(k)? - self.at(k - 1)?) * (1.0 / dt))
+    }
+}
+
+/// Resamples one vessel's samples (sorted by time, any rate) onto the grid by linear
+/// interpolation on its timestamps; a gap longer than `max_gap` splits it into several tracks.
+pub fn resample(times: &[f64], pos: &[Vec2], dt: f64, max_gap: f64) -> Vec<GridTrack> {
+    let n = times.len().min(pos.len());
+    let mut out = Vec::new();
+    if n == 0 {
+        return out;
+    }
+    // Segments of samples without long gaps.
+    let mut start = 0;
+    for i in 1..=n {
+        if i == n || times[i] - times[i - 1] > max_gap || times[i] <= times[i - 1] {
+            let (ts, ps) = (&times[start..i], &pos[start..i]);
+            let (ka, kb) = (
+                grid_index_ceil(ts[0], dt),
+                grid_index_floor(ts[ts.len() - 1], dt),
+            );
+            if kb >= ka {
+                let positions: Vec<Vec2> = (ka..=kb)
+                    .filter_map(|k| interpolate(ts, ps, k as f64 * dt, f64::INFINITY))
+                    .collect();
+                if positions.len() as i64 == kb - ka + 1 {
+                    out.push(GridTrack { k0: ka, positions });
+                }
+            }
+            start = i;
+        }
+    }
+    out
+}
+
+/// The occupancy patch centred on `center`: `cells × cells` values in [0, 1] (1 = occupied,
+/// outside the map = occupied), row-major with row 0 the northern edge and column 0 the western
+/// edge (an image of the map, world-aligned). Each cell is the mean of 2 × 2 samples of the map's
+/// occupancy grid.
+pub fn patch(map: &Map, center: Vec2, cells: usize, size_m: f64, out: &mut Vec<f32>) {
+    out.clear();
+    out.reserve(cells * cells);
+    let cell = size_m / cells as f64;
+    let half = size_m / 2.0;
+    let g = &map.grid;
+    let occ = |x: f64, y: f64| -> f32 {
+        let fx = (x - g.origin.x) / g.resolution_m;
+        let fy = (y - g.origin.y) / g.resolution_m;
+        if !(fx >= 0.0 && fy >= 0.0) {
+            return 1.0;
+        }
+        let (i, j) = (fx as usize, fy as usize);
+        if i >= g.width || j >= g.height {
+            return 1.0;
+        }
+        if g.occupied[j * g.width + i] {
+            1.0
+        } else {
+            0.0
+        }
+    };
+    for r in 0..cells {
+        // Row 0 is north.
+        let y_top = center.y + half - r as f64 * cell;
+        for c in 0..cells {
+            let x_left = center.x - half + c as f64 * cell;
+            let mut s = 0.0;
+            for (dx, dy) in [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)] {
+                s += occ(x_left + dx * cell, y_top - dy * cell);
+            }
+            out.push(s * 0.25);
+        }
+    }
+}
+
+/// The patch centre of a position: snapped to the nearest multiple of the patch cell size in
+/// world coordinates (the vessel stays within half a cell of the centre), so patches, and their
+/// embeddings, can be cached per cell. Returns the cell indices.
+pub fn patch_cell(p: Vec2, cfg: &FeatureConfig) -> (i64, i64) {
+    let cell = cfg.patch_size_m / cfg.patch_cells as f64;
+    ((p.x / cell).round() as i64, (p.y / cell).round() as i64)
+}
+
+/// The world position of a patch cell index pair (see [`patch_cell`]).
+pub fn patch_centre(cell_index: (i64, i64), cfg: &FeatureConfig) -> Vec2 {
+    let cell = cfg.patch_size_m / cfg.patch_cells as f64;
+    Vec2::new(cell_index.0 as f64 * cell, cell_index.1 as f64 * cell)
+}
+
+/// One neighbour at one instant: position and velocity (world frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Neighbour {
+    pub id: u64,
+    pub position: Vec2,
+    pub velocity: Vec2,
+}
+
+/// The interaction vector: the `N` nearest neighbours within range (ties by id), each
+/// `[Δx/R, Δy/R, Δvx/V, Δvy/V]`, zero-padded, followed by `N` mask values (1 = present).
+/// Written into `out` (cleared first), `N·5` values.
+pub fn interaction(
+    cfg: &FeatureConfig,
+    velocity_scale: f64,
+    ego_pos: Vec2,
+    ego_vel: Vec2,
+    others: &mut [Neighbour],
+    out: &mut Vec<f32>,
+) {
+    out.clear();
+    let n = cfg.neighbours;
+    out.resize(cfg.interaction_dim(), 0.0);
+    others.sort_by(|a, b| {
+        a.position
+            .distance(ego_pos)
+            .total_cmp(&b.position.distance(ego_pos))
+            .then(a.id.cmp(&b.id))
+    });
+    let (r, v) = (cfg.neighbour_position_scale_m, velocity_scale);
+    let mut slot = 0;
+    for o in others.iter() {
+        if slot == n {
+            break;
+        }
+        let d = o.position - ego_pos;
+        let in_range = d.norm() <= cfg.neighbour_max_range_m;
+        if !in_range || !o.velocity.is_finite() {
+            continue;
+        }
+        let dv = o.velocity - ego_vel;
+        out[slot * NEIGHBOUR_FEATURES..(slot + 1) * NEIGHBOUR_FEATURES].copy_from_slice(&[
+            (d.x / r) as f32,
+            (d.y / r) as f32,
+            (dv.x / v) as f32,
+            (dv.y / v) as f32,
+        ]);
+        out[n * NEIGHBOUR_FEATURES + slot] = 1.0;
+        slot += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn interpolation_and_grid_indices() {
+        let t = [0.0, 0.1, 0.2, 0.3];
+        let p: Vec<Vec2> = t.iter().map(|&s| Vec2::new(s * 2.0, 0.0)).collect();
+        assert_eq!(interpolate(&t, &p, 0.15, 1.0), Some(Vec2::new(0.3, 0.0)));
+        assert_eq!(interpolate(&t, &p, 0.4, 1.0), None);
+        assert_eq!(grid_index_ceil(10000.4, 0.4), 25001);
+        assert_eq!(grid_index_floor(10000.4, 0.4), 25001);
+        assert_eq!(grid_index_ceil(10000.5, 0.4), 25002);
+    }
+
+    #[test]
+    fn resampling_splits_at_gaps() {
+        let t: Vec<f64> = (0..30)
+            .map(|i| i as f64 * 0.1)
+            .chain((0..30).map(|i| 10.0 + i as f64 * 0.1))
+            .collect();
+        let p: Vec<Vec2> = t.iter().map(|&s| Vec2::new(s, 1.0)).collect();
+        let tracks = resample(&t, &p, 0.4, 2.0);
+        assert_eq!(tracks.len(), 2);
+        assert_eq!(tracks[0].k0, 0);
+        assert_eq!(tracks[0].len(), 8); // 0.0 … 2.8
+        assert_eq!(tracks[1].k0, 25);
+        let v = tracks[1].velocity(26, 0.4).unwrap();
+        assert!((v.x - 1.0).abs() < 1e-9 && v.y.abs() < 1e-9);
+    }
+
+    #[test]
+    fn interaction_sorts_masks_and_scales() {
+        let cfg = FeatureConfig {
+            neighbours: 3,
+            ..Default::default()
+        };
+        let mut others = vec![
+            Neighbour {
+                id: 7,
+                position: Vec2::new(20.0, 0.0),
+                velocity: Vec2::new(0.0, 1.0),
+            },
+            Neighbour {
+                id: 3,
+                position: Vec2::new(0.0, 10.0),
+                velocity: Vec2::new(1.0, 0.0),
+            },
+            Neighbour {
+                id: 9,
+                position: Vec2::new(500.0, 0.0),
+                velocity: Vec2::new(0.0, 0.0),
+            },
+        ];
+        let mut out = Vec::new();
+        interaction(
+            &cfg,
+            2.0,
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            &mut others,
+            &mut out,
+        );
+        assert_eq!(out.len(), 15);
+        assert_eq!(&out[0..4], &[0.0, 1.0, 0.0, 0.0]);
+        assert_eq!(&out[4..8], &[2.0, 0.0, -0.5, 0.5]);
+        assert_eq!(&out[8..12], &[0.0; 4]);
+        assert_eq!(&out[12..15], &[1.0, 1.0, 0.0]);
+    }
+}

@@ -1,0 +1,397 @@
+//! [`LbmPredictor`]: a trained model folder as a `gracht_world::Predictor`.
+//!
+//! For each forecast vessel, its history (and every other vessel's) is resampled onto a 0.4 s
+//! grid ending at its current time (before the first sample: the first state's velocity held
+//! backwards), giving T_O backward-difference velocities, T_O patch cells and T_O interaction
+//! vectors, exactly as the training windows; the model's deterministic forecast (z = μ_q) of the
+//! last observed step is integrated from the current position. Map embeddings are cached per
+//! (map, patch cell), so a planner asking every 0.1 s mostly hits the cache.
+
+use crate::data::Normalisation;
+use crate::error::{PredictError, read_json};
+use crate::features::{self, Neighbour};
+use crate::model::{Init, Lbm, MapAutoencoder, MapEncoder};
+use crate::training::{
+    CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE, TrainingConfig, load_module,
+};
+use burn::tensor::{Device, Tensor, TensorData};
+use gracht_world::predict::{AgentHistory, Forecast, PredictionScene, Predictor};
+use gracht_world::{Vec2, WorldError};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Cached map embeddings at most (then the cache starts over).
+const CACHE_LIMIT: usize = 200_000;
+
+/// A loaded model.
+#[derive(Debug)]
+pub struct LbmPredictor {
+    pub config: TrainingConfig,
+    pub normalisation: Normalisation,
+    pub dir: PathBuf,
+    encoder: MapEncoder,
+    model: Lbm,
+    device: Device,
+    cache: Mutex<HashMap<(String, i64, i64), Vec<f32>>>,
+}
+
+/// The model inputs of one vessel at its current time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgentInputs {
+    /// `[T_O, 2]` scaled velocities, oldest first.
+    pub vel: Vec<f32>,
+    /// The T_O patch cells.
+    pub cells: Vec<(i64, i64)>,
+    /// `[T_O, 5N]`
+    pub inter: Vec<f32>,
+    pub current: Vec2,
+}
+
+/// A forecast with its uncertainty.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Distribution {
+    /// Positions after `dt, 2·dt, …, T_H·dt`, m.
+    pub positions: Vec<Vec2>,
+    /// Mean velocity of each step, m/s.
+    pub velocity: Vec<Vec2>,
+    /// σ of each step's velocity, m/s (x, y).
+    pub velocity_sigma: Vec<Vec2>,
+}
+
+fn position_at(h: &AgentHistory, t: f64) -> Option<Vec2> {
+    let (t0, s0) = h.states.first()?;
+    if t < *t0 {
+        return Some(s0.position() + s0.velocity() * (t - t0));
+    }
+    let times: Vec<f64> = h.states.iter().map(|(t, _)| *t).collect();
+    let pos: Vec<Vec2> = h.states.iter().map(|(_, s)| s.position()).collect();
+    features::interpolate(&times, &pos, t, f64::INFINITY)
+}
+
+impl LbmPredictor {
+    /// Loads `config.json`, `normalisation.json`, `encoder.safetensors` and `model.safetensors`
+    /// from a model folder; any missing or inconsistent file is an error naming it.
+    pub fn load(dir: &Path) -> Result<Self, PredictError> {
+        if !dir.is_dir() {
+            return Err(PredictError::file(
+                dir,
+                "not a model folder (no such directory)",
+            ));
+        }
+        let config: TrainingConfig = read_json(&dir.join(CONFIG_FILE))?;
+        config
+            .validate()
+            .map_err(|e| PredictError::file(&dir.join(CONFIG_FILE), e.to_string()))?;
+        let np = dir.join(NORMALISATION_FILE);
+        let normalisation: Normalisation = read_json(&np)?;
+        if !(normalisation.velocity_scale_mps.is_finite() && normalisation.velocity_scale_mps > 0.0)
+        {
+            return Err(PredictError::file(&np, "velocity_scale_mps must be > 0"));
+        }
+        let device = Device::flex();
+        let fc = &config.features;
+        let encoder = load_module(
+            MapAutoencoder::new(
+                &mut Init::new(0, &device),
+                &config.model.autoencoder,
+                fc.patch_cells,
+            )
+            .encoder,
+            &dir.join(ENCODER_FILE),
+        )?;
+        let model = load_module(
+            Lbm::new(&mut Init::new(0, &device), &config.model, fc),
+            &dir.join(MODEL_FILE),
+        )?;
+        Ok(Self {
+            config,
+            normalisation,
+            dir: dir.to_path_buf(),
+            encoder,
+            model,
+            device,
+            cache: Mutex::new(HashMap::new()),
+        })
+    }
+
+    /// The frozen map encoder.
+    pub fn encoder(&self) -> &MapEncoder {
+        &self.encoder
+    }
+
+    /// The predictor network.
+    pub fn model(&self) -> &Lbm {
+        &self.model
+    }
+
+    /// The device the model runs on.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// The model inputs of `scene.agents[agent]`.
+    pub fn agent_inputs(
+        &self,
+        scene: &PredictionScene<'_>,
+        agent: usize,
+    ) -> Result<AgentInputs, PredictError> {
+        let fc = &self.config.features;
+        let a = scene
+            .agents
+            .get(agent)
+            .ok_or_else(|| PredictError::Scene(format!("no agent {agent} in the scene")))?;
+        let (t_now, now) = a
+            .states
+            .last()
+            .ok_or_else(|| PredictError::Scene(format!("vessel {} has no history", a.id)))?;
+        if !(t_now.is_finite() && now.is_finite()) {
+            return Err(PredictError::Scene(format!(
+                "vessel {}: non-finite time or state",
+                a.id
+            )));
+        }
+        let (to, dt) = (fc.obs_steps, fc.dt_s);
+        let v = self.normalisation.velocity_scale_mps;
+        let times: Vec<f64> = (0..=to).map(|m| t_now - (to - m) as f64 * dt).collect();
+        let ego: Vec<Vec2> = times
+            .iter()
+            .map(|&t| position_at(a, t).unwrap_or(now.position()))
+            .collect();
+        let others: Vec<(u64, Vec<Option<Vec2>>)> = scene
+            .agents
+            .iter()
+            .enumerate()
+            .filter(|(i, o)| *i != agent && o.id != a.id)
+            .map(|(_, o)| {
+                let last = o
+                    .states
+                    .last()
+                    .map(|(t, _)| *t)
+                    .unwrap_or(f64::NEG_INFINITY);
+                (
+                    o.id as u64,
+                    times
+                        .iter()
+                        .map(|&t| {
+                            if t > last + 1e-6 {
+                                None
+                            } else {
+                                position_at(o, t)
+                            }
+                        })
+                        .collect(),
+                )
+            })
+            .collect();
+        let mut out = AgentInputs {
+            vel: Vec::with_capacity(to * 2),
+            cells: Vec::with_capacity(to),
+            inter: Vec::with_capacity(to * fc.interaction_dim()),
+            current: now.position(),
+        };
+        let mut buf = Vec::new();
+        let mut nb = Vec::new();
+        for m in 1..=to {
+            let ev = (ego[m] - ego[m - 1]) * (1.0 / dt);
+            out.vel.push((ev.x / v) as f32);
+            out.vel.push((ev.y / v) as f32);
+            out.cells.push(features::patch_cell(ego[m], fc));
+            nb.clear();
+            for (id, p) in &others {
+                if let (Some(p1), Some(p0)) = (p[m], p[m - 1]) {
+                    nb.push(Neighbour {
+                        id: *id,
+                        position: p1,
+                        velocity: (p1 - p0) * (1.0 / dt),
+                    });
+                }
+            }
+            features::interaction(fc, v, ego[m], ev, &mut nb, &mut buf);
+            out.inter.extend_from_slice(&buf);
+        }
+        Ok(out)
+    }
+
+    /// The embeddings of `cells` on `scene`'s map (`[len, E]`), computing the missing ones in
+    /// one encoder pass.
+    fn embeddings(
+        &self,
+        scene: &PredictionScene<'_>,
+        cells: &[(i64, i64)],
+    ) -> Result<Vec<f32>, PredictError> {
+        let fc = &self.config.features;
+        let e = self.config.model.autoencoder.embedding;
+        let key = |c: &(i64, i64)| (scene.map.source.clone(), c.0, c.1);
+        let mut cache = self.cache.lock().map_err(|_| {
+            PredictError::Scene("the embedding cache was poisoned by a panic".into())
+        })?;
+        let mut missing: Vec<(i64, i64)> = cells
+            .iter()
+            .filter(|c| !cache.contains_key(&key(c)))
+            .copied()
+            .collect();
+        missing.sort_unstable();
+        missing.dedup();
+        if !missing.is_empty() {
+            if cache.len() + missing.len() > CACHE_LIMIT {
+                cache.clear();
+            }
+            let mut patches = Vec::with_capacity(missing.len() * fc.patch_len());
+            let mut buf = Vec::new();
+            for c in &missing {
+                features::patch(
+                    scene.map,
+                    features::patch_centre(*c, fc),
+                    fc.patch_cells,
+                    fc.patch_size_m,
+                    &mut buf,
+                );
+                patches.extend_from_slice(&buf);
+            }
+            let emb =
+                crate::data::embed_patches(&self.encoder, &patches, fc.patch_cells, &self.device);
+            for (i, c) in missing.iter().enumerate() {
+                cache.insert(key(c), emb[i * e..(i + 1) * e].to_vec());
+            }
+        }
+        let mut out = Vec::with_capacity(cells.len() * e);
+        for c in cells {
+            match cache.get(&key(c)) {
+                Some(v) => out.extend_from_slice(v),
+                None => {
+                    return Err(PredictError::Scene(
+                        "a map embedding went missing from the cache".into(),
+                    ));
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Forecasts of several vessels of a scene in one forward pass (mean velocities, σ, and
+    /// positions integrated from each vessel's current position over T_H steps).
+    pub fn predict_many(
+        &self,
+        scene: &PredictionScene<'_>,
+        agents: &[usize],
+    ) -> Result<Vec<Distribution>, PredictError> {
+        if agents.is_empty() {
+            return Ok(Vec::new());
+        }
+        let fc = &self.config.features;
+        let (to, th, e) = (
+            fc.obs_steps,
+            fc.pred_steps,
+            self.config.model.autoencoder.embedding,
+        );
+        let inputs: Vec<AgentInputs> = agents
+            .iter()
+            .map(|&i| self.agent_inputs(scene, i))
+            .collect::<Result<_, _>>()?;
+        let cells: Vec<(i64, i64)> = inputs
+            .iter()
+            .flat_map(|a| a.cells.iter().copied())
+            .collect();
+        let emb = self.embeddings(scene, &cells)?;
+        let b = inputs.len();
+        let vel: Vec<f32> = inputs.iter().flat_map(|a| a.vel.iter().copied()).collect();
+        let inter: Vec<f32> = inputs
+            .iter()
+            .flat_map(|a| a.inter.iter().copied())
+            .collect();
+        let d = &self.device;
+        let out = self.model.forward(
+            Tensor::from_data(TensorData::new(vel, [b, to, 2]), d),
+            Tensor::from_data(TensorData::new(emb, [b, to, e]), d),
+            Tensor::from_data(TensorData::new(inter, [b, to, fc.interaction_dim()]), d),
+            None,
+        );
+        let mean: Vec<f32> = out
+            .mean
+            .narrow(1, to - 1, 1)
+            .into_data()
+            .iter::<f32>()
+            .collect();
+        let ls: Vec<f32> = out
+            .log_sigma
+            .narrow(1, to - 1, 1)
+            .into_data()
+            .iter::<f32>()
+            .collect();
+        let v = self.normalisation.velocity_scale_mps;
+        Ok(inputs
+            .iter()
+            .enumerate()
+            .map(|(a, inp)| {
+                let mut p = inp.current;
+                let mut d = Distribution {
+                    positions: Vec::with_capacity(th),
+                    velocity: Vec::with_capacity(th),
+                    velocity_sigma: Vec::with_capacity(th),
+                };
+                for k in 0..th {
+                    let i = (a * th + k) * 2;
+                    let vel = Vec2::new(mean[i] as f64 * v, mean[i + 1] as f64 * v);
+                    p = p + vel * fc.dt_s;
+                    d.positions.push(p);
+                    d.velocity.push(vel);
+                    d.velocity_sigma.push(Vec2::new(
+                        (ls[i] as f64).exp() * v,
+                        (ls[i + 1] as f64).exp() * v,
+                    ));
+                }
+                d
+            })
+            .collect())
+    }
+
+    /// Positions of a [`Distribution`] over `horizon_s`: truncated, or beyond T_H extended with
+    /// the last predicted velocity.
+    pub fn forecast(&self, d: &Distribution, horizon_s: f64) -> Forecast {
+        let dt = self.config.features.dt_s;
+        let n = (horizon_s / dt).round().max(0.0) as usize;
+        let mut positions: Vec<Vec2> = d.positions.iter().take(n).copied().collect();
+        if let (Some(&last_v), Some(&last_p)) = (d.velocity.last(), d.positions.last()) {
+            let mut p = last_p;
+            while positions.len() < n {
+                p = p + last_v * dt;
+                positions.push(p);
+            }
+        }
+        Forecast {
+            dt_s: dt,
+            positions,
+        }
+    }
+}
+
+impl Predictor for LbmPredictor {
+    fn name(&self) -> &str {
+        "lbm"
+    }
+
+    fn predict(
+        &self,
+        scene: &PredictionScene<'_>,
+        agent: usize,
+        horizon_s: f64,
+    ) -> Result<Forecast, WorldError> {
+        if !(horizon_s.is_finite() && horizon_s >= 0.0) {
+            return Err(WorldError::Simulation {
+                message: format!("lbm: bad horizon {horizon_s} s"),
+            });
+        }
+        let d = self
+            .predict_many(scene, &[agent])
+            .map_err(|e| WorldError::Simulation {
+                message: format!("lbm ({}): {e}", self.dir.display()),
+            })?;
+        match d.first() {
+            Some(d) => Ok(self.forecast(d, horizon_s)),
+            None => Err(WorldError::Simulation {
+                message: "lbm: no forecast".into(),
+            }),
+        }
+    }
+}

@@ -1,0 +1,213 @@
+//! Prediction metrics (paper Fig. 4): displacement error at each of the T_H steps, LBM vs the
+//! constant-velocity model on the same windows, both integrated from the current position; mean
+//! and standard deviation per step; ADE / FDE per map.
+
+use crate::PredictError;
+use crate::data::{self, Tracks, WindowRef};
+use crate::features;
+use crate::inference::LbmPredictor;
+use crate::training::batch_tensors;
+use gracht_world::log::TrajectoryRecord;
+use gracht_world::predict::{AgentHistory, ConstantVelocity, PredictionScene, Predictor};
+use gracht_world::{Map, Vec2, VesselState};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// Mean and standard deviation of the displacement error at each step, m.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepErrors {
+    pub mean: Vec<f64>,
+    pub std: Vec<f64>,
+    /// ADE: the mean over steps of the mean error; FDE: the mean error at the last step.
+    pub ade: f64,
+    pub fde: f64,
+}
+
+impl StepErrors {
+    /// From `errors[window][step]`.
+    pub fn from_errors(errors: &[Vec<f64>], steps: usize) -> Self {
+        let n = errors.len().max(1) as f64;
+        let mut mean = vec![0.0; steps];
+        let mut sq = vec![0.0; steps];
+        for e in errors {
+            for k in 0..steps {
+                mean[k] += e[k] / n;
+                sq[k] += e[k] * e[k] / n;
+            }
+        }
+        let std = (0..steps)
+            .map(|k| (sq[k] - mean[k] * mean[k]).max(0.0).sqrt())
+            .collect();
+        let ade = mean.iter().sum::<f64>() / steps.max(1) as f64;
+        let fde = mean.last().copied().unwrap_or(0.0);
+        Self {
+            mean,
+            std,
+            ade,
+            fde,
+        }
+    }
+}
+
+/// The evaluation of one map.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapEvaluation {
+    pub map: String,
+    pub windows: usize,
+    pub lbm: StepErrors,
+    pub cvm: StepErrors,
+}
+
+/// Evaluates a model on `records` (only the given experiments, if any), window ends every
+/// `stride` grid steps. The CVM holds each vessel's recorded velocity at the window's last
+/// observed instant (interpolated like the positions); the LBM sees the window's features.
+/// Both forecasts start at the same current position and are compared with the same future
+/// grid positions.
+pub fn evaluate(
+    predictor: &LbmPredictor,
+    records: &[TrajectoryRecord],
+    maps: &BTreeMap<String, Arc<Map>>,
+    experiments: Option<&[u64]>,
+    stride: usize,
+) -> Result<Vec<MapEvaluation>, PredictError> {
+    let cfg = &predictor.config;
+    let fc = &cfg.features;
+    let emb_dim = cfg.model.autoencoder.embedding;
+    let mut tracks = data::tracks_from_records(records, fc, experiments)?;
+    tracks.check_maps(maps)?;
+    tracks.compute_features(fc, &predictor.normalisation);
+    tracks.embed(predictor.encoder(), maps, fc, emb_dim, predictor.device())?;
+    let windows = tracks.windows(fc, stride);
+    if windows.is_empty() {
+        return Err(PredictError::Data(format!(
+            "no evaluation windows: every track is shorter than {:.1} s",
+            (fc.obs_steps + fc.pred_steps) as f64 * fc.dt_s
+        )));
+    }
+    let velocities = recorded_velocities(records, fc, experiments);
+    let th = fc.pred_steps;
+    let v = predictor.normalisation.velocity_scale_mps;
+    type Errors = Vec<Vec<f64>>;
+    let mut by_map: BTreeMap<String, (Errors, Errors)> = BTreeMap::new();
+    let cvm = ConstantVelocity { dt_s: fc.dt_s };
+    for chunk in windows.chunks(64) {
+        let b = tracks.batch(fc, emb_dim, chunk);
+        let (vel, emb, inter, _) = batch_tensors(&b, fc, emb_dim, predictor.device());
+        let out = predictor.model().forward(vel, emb, inter, None);
+        let mean: Vec<f32> = out
+            .mean
+            .narrow(1, fc.obs_steps - 1, 1)
+            .into_data()
+            .iter::<f32>()
+            .collect();
+        for (w, win) in chunk.iter().enumerate() {
+            let t = &tracks.tracks[win.track as usize];
+            let e = win.end as usize;
+            let p0 = t.track.positions[e];
+            let mut p = p0;
+            let mut lbm_err = Vec::with_capacity(th);
+            for k in 0..th {
+                let i = (w * th + k) * 2;
+                p = p + Vec2::new(mean[i] as f64 * v, mean[i + 1] as f64 * v) * fc.dt_s;
+                lbm_err.push(p.distance(t.track.positions[e + 1 + k]));
+            }
+            let k_now = t.track.k0 + e as i64;
+            let vel_now = velocities
+                .get(&(t.experiment_id, t.vessel_id))
+                .and_then(|tracks| tracks.iter().find_map(|g| g.at(k_now)))
+                .unwrap_or_else(|| {
+                    t.track
+                        .velocity(k_now, fc.dt_s)
+                        .unwrap_or(Vec2::new(0.0, 0.0))
+                });
+            let map = &maps[&t.map];
+            let agents = [AgentHistory {
+                id: t.vessel_id,
+                states: vec![(
+                    k_now as f64 * fc.dt_s,
+                    VesselState {
+                        x: p0.x,
+                        y: p0.y,
+                        heading: vel_now.y.atan2(vel_now.x),
+                        vx: vel_now.x,
+                        vy: vel_now.y,
+                        yaw_rate: 0.0,
+                    },
+                )],
+            }];
+            let f = cvm
+                .predict(
+                    &PredictionScene {
+                        map,
+                        agents: &agents,
+                    },
+                    0,
+                    th as f64 * fc.dt_s,
+                )
+                .map_err(|e| PredictError::Data(format!("constant-velocity model: {e}")))?;
+            let cvm_err = (0..th)
+                .map(|k| f.positions[k].distance(t.track.positions[e + 1 + k]))
+                .collect();
+            let entry = by_map.entry(t.map.clone()).or_default();
+            entry.0.push(lbm_err);
+            entry.1.push(cvm_err);
+        }
+    }
+    Ok(by_map
+        .into_iter()
+        .map(|(map, (l, c))| MapEvaluation {
+            map,
+            windows: l.len(),
+            lbm: StepErrors::from_errors(&l, th),
+            cvm: StepErrors::from_errors(&c, th),
+        })
+        .collect())
+}
+
+/// The recorded velocities resampled onto the grid like the positions, per (experiment, vessel).
+fn recorded_velocities(
+    records: &[TrajectoryRecord],
+    fc: &features::FeatureConfig,
+    experiments: Option<&[u64]>,
+) -> BTreeMap<(u64, u32), Vec<features::GridTrack>> {
+    let mut groups: BTreeMap<(u64, u32), Vec<&TrajectoryRecord>> = BTreeMap::new();
+    for r in records {
+        if experiments.is_some_and(|ids| !ids.contains(&r.experiment_id)) {
+            continue;
+        }
+        groups
+            .entry((r.experiment_id, r.vessel_id))
+            .or_default()
+            .push(r);
+    }
+    groups
+        .into_iter()
+        .map(|(k, mut rows)| {
+            rows.sort_by(|a, b| a.timestamp.total_cmp(&b.timestamp));
+            rows.dedup_by(|b, a| a.timestamp == b.timestamp);
+            let t: Vec<f64> = rows.iter().map(|r| r.timestamp).collect();
+            let v: Vec<Vec2> = rows.iter().map(|r| Vec2::new(r.vx, r.vy)).collect();
+            (k, features::resample(&t, &v, fc.dt_s, fc.max_gap_s))
+        })
+        .collect()
+}
+
+/// A Markdown table of ADE / FDE per map, LBM vs CVM.
+pub fn table_md(evals: &[MapEvaluation]) -> String {
+    let mut s = String::from(
+        "| map | windows | LBM ADE (m) | LBM FDE (m) | CVM ADE (m) | CVM FDE (m) |\n| --- | ---: | ---: | ---: | ---: | ---: |\n",
+    );
+    for e in evals {
+        s.push_str(&format!(
+            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} |\n",
+            e.map, e.windows, e.lbm.ade, e.lbm.fde, e.cvm.ade, e.cvm.fde
+        ));
+    }
+    s
+}
+
+/// Windows of tracks (re-exported for callers that evaluate their own predictors).
+pub fn windows(tracks: &Tracks, fc: &features::FeatureConfig, stride: usize) -> Vec<WindowRef> {
+    tracks.windows(fc, stride)
+}

@@ -1,0 +1,916 @@
+//! Training: the map autoencoder first (then frozen; its codes cached per patch cell), then the
+//! predictor with RMSProp, exponential learning-rate decay, global-norm clipping, a β ramp on the
+//! KL, L2, early stopping on the validation split, resumable checkpoints.
+//!
+//! A model folder holds:
+//! - `config.json` — the resolved [`TrainingConfig`], written before training starts;
+//! - `normalisation.json` — the scales computed from the training split;
+//! - `encoder.safetensors` — the frozen map encoder;
+//! - `model.safetensors` — the predictor at its best validation NLL;
+//! - `curve.csv` — step, losses, learning rate, β, and validation metrics where evaluated;
+//! - `checkpoint/` — the latest checkpoint (`state.json` written last points at its files).
+//!
+//! Determinism: the initial weights, the order of the windows (a permutation per epoch), and
+//! the latent noise of each step are all drawn from the seed (the noise and the epoch order from
+//! `(seed, step)` and `(seed, epoch)`), so a run resumed from a checkpoint continues the same
+//! curve as an uninterrupted one.
+
+use crate::data::{Batch, Normalisation, Tracks, WindowRef};
+use crate::error::{PredictError, read_json, splitmix, write_atomic, write_json};
+use crate::features::{self, FeatureConfig};
+use crate::loss;
+use crate::model::{Init, Lbm, MapAutoencoder, MapEncoder, ModelConfig, SequentialIds};
+use burn::module::{Module, ModuleVisitor, Param};
+use burn::optim::{GradientsParams, ModuleOptimizer, RmsPropConfig};
+use burn::store::{ModuleSnapshot, SafetensorsStore};
+use burn::tensor::{Device, Tensor, TensorData};
+use gracht_world::Map;
+use rand::seq::SliceRandom;
+use rand::{RngExt, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// `lr(step) = initial · rate^(step / decay_steps)` (continuous). The original code:
+/// 1e-3, 0.9, 1e4; the paper's "1e-4 decaying by 0.9": 1e-4, 0.9, 1e4 (per step would be
+/// `decay_steps = 1`, which vanishes within a hundred steps).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LrSchedule {
+    pub initial: f64,
+    pub rate: f64,
+    pub decay_steps: f64,
+}
+
+impl LrSchedule {
+    pub fn at(&self, step: usize) -> f64 {
+        self.initial * self.rate.powf(step as f64 / self.decay_steps)
+    }
+}
+
+/// `β(step) = max · ½ (1 + tanh((step − centre) / width))` (the original: 1, 2e4, 5e3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KlSchedule {
+    pub max: f64,
+    pub centre_step: f64,
+    pub width_steps: f64,
+}
+
+impl KlSchedule {
+    pub fn at(&self, step: usize) -> f64 {
+        self.max * 0.5 * (1.0 + ((step as f64 - self.centre_step) / self.width_steps).tanh())
+    }
+}
+
+/// RMSProp settings (burn's defaults are α 0.99 and momentum 0.9: not what we want).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RmsProp {
+    pub alpha: f64,
+    pub momentum: f64,
+    pub epsilon: f64,
+}
+
+/// Pre-training of the map autoencoder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AutoencoderTraining {
+    pub steps: usize,
+    pub batch_size: usize,
+    pub learning_rate: f64,
+    /// At most this many distinct patches (cells of the training tracks) are used.
+    pub max_patches: usize,
+}
+
+/// Everything that defines a training run (written as `config.json` before it starts).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainingConfig {
+    pub seed: u64,
+    pub features: FeatureConfig,
+    pub model: ModelConfig,
+    pub autoencoder_training: AutoencoderTraining,
+    pub batch_size: usize,
+    pub max_steps: usize,
+    pub learning_rate: LrSchedule,
+    pub rmsprop: RmsProp,
+    /// Global-norm gradient clipping.
+    pub grad_clip_norm: f64,
+    /// L2 weight γ (the loss has γ/2·Σθ²).
+    pub l2: f64,
+    pub kl: KlSchedule,
+    /// The NLL of every observed step of a window (each with its own future), or only the last.
+    pub loss_on_last_step_only: bool,
+    /// Stride over window ends in the training split.
+    pub train_stride: usize,
+    /// Stride over window ends in the validation split; at most `max_validation_windows`
+    /// windows (evenly spaced) are evaluated.
+    pub validation_stride: usize,
+    pub max_validation_windows: usize,
+    pub eval_every: usize,
+    /// Stop after this many evaluations without a better validation NLL (after `min_steps`).
+    pub patience: usize,
+    pub min_steps: usize,
+    pub checkpoint_every: usize,
+    /// Stop (keeping the best model) after this many minutes of training; 0 = no limit.
+    pub max_wall_minutes: f64,
+}
+
+impl Default for TrainingConfig {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            features: FeatureConfig::default(),
+            model: ModelConfig::default(),
+            autoencoder_training: AutoencoderTraining {
+                steps: 2000,
+                batch_size: 32,
+                learning_rate: 1e-3,
+                max_patches: 20_000,
+            },
+            batch_size: 16,
+            max_steps: 40_000,
+            learning_rate: LrSchedule {
+                initial: 1e-4,
+                rate: 0.9,
+                decay_steps: 1e4,
+            },
+            rmsprop: RmsProp {
+                alpha: 0.9,
+                momentum: 0.0,
+                epsilon: 1e-5,
+            },
+            grad_clip_norm: 1.0,
+            l2: 1e-4,
+            kl: KlSchedule {
+                max: 1.0,
+                centre_step: 20_000.0,
+                width_steps: 5_000.0,
+            },
+            loss_on_last_step_only: false,
+            train_stride: 1,
+            validation_stride: 4,
+            max_validation_windows: 2000,
+            eval_every: 500,
+            patience: 10,
+            min_steps: 5000,
+            checkpoint_every: 500,
+            max_wall_minutes: 110.0,
+        }
+    }
+}
+
+impl TrainingConfig {
+    /// A configuration that trains in seconds (tests, smoke runs).
+    pub fn smoke() -> Self {
+        Self {
+            model: ModelConfig::tiny(),
+            features: FeatureConfig {
+                patch_cells: 20,
+                ..FeatureConfig::default()
+            },
+            autoencoder_training: AutoencoderTraining {
+                steps: 20,
+                batch_size: 8,
+                learning_rate: 1e-3,
+                max_patches: 500,
+            },
+            batch_size: 8,
+            max_steps: 100,
+            learning_rate: LrSchedule {
+                initial: 1e-3,
+                rate: 0.9,
+                decay_steps: 1e4,
+            },
+            kl: KlSchedule {
+                max: 1.0,
+                centre_step: 50.0,
+                width_steps: 12.5,
+            },
+            validation_stride: 4,
+            max_validation_windows: 200,
+            eval_every: 50,
+            min_steps: 0,
+            checkpoint_every: 50,
+            max_wall_minutes: 0.0,
+            ..Self::default()
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), PredictError> {
+        self.features.validate()?;
+        self.model.validate()?;
+        let positive = [
+            ("batch_size", self.batch_size as f64),
+            ("learning_rate.initial", self.learning_rate.initial),
+            ("learning_rate.rate", self.learning_rate.rate),
+            ("learning_rate.decay_steps", self.learning_rate.decay_steps),
+            ("kl.width_steps", self.kl.width_steps),
+            ("grad_clip_norm", self.grad_clip_norm),
+            ("eval_every", self.eval_every as f64),
+            ("checkpoint_every", self.checkpoint_every as f64),
+            ("train_stride", self.train_stride as f64),
+            ("validation_stride", self.validation_stride as f64),
+            (
+                "autoencoder_training.batch_size",
+                self.autoencoder_training.batch_size as f64,
+            ),
+            (
+                "autoencoder_training.learning_rate",
+                self.autoencoder_training.learning_rate,
+            ),
+            ("rmsprop.alpha", self.rmsprop.alpha),
+            ("rmsprop.epsilon", self.rmsprop.epsilon),
+        ];
+        for (k, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(PredictError::config(k, format!("must be > 0, got {v}")));
+            }
+        }
+        for (k, v) in [
+            ("l2", self.l2),
+            ("kl.max", self.kl.max),
+            ("rmsprop.momentum", self.rmsprop.momentum),
+            ("max_wall_minutes", self.max_wall_minutes),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(PredictError::config(k, format!("must be ≥ 0, got {v}")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// File names in a model folder.
+pub const CONFIG_FILE: &str = "config.json";
+pub const NORMALISATION_FILE: &str = "normalisation.json";
+pub const ENCODER_FILE: &str = "encoder.safetensors";
+pub const MODEL_FILE: &str = "model.safetensors";
+pub const CURVE_FILE: &str = "curve.csv";
+pub const CHECKPOINT_DIR: &str = "checkpoint";
+
+/// The data a run trains on: tracks of the training and validation splits and their maps.
+#[derive(Debug)]
+pub struct TrainingData {
+    pub train: Tracks,
+    pub validation: Tracks,
+    pub maps: BTreeMap<String, Arc<Map>>,
+}
+
+/// One row of the training curve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CurveRow {
+    pub step: usize,
+    pub loss: f64,
+    pub nll: f64,
+    pub kl: f64,
+    pub lr: f64,
+    pub beta: f64,
+    pub val_nll: Option<f64>,
+    pub val_ade_m: Option<f64>,
+    pub val_fde_m: Option<f64>,
+}
+
+/// What the progress callback sees after every step.
+#[derive(Clone, Debug)]
+pub struct Progress {
+    pub phase: Phase,
+    pub step: usize,
+    pub max_steps: usize,
+    pub row: Option<CurveRow>,
+    /// The latest validation metrics `(nll, ADE m, FDE m)`.
+    pub last_validation: Option<(f64, f64, f64)>,
+    pub elapsed_s: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    Features,
+    Autoencoder,
+    Embedding,
+    Training,
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainReport {
+    pub steps: usize,
+    pub best_step: usize,
+    pub best_val_nll: f64,
+    pub stopped_by: String,
+    pub resumed_from: Option<usize>,
+    pub train_windows: usize,
+    pub validation_windows: usize,
+    /// Mean wall time of a training step in this run, ms.
+    pub ms_per_step: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct CheckpointState {
+    step: usize,
+    best_val_nll: f64,
+    best_step: usize,
+    evals_without_improvement: usize,
+    curve: Vec<CurveRow>,
+}
+
+/// The device training runs on: burn's pure-Rust CPU backend with autodiff.
+pub fn training_device() -> Device {
+    Device::flex().autodiff()
+}
+
+/// Saves a module as safetensors atomically.
+pub fn save_module<M: Module + ModuleSnapshot>(
+    module: &M,
+    path: &Path,
+) -> Result<(), PredictError> {
+    let mut store = SafetensorsStore::from_bytes(None);
+    module
+        .save_into(&mut store)
+        .map_err(|e| PredictError::file(path, format!("cannot serialise the weights: {e}")))?;
+    let bytes = store
+        .get_bytes()
+        .map_err(|e| PredictError::file(path, format!("cannot serialise the weights: {e}")))?;
+    write_atomic(path, &bytes)
+}
+
+/// Loads safetensors weights into `module`; every tensor must be there with its shape, and no
+/// other tensor may be in the file.
+pub fn load_module<M: Module + ModuleSnapshot>(
+    mut module: M,
+    path: &Path,
+) -> Result<M, PredictError> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(PredictError::Missing {
+                path: path.to_path_buf(),
+            });
+        }
+        Err(e) => return Err(PredictError::io(path, e)),
+    };
+    let mut store = SafetensorsStore::from_bytes(Some(bytes)).allow_partial(true);
+    let res = module.load_from(&mut store).map_err(|e| {
+        let text = e.to_string();
+        if text.contains("Mismatch") {
+            let short: String = text.chars().take(400).collect();
+            PredictError::file(
+                path,
+                format!("weights do not match the configuration (config.json): {short}"),
+            )
+        } else {
+            PredictError::file(path, format!("not readable as safetensors weights: {text}"))
+        }
+    })?;
+    if let Some(e) = res.errors.first() {
+        return Err(PredictError::file(
+            path,
+            format!("weights do not match the configuration: {e}"),
+        ));
+    }
+    if let Some((p, _)) = res.missing.first() {
+        return Err(PredictError::file(
+            path,
+            format!(
+                "weights do not match the configuration: tensor `{p}` missing ({} missing in all)",
+                res.missing.len()
+            ),
+        ));
+    }
+    if let Some(p) = res.unused.first() {
+        return Err(PredictError::file(
+            path,
+            format!(
+                "weights do not match the configuration: unexpected tensor `{p}` ({} unexpected in all)",
+                res.unused.len()
+            ),
+        ));
+    }
+    Ok(module)
+}
+
+/// Global-norm clipping of all gradients of `module`: scales them by `min(1, max/‖g‖)`.
+/// Returns ‖g‖.
+pub fn clip_global_norm<M: Module>(module: &M, grads: &mut GradientsParams, max: f64) -> f64 {
+    struct Norm<'a> {
+        grads: &'a GradientsParams,
+        sum: f64,
+    }
+    impl ModuleVisitor for Norm<'_> {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            if let Some(g) = self.grads.get::<D>(param.id) {
+                self.sum += g.square().sum().into_scalar::<f32>() as f64;
+            }
+        }
+    }
+    struct Scale<'a> {
+        grads: &'a mut GradientsParams,
+        factor: f64,
+    }
+    impl ModuleVisitor for Scale<'_> {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            if let Some(g) = self.grads.remove::<D>(param.id) {
+                self.grads.register(param.id, g * self.factor);
+            }
+        }
+    }
+    let mut n = Norm { grads, sum: 0.0 };
+    module.visit(&mut n);
+    let norm = n.sum.sqrt();
+    if norm > max && norm.is_finite() {
+        let mut s = Scale {
+            grads,
+            factor: max / norm,
+        };
+        module.visit(&mut s);
+    }
+    norm
+}
+
+/// The batch as tensors: `(vel, emb, inter, target)`.
+pub fn batch_tensors(
+    b: &Batch,
+    cfg: &FeatureConfig,
+    emb_dim: usize,
+    device: &Device,
+) -> (Tensor<3>, Tensor<3>, Tensor<3>, Tensor<4>) {
+    let (n, t, h) = (b.batch, cfg.obs_steps, cfg.pred_steps);
+    (
+        Tensor::from_data(TensorData::new(b.vel.clone(), [n, t, 2]), device),
+        Tensor::from_data(TensorData::new(b.emb.clone(), [n, t, emb_dim]), device),
+        Tensor::from_data(
+            TensorData::new(b.inter.clone(), [n, t, cfg.interaction_dim()]),
+            device,
+        ),
+        Tensor::from_data(TensorData::new(b.target.clone(), [n, t, h, 2]), device),
+    )
+}
+
+fn rmsprop(cfg: &TrainingConfig) -> ModuleOptimizer {
+    RmsPropConfig::new()
+        .with_alpha(cfg.rmsprop.alpha as f32)
+        .with_momentum(cfg.rmsprop.momentum as f32)
+        .with_epsilon(cfg.rmsprop.epsilon as f32)
+        .init()
+}
+
+/// Pre-trains the map autoencoder on patches of the training tracks; returns the encoder.
+pub fn train_autoencoder(
+    cfg: &TrainingConfig,
+    tracks: &Tracks,
+    maps: &BTreeMap<String, Arc<Map>>,
+    device: &Device,
+) -> Result<(MapEncoder, f64), PredictError> {
+    let fc = &cfg.features;
+    let at = &cfg.autoencoder_training;
+    let mut cells = tracks.patch_cells(fc);
+    if cells.is_empty() {
+        return Err(PredictError::Data(
+            "no training positions for the map autoencoder".into(),
+        ));
+    }
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(splitmix(cfg.seed ^ 0xAE));
+    cells.shuffle(&mut rng);
+    cells.truncate(at.max_patches.max(1));
+    let mut patches = Vec::with_capacity(cells.len() * fc.patch_len());
+    let mut buf = Vec::new();
+    for (m, c) in &cells {
+        let map = maps
+            .get(m)
+            .ok_or_else(|| PredictError::Data(format!("map `{m}` is not loaded")))?;
+        features::patch(
+            map,
+            features::patch_centre(*c, fc),
+            fc.patch_cells,
+            fc.patch_size_m,
+            &mut buf,
+        );
+        patches.extend_from_slice(&buf);
+    }
+    let mut init = Init::new(splitmix(cfg.seed ^ 0xA0E), device);
+    let mut ae = MapAutoencoder::new(&mut init, &cfg.model.autoencoder, fc.patch_cells)
+        .map(&mut SequentialIds::default());
+    let mut optim = rmsprop(cfg);
+    let (n, per) = (cells.len(), fc.patch_len());
+    let mut last = f64::NAN;
+    for _ in 0..at.steps {
+        let idx: Vec<usize> = (0..at.batch_size).map(|_| rng.random_range(0..n)).collect();
+        let mut x = Vec::with_capacity(idx.len() * per);
+        for &i in &idx {
+            x.extend_from_slice(&patches[i * per..(i + 1) * per]);
+        }
+        let x = Tensor::<4>::from_data(
+            TensorData::new(x, [idx.len(), 1, fc.patch_cells, fc.patch_cells]),
+            device,
+        );
+        let y = ae.forward(x.clone());
+        let mse = (y - x).square().mean();
+        last = mse.clone().into_scalar::<f32>() as f64;
+        let mut grads = GradientsParams::from_grads(mse.backward(), &ae);
+        clip_global_norm(&ae, &mut grads, cfg.grad_clip_norm);
+        ae = optim.step(at.learning_rate, ae, grads);
+    }
+    Ok((ae.encoder, last))
+}
+
+/// Validation: deterministic forecasts (z = μ_q) of the windows' last steps. Returns
+/// `(NLL, ADE m, FDE m)`.
+pub fn validate(
+    model: &Lbm,
+    tracks: &Tracks,
+    windows: &[WindowRef],
+    cfg: &TrainingConfig,
+    norm: &Normalisation,
+    device: &Device,
+) -> (f64, f64, f64) {
+    let fc = &cfg.features;
+    let emb_dim = cfg.model.autoencoder.embedding;
+    let (mut nll, mut ade, mut fde, mut n) = (0.0, 0.0, 0.0, 0usize);
+    let scale = norm.velocity_scale_mps * fc.dt_s;
+    for chunk in windows.chunks(64) {
+        let b = tracks.batch(fc, emb_dim, chunk);
+        let (vel, emb, inter, target) = batch_tensors(&b, fc, emb_dim, device);
+        let out = model.forward(vel, emb, inter, None);
+        let t = fc.obs_steps;
+        let mean = out.mean.narrow(1, t - 1, 1);
+        let ls = out.log_sigma.narrow(1, t - 1, 1);
+        let tgt = target.narrow(1, t - 1, 1);
+        nll += loss::gaussian_nll(mean.clone(), ls, tgt.clone()).into_scalar::<f32>() as f64
+            * chunk.len() as f64;
+        let m: Vec<f32> = mean.into_data().iter::<f32>().collect();
+        let g: Vec<f32> = tgt.into_data().iter::<f32>().collect();
+        let h = fc.pred_steps;
+        for w in 0..chunk.len() {
+            let (mut px, mut py, mut gx, mut gy, mut sum) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for k in 0..h {
+                let i = (w * h + k) * 2;
+                px += m[i] as f64 * scale;
+                py += m[i + 1] as f64 * scale;
+                gx += g[i] as f64 * scale;
+                gy += g[i + 1] as f64 * scale;
+                let d = ((px - gx).powi(2) + (py - gy).powi(2)).sqrt();
+                sum += d;
+                if k == h - 1 {
+                    fde += d;
+                }
+            }
+            ade += sum / h as f64;
+        }
+        n += chunk.len();
+    }
+    let n = n.max(1) as f64;
+    (nll / n, ade / n, fde / n)
+}
+
+fn evenly_spaced(mut w: Vec<WindowRef>, max: usize) -> Vec<WindowRef> {
+    if w.len() <= max || max == 0 {
+        return w;
+    }
+    let step = w.len() as f64 / max as f64;
+    let picked = (0..max).map(|i| w[(i as f64 * step) as usize]).collect();
+    w.clear();
+    picked
+}
+
+fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<(), PredictError> {
+    let mut s = String::from("step,loss,nll,kl,lr,beta,val_nll,val_ade_m,val_fde_m\n");
+    let o = |v: Option<f64>| v.map(|x| format!("{x}")).unwrap_or_default();
+    for r in curve {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{}\n",
+            r.step,
+            r.loss,
+            r.nll,
+            r.kl,
+            r.lr,
+            r.beta,
+            o(r.val_nll),
+            o(r.val_ade_m),
+            o(r.val_fde_m)
+        ));
+    }
+    write_atomic(path, s.as_bytes())
+}
+
+fn save_checkpoint(
+    dir: &Path,
+    model: &Lbm,
+    optim: &ModuleOptimizer,
+    state: &CheckpointState,
+) -> Result<(), PredictError> {
+    let ck = dir.join(CHECKPOINT_DIR);
+    std::fs::create_dir_all(&ck).map_err(|e| PredictError::io(&ck, e))?;
+    // Files of this step, then the state naming them (written last): a run killed in between
+    // resumes from the previous, still complete, checkpoint.
+    let tag = format!("{:08}", state.step);
+    save_module(model, &ck.join(format!("model-{tag}.safetensors")))?;
+    let bytes = optim
+        .into_bytes()
+        .map_err(|e| PredictError::file(&ck, format!("cannot serialise the optimizer: {e:?}")))?;
+    write_atomic(&ck.join(format!("optimizer-{tag}.bpk")), &bytes)?;
+    let previous: Option<CheckpointState> = read_json(&ck.join("state.json")).ok();
+    write_json(&ck.join("state.json"), state)?;
+    if let Some(p) = previous
+        && p.step != state.step
+    {
+        let old = format!("{:08}", p.step);
+        let _ = std::fs::remove_file(ck.join(format!("model-{old}.safetensors")));
+        let _ = std::fs::remove_file(ck.join(format!("optimizer-{old}.bpk")));
+    }
+    Ok(())
+}
+
+fn load_checkpoint(
+    dir: &Path,
+    model: Lbm,
+    optim: ModuleOptimizer,
+) -> Result<Option<(Lbm, ModuleOptimizer, CheckpointState)>, PredictError> {
+    let ck = dir.join(CHECKPOINT_DIR);
+    let sp = ck.join("state.json");
+    if !sp.exists() {
+        return Ok(None);
+    }
+    let state: CheckpointState = read_json(&sp)?;
+    let tag = format!("{:08}", state.step);
+    let model = load_module(model, &ck.join(format!("model-{tag}.safetensors")))?;
+    let op = ck.join(format!("optimizer-{tag}.bpk"));
+    let bytes = std::fs::read(&op).map_err(|e| PredictError::io(&op, e))?;
+    let optim = optim
+        .from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes))
+        .map_err(|e| PredictError::file(&op, format!("not an optimizer state: {e:?}")))?;
+    Ok(Some((model, optim, state)))
+}
+
+/// Trains a model into `dir` (created if needed). A folder with a `config.json` is resumed if
+/// the config is the same (else an error says so); `progress` is called after every step.
+pub fn train(
+    dir: &Path,
+    mut data: TrainingData,
+    cfg: &TrainingConfig,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<TrainReport, PredictError> {
+    cfg.validate()?;
+    std::fs::create_dir_all(dir).map_err(|e| PredictError::io(dir, e))?;
+    let cfg_path = dir.join(CONFIG_FILE);
+    if cfg_path.exists() {
+        // A run may be resumed with other limits (steps, wall time), nothing else.
+        let old: TrainingConfig = read_json(&cfg_path)?;
+        let limits = |c: &TrainingConfig| TrainingConfig {
+            max_steps: 0,
+            max_wall_minutes: 0.0,
+            ..c.clone()
+        };
+        if limits(&old) != limits(cfg) {
+            return Err(PredictError::file(
+                &cfg_path,
+                "a run with another configuration is in this folder (only max_steps and max_wall_minutes may change on resume); use a new folder",
+            ));
+        }
+    }
+    write_json(&cfg_path, cfg)?;
+    let started = Instant::now();
+    let device = training_device();
+    let fc = &cfg.features;
+    let emb_dim = cfg.model.autoencoder.embedding;
+    let report = |phase, step| Progress {
+        phase,
+        step,
+        max_steps: cfg.max_steps,
+        row: None,
+        last_validation: None,
+        elapsed_s: started.elapsed().as_secs_f64(),
+    };
+    progress(&report(Phase::Features, 0));
+    data.train.check_maps(&data.maps)?;
+    data.validation.check_maps(&data.maps)?;
+    let norm = data.train.normalisation(fc)?;
+    write_json(&dir.join(NORMALISATION_FILE), &norm)?;
+    data.train.compute_features(fc, &norm);
+    data.validation.compute_features(fc, &norm);
+    let train_windows = data.train.windows(fc, cfg.train_stride);
+    let val_windows = evenly_spaced(
+        data.validation.windows(fc, cfg.validation_stride),
+        cfg.max_validation_windows,
+    );
+    if train_windows.is_empty() {
+        return Err(PredictError::Data(format!(
+            "no training windows: every training track is shorter than {} grid steps ({:.1} s)",
+            fc.obs_steps + fc.pred_steps + 1,
+            (fc.obs_steps + fc.pred_steps) as f64 * fc.dt_s
+        )));
+    }
+    if val_windows.is_empty() {
+        return Err(PredictError::Data(
+            "no validation windows: the validation split has no track long enough".into(),
+        ));
+    }
+
+    // The frozen map encoder: pre-trained once (kept on resume).
+    let plain = Device::flex();
+    let enc_path = dir.join(ENCODER_FILE);
+    if !enc_path.exists() {
+        progress(&report(Phase::Autoencoder, 0));
+        let (enc, _mse) = train_autoencoder(cfg, &data.train, &data.maps, &device)?;
+        save_module(&enc, &enc_path)?;
+    }
+    let encoder = load_module(
+        MapAutoencoder::new(
+            &mut Init::new(0, &plain),
+            &cfg.model.autoencoder,
+            fc.patch_cells,
+        )
+        .encoder,
+        &enc_path,
+    )?;
+    progress(&report(Phase::Embedding, 0));
+    data.train
+        .embed(&encoder, &data.maps, fc, emb_dim, &plain)?;
+    data.validation
+        .embed(&encoder, &data.maps, fc, emb_dim, &plain)?;
+
+    // The predictor and its optimizer, or the checkpoint's.
+    let mut init = Init::new(cfg.seed, &device);
+    let model = Lbm::new(&mut init, &cfg.model, fc);
+    let optim = rmsprop(cfg);
+    let (mut model, mut optim, mut state, resumed_from) =
+        match load_checkpoint(dir, model.clone(), optim.clone())? {
+            Some((m, o, s)) => {
+                let step = s.step;
+                (m, o, s, Some(step))
+            }
+            None => (
+                model,
+                optim,
+                CheckpointState {
+                    step: 0,
+                    best_val_nll: f64::INFINITY,
+                    best_step: 0,
+                    evals_without_improvement: 0,
+                    curve: Vec::new(),
+                },
+                None,
+            ),
+        };
+
+    let n_train = train_windows.len();
+    let per_epoch = n_train.div_ceil(cfg.batch_size);
+    let mut order: Vec<usize> = Vec::new();
+    let mut order_epoch = usize::MAX;
+    let mut stopped_by = "max_steps".to_string();
+    let mut last_val: Option<(f64, f64, f64)> = None;
+    let loop_start = Instant::now();
+    let first_step = state.step;
+    while state.step < cfg.max_steps {
+        let step = state.step;
+        let epoch = step / per_epoch;
+        if epoch != order_epoch {
+            order = (0..n_train).collect();
+            let mut rng =
+                Xoshiro256PlusPlus::seed_from_u64(splitmix(cfg.seed ^ splitmix(epoch as u64 + 1)));
+            order.shuffle(&mut rng);
+            order_epoch = epoch;
+        }
+        let within = step % per_epoch;
+        let batch: Vec<WindowRef> = order
+            [within * cfg.batch_size..((within + 1) * cfg.batch_size).min(n_train)]
+            .iter()
+            .map(|&i| train_windows[i])
+            .collect();
+        let b = data.train.batch(fc, emb_dim, &batch);
+        let (vel, emb, inter, target) = batch_tensors(&b, fc, emb_dim, &device);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(splitmix(
+            cfg.seed ^ 0x5EED_0000_0000 ^ splitmix(step as u64),
+        ));
+        let z = cfg.model.latent;
+        let eps: Vec<f32> = (0..b.batch * fc.obs_steps * z)
+            .map(|_| StandardNormal.sample(&mut rng))
+            .collect();
+        let eps = Tensor::<3>::from_data(TensorData::new(eps, [b.batch, fc.obs_steps, z]), &device);
+        let out = model.forward(vel, emb, inter, Some(eps));
+        let beta = cfg.kl.at(step);
+        let lr = cfg.learning_rate.at(step);
+        let l = loss::loss(
+            out,
+            target,
+            beta,
+            cfg.l2,
+            &model,
+            cfg.loss_on_last_step_only,
+        );
+        let (total, nll, kl) = (
+            l.total.clone().into_scalar::<f32>() as f64,
+            l.nll.into_scalar::<f32>() as f64,
+            l.kl.into_scalar::<f32>() as f64,
+        );
+        if !total.is_finite() {
+            return Err(PredictError::Data(format!(
+                "the loss became {total} at step {step} (nll {nll}, kl {kl}); lower the learning rate"
+            )));
+        }
+        let mut grads = GradientsParams::from_grads(l.total.backward(), &model);
+        clip_global_norm(&model, &mut grads, cfg.grad_clip_norm);
+        model = optim.step(lr, model, grads);
+        state.step += 1;
+        let mut row = CurveRow {
+            step: state.step,
+            loss: total,
+            nll,
+            kl,
+            lr,
+            beta,
+            val_nll: None,
+            val_ade_m: None,
+            val_fde_m: None,
+        };
+        let mut stop = false;
+        if state.step % cfg.eval_every == 0 || state.step == cfg.max_steps {
+            let valid = model.valid();
+            let (vn, va, vf) = validate(&valid, &data.validation, &val_windows, cfg, &norm, &plain);
+            row.val_nll = Some(vn);
+            row.val_ade_m = Some(va);
+            row.val_fde_m = Some(vf);
+            last_val = Some((vn, va, vf));
+            if vn < state.best_val_nll {
+                state.best_val_nll = vn;
+                state.best_step = state.step;
+                state.evals_without_improvement = 0;
+                save_module(&valid, &dir.join(MODEL_FILE))?;
+            } else {
+                state.evals_without_improvement += 1;
+                if state.step >= cfg.min_steps && state.evals_without_improvement >= cfg.patience {
+                    stopped_by = "early stopping".into();
+                    stop = true;
+                }
+            }
+        }
+        if cfg.max_wall_minutes > 0.0
+            && started.elapsed().as_secs_f64() > cfg.max_wall_minutes * 60.0
+        {
+            stopped_by = "max_wall_minutes".into();
+            stop = true;
+        }
+        state.curve.push(row.clone());
+        if state.step % cfg.checkpoint_every == 0 || stop || state.step == cfg.max_steps {
+            save_checkpoint(dir, &model, &optim, &state)?;
+            write_curve(&dir.join(CURVE_FILE), &state.curve)?;
+        }
+        progress(&Progress {
+            phase: Phase::Training,
+            step: state.step,
+            max_steps: cfg.max_steps,
+            row: Some(row),
+            last_validation: last_val,
+            elapsed_s: started.elapsed().as_secs_f64(),
+        });
+        if stop {
+            break;
+        }
+    }
+    if !dir.join(MODEL_FILE).exists() {
+        save_module(&model.valid(), &dir.join(MODEL_FILE))?;
+    }
+    let done = state.step - first_step;
+    Ok(TrainReport {
+        steps: state.step,
+        best_step: state.best_step,
+        best_val_nll: state.best_val_nll,
+        stopped_by,
+        resumed_from,
+        train_windows: n_train,
+        validation_windows: val_windows.len(),
+        ms_per_step: if done > 0 {
+            loop_start.elapsed().as_secs_f64() * 1e3 / done as f64
+        } else {
+            0.0
+        },
+    })
+}
+
+/// The curve rows of a model folder's `curve.csv` (for tests and reports).
+pub fn read_curve(dir: &Path) -> Result<Vec<(usize, f64)>, PredictError> {
+    let p: PathBuf = dir.join(CURVE_FILE);
+    let text = std::fs::read_to_string(&p).map_err(|e| PredictError::io(&p, e))?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let mut f = line.split(',');
+        let (Some(s), Some(l)) = (f.next(), f.next()) else {
+            return Err(PredictError::file(
+                &p,
+                format!("line {}: too few fields", i + 1),
+            ));
+        };
+        let s = s
+            .parse()
+            .map_err(|_| PredictError::file(&p, format!("line {}: bad step", i + 1)))?;
+        let l = l
+            .parse()
+            .map_err(|_| PredictError::file(&p, format!("line {}: bad loss", i + 1)))?;
+        out.push((s, l));
+    }
+    Ok(out)
+}

@@ -1,0 +1,351 @@
+//! The predictor end to end on synthetic arcs in the open-crossing map: windows, shapes, loss,
+//! overfitting, training determinism and resume, save/load, inference, evaluation, bad folders.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use burn::tensor::{Device, Tensor, TensorData};
+use gracht_predict::data::{self, Tracks};
+use gracht_predict::features::FeatureConfig;
+use gracht_predict::model::{Init, Lbm, ModelConfig};
+use gracht_predict::training::{self, TrainingConfig, TrainingData};
+use gracht_predict::{LbmPredictor, loss, metrics, synthetic};
+use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
+use gracht_world::{Map, VesselState, load_shipped};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Arc;
+
+const MAP: &str = "open-crossing";
+
+fn maps() -> BTreeMap<String, Arc<Map>> {
+    let mut m = BTreeMap::new();
+    m.insert(MAP.to_string(), Arc::new(load_shipped(MAP, None).unwrap()));
+    m
+}
+
+fn smoke_cfg(steps: usize) -> TrainingConfig {
+    TrainingConfig {
+        max_steps: steps,
+        eval_every: 10,
+        checkpoint_every: 10,
+        ..TrainingConfig::smoke()
+    }
+}
+
+fn smoke_data(cfg: &TrainingConfig) -> TrainingData {
+    let recs = synthetic::arcs(MAP, 8, 3, 30.0, 10.0, 3);
+    TrainingData {
+        train: data::tracks_from_records(&recs, &cfg.features, Some(&[0, 1, 2, 3, 4, 5])).unwrap(),
+        validation: data::tracks_from_records(&recs, &cfg.features, Some(&[6, 7])).unwrap(),
+        maps: maps(),
+    }
+}
+
+fn prepared(cfg: &FeatureConfig, hz: f64) -> Tracks {
+    let recs = synthetic::arcs(MAP, 2, 3, 30.0, hz, 11);
+    let mut t = data::tracks_from_records(&recs, cfg, None).unwrap();
+    let norm = t.normalisation(cfg).unwrap();
+    t.compute_features(cfg, &norm);
+    t
+}
+
+#[test]
+fn windows_from_1hz_equal_windows_from_10hz() {
+    let cfg = FeatureConfig::default();
+    let (a, b) = (prepared(&cfg, 10.0), prepared(&cfg, 1.0));
+    assert_eq!(a.tracks.len(), 6);
+    assert_eq!(a.tracks.len(), b.tracks.len());
+    let (wa, wb) = (a.windows(&cfg, 1), b.windows(&cfg, 1));
+    assert!(!wa.is_empty());
+    assert_eq!(wa, wb);
+    for (ta, tb) in a.tracks.iter().zip(&b.tracks) {
+        assert_eq!(ta.track.k0, tb.track.k0);
+        assert_eq!(ta.track.len(), tb.track.len());
+        for (pa, pb) in ta.track.positions.iter().zip(&tb.track.positions) {
+            // Linear interpolation of a 1 Hz arc (radius ≥ 16 m) is within a few mm.
+            assert!(pa.distance(*pb) < 0.02, "{pa:?} vs {pb:?}");
+        }
+        for (va, vb) in ta.vel.iter().zip(&tb.vel).skip(2) {
+            assert!((va - vb).abs() < 0.05, "{va} vs {vb}");
+        }
+        for (ia, ib) in ta.inter.iter().zip(&tb.inter) {
+            assert!((ia - ib).abs() < 0.05, "{ia} vs {ib}");
+        }
+    }
+    // Targets of a window are its next T_H velocities.
+    let batch = a.batch(&cfg, 0, &wa[..2]);
+    assert_eq!(batch.vel.len(), 2 * 14 * 2);
+    assert_eq!(batch.target.len(), 2 * 14 * 24 * 2);
+    assert_eq!(batch.inter.len(), 2 * 14 * 15);
+    let t = &a.tracks[wa[0].track as usize];
+    let e = wa[0].end as usize;
+    assert_eq!(batch.vel[13 * 2], t.vel[2 * e]);
+    assert_eq!(batch.target[(13 * 24) * 2], t.vel[2 * (e + 1)]);
+}
+
+#[test]
+fn nll_matches_a_hand_computation() {
+    let d = Device::flex();
+    let mean = Tensor::<4>::from_data(TensorData::new(vec![0.5f32, -1.0], [1, 1, 1, 2]), &d);
+    let ls = Tensor::<4>::from_data(TensorData::new(vec![0.2f32, -0.3], [1, 1, 1, 2]), &d);
+    let y = Tensor::<4>::from_data(TensorData::new(vec![1.0f32, 0.0], [1, 1, 1, 2]), &d);
+    let got = loss::gaussian_nll(mean, ls, y).into_scalar::<f32>() as f64;
+    let half_ln_2pi = 0.5 * (2.0 * std::f64::consts::PI).ln();
+    let term = |y: f64, m: f64, ls: f64| {
+        let s: f64 = ls.exp();
+        0.5 * ((y - m) / s).powi(2) + ls + half_ln_2pi
+    };
+    let want = term(1.0, 0.5, 0.2) + term(0.0, -1.0, -0.3);
+    assert!((got - want).abs() < 1e-5, "{got} vs {want}");
+}
+
+fn random_inputs(b: usize, fc: &FeatureConfig, e: usize, d: &Device) -> [Tensor<3>; 3] {
+    let t = fc.obs_steps;
+    let mk = |n: usize, k: usize| -> Vec<f32> {
+        (0..n)
+            .map(|i| ((i * 37 + k) % 17) as f32 / 17.0 - 0.5)
+            .collect()
+    };
+    [
+        Tensor::from_data(TensorData::new(mk(b * t * 2, 1), [b, t, 2]), d),
+        Tensor::from_data(TensorData::new(mk(b * t * e, 2), [b, t, e]), d),
+        Tensor::from_data(
+            TensorData::new(
+                mk(b * t * fc.interaction_dim(), 3),
+                [b, t, fc.interaction_dim()],
+            ),
+            d,
+        ),
+    ]
+}
+
+#[test]
+fn forward_shapes_and_bit_identical_save_load() {
+    let d = Device::flex();
+    let fc = FeatureConfig::default();
+    let mc = ModelConfig::default();
+    let model = Lbm::new(&mut Init::new(5, &d), &mc, &fc);
+    let [v, e, i] = random_inputs(3, &fc, 64, &d);
+    let out = model.forward(v.clone(), e.clone(), i.clone(), None);
+    assert_eq!(out.mean.dims(), [3, 14, 24, 2]);
+    assert_eq!(out.log_sigma.dims(), [3, 14, 24, 2]);
+    assert_eq!(out.kl.dims(), [3, 14]);
+
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("m.safetensors");
+    training::save_module(&model, &p).unwrap();
+    let loaded = training::load_module(Lbm::new(&mut Init::new(99, &d), &mc, &fc), &p).unwrap();
+    let out2 = loaded.forward(v, e, i, None);
+    let a: Vec<f32> = out.mean.into_data().iter::<f32>().collect();
+    let b: Vec<f32> = out2.mean.into_data().iter::<f32>().collect();
+    assert_eq!(
+        a.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        b.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    );
+
+    // Weights of another width do not load, and the error names the file and the tensor.
+    let other = ModelConfig {
+        vrnn_hidden: 128,
+        ..ModelConfig::default()
+    };
+    let err = training::load_module(Lbm::new(&mut Init::new(1, &d), &other, &fc), &p)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("m.safetensors") && err.contains("do not match"),
+        "{err}"
+    );
+}
+
+#[test]
+fn overfits_one_tiny_batch() {
+    use burn::optim::{GradientsParams, RmsPropConfig};
+    let d = training::training_device();
+    let fc = FeatureConfig::default();
+    let mc = ModelConfig::tiny();
+    let e = mc.autoencoder.embedding;
+    let mut model = Lbm::new(&mut Init::new(2, &d), &mc, &fc);
+    let [v, emb, i] = random_inputs(4, &fc, e, &d);
+    let tgt: Vec<f32> = (0..4 * 14 * 24 * 2)
+        .map(|k| ((k % 7) as f32 - 3.0) * 0.3)
+        .collect();
+    let tgt = Tensor::<4>::from_data(TensorData::new(tgt, [4, 14, 24, 2]), &d);
+    let mut optim = RmsPropConfig::new()
+        .with_alpha(0.9)
+        .with_momentum(0.0)
+        .init();
+    let mut first = None;
+    let mut last = 0.0;
+    for _ in 0..150 {
+        let out = model.forward(v.clone(), emb.clone(), i.clone(), None);
+        let l = loss::loss(out, tgt.clone(), 0.0, 0.0, &model, true);
+        last = l.nll.clone().into_scalar::<f32>() as f64;
+        first.get_or_insert(last);
+        let mut g = GradientsParams::from_grads(l.total.backward(), &model);
+        training::clip_global_norm(&model, &mut g, 1.0);
+        model = optim.step(1e-2, model, g);
+    }
+    let first = first.unwrap();
+    assert!(last < first - 1.0, "NLL {first} → {last}");
+}
+
+#[test]
+fn training_is_deterministic_resumable_and_loads_as_a_predictor() {
+    let cfg = smoke_cfg(20);
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let ra = training::train(&a, smoke_data(&cfg), &cfg, &mut |_| {}).unwrap();
+    assert_eq!(ra.steps, 20);
+    // The resolved config is written next to the weights.
+    let written: TrainingConfig =
+        serde_json::from_str(&std::fs::read_to_string(a.join("config.json")).unwrap()).unwrap();
+    assert_eq!(written, cfg);
+
+    // The same seed gives the same curve; a run stopped at step 10 and resumed with a higher
+    // step limit continues it.
+    let half = smoke_cfg(10);
+    assert_eq!(
+        training::train(&b, smoke_data(&half), &half, &mut |_| {})
+            .unwrap()
+            .steps,
+        10
+    );
+    let rb = training::train(&b, smoke_data(&cfg), &cfg, &mut |_| {}).unwrap();
+    assert_eq!(rb.resumed_from, Some(10));
+    // Another configuration in the same folder is refused, naming the file.
+    let other = TrainingConfig {
+        seed: 2,
+        ..cfg.clone()
+    };
+    let err = training::train(&b, smoke_data(&other), &other, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("config.json"), "{err}");
+    let (ca, cb) = (
+        training::read_curve(&a).unwrap(),
+        training::read_curve(&b).unwrap(),
+    );
+    assert_eq!(ca.len(), 20);
+    assert_eq!(ca, cb);
+    let c = tmp.path().join("c");
+    training::train(&c, smoke_data(&cfg), &cfg, &mut |_| {}).unwrap();
+    assert_eq!(ca, training::read_curve(&c).unwrap());
+
+    // Loaded twice: the same forecasts, bit for bit; through the Predictor trait.
+    let p1 = LbmPredictor::load(&a).unwrap();
+    let p2 = LbmPredictor::load(&a).unwrap();
+    let map = load_shipped(MAP, None).unwrap();
+    let hist = |id: u32, x0: f64, vy: f64| AgentHistory {
+        id,
+        states: (0..60)
+            .map(|k| {
+                let t = k as f64 * 0.1;
+                (
+                    t,
+                    VesselState {
+                        x: x0 + 1.2 * t,
+                        y: 20.0 + vy * t,
+                        heading: 0.0,
+                        vx: 1.2,
+                        vy,
+                        yaw_rate: 0.0,
+                    },
+                )
+            })
+            .collect(),
+    };
+    let agents = [
+        hist(1, 10.0, 0.0),
+        hist(2, 30.0, 0.3),
+        hist(3, 20.0, -0.2),
+        hist(4, 25.0, 0.1),
+    ];
+    let scene = PredictionScene {
+        map: &map,
+        agents: &agents,
+    };
+    let f1 = p1.predict(&scene, 0, 9.6).unwrap();
+    let f2 = p2.predict(&scene, 0, 9.6).unwrap();
+    assert_eq!(f1.positions.len(), 24);
+    assert_eq!(f1, f2);
+    assert!(f1.positions.iter().all(|p| p.is_finite()));
+    // Batched = one by one.
+    let many = p1.predict_many(&scene, &[0, 1, 2, 3]).unwrap();
+    for (i, d) in many.iter().enumerate() {
+        let one = p1.predict_many(&scene, &[i]).unwrap();
+        for (a, b) in d.positions.iter().zip(&one[0].positions) {
+            assert!(a.distance(*b) < 1e-4);
+        }
+    }
+    assert!(p1.predict(&scene, 9, 9.6).is_err());
+
+    // Evaluation: per-step errors for LBM and CVM on the same windows.
+    let recs = synthetic::arcs(MAP, 8, 3, 30.0, 10.0, 3);
+    let ev = metrics::evaluate(&p1, &recs, &maps(), Some(&[6, 7]), 4).unwrap();
+    assert_eq!(ev.len(), 1);
+    assert_eq!(ev[0].lbm.mean.len(), 24);
+    assert!(ev[0].windows > 0);
+    // The CVM on arcs with the true velocity: small but not zero error, growing with the step.
+    assert!(ev[0].cvm.mean[23] > ev[0].cvm.mean[0]);
+    assert!(metrics::table_md(&ev).contains(MAP));
+}
+
+#[test]
+fn bad_model_folders_give_errors_naming_the_file() {
+    let cfg = smoke_cfg(2);
+    let tmp = tempfile::tempdir().unwrap();
+    let good = tmp.path().join("good");
+    training::train(&good, smoke_data(&cfg), &cfg, &mut |_| {}).unwrap();
+    assert!(LbmPredictor::load(&good).is_ok());
+
+    let copy = |name: &str| {
+        let d = tmp.path().join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        for f in [
+            "config.json",
+            "normalisation.json",
+            "encoder.safetensors",
+            "model.safetensors",
+        ] {
+            std::fs::copy(good.join(f), d.join(f)).unwrap();
+        }
+        d
+    };
+    let msg = |d: &Path| LbmPredictor::load(d).unwrap_err().to_string();
+
+    assert!(msg(&tmp.path().join("nowhere")).contains("nowhere"));
+    for f in [
+        "config.json",
+        "normalisation.json",
+        "encoder.safetensors",
+        "model.safetensors",
+    ] {
+        let d = copy(&format!("missing-{f}"));
+        std::fs::remove_file(d.join(f)).unwrap();
+        let m = msg(&d);
+        assert!(m.contains(f) && m.contains("missing"), "{m}");
+    }
+    let d = copy("garbage-weights");
+    std::fs::write(d.join("model.safetensors"), b"not safetensors").unwrap();
+    assert!(msg(&d).contains("model.safetensors"));
+    let d = copy("bad-json");
+    std::fs::write(d.join("config.json"), b"{ nope").unwrap();
+    assert!(msg(&d).contains("config.json"));
+    // A config that does not match the weights (another width).
+    let d = copy("wrong-width");
+    let mut other = cfg.clone();
+    other.model.vrnn_hidden = 24;
+    std::fs::write(
+        d.join("config.json"),
+        serde_json::to_string(&other).unwrap(),
+    )
+    .unwrap();
+    let m = msg(&d);
+    assert!(
+        m.contains("model.safetensors") && m.contains("do not match"),
+        "{m}"
+    );
+    // Encoder weights in the model's place.
+    let d = copy("swapped");
+    std::fs::copy(d.join("encoder.safetensors"), d.join("model.safetensors")).unwrap();
+    assert!(msg(&d).contains("model.safetensors"));
+}
