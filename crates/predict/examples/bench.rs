@@ -16,7 +16,14 @@ fn main() {
         .unwrap();
     pool.install(|| {
         let map = gracht_world::load_shipped("open-crossing", None).unwrap();
-        for (name, cfg) in [("default", TrainingConfig::default()), ("smoke", TrainingConfig::smoke())] {
+        let paper = TrainingConfig {
+            model: gracht_predict::model::ModelConfig::paper(),
+            ..TrainingConfig::default()
+        };
+        for (name, cfg) in [("paper widths", paper), ("default (compact)", TrainingConfig::default()), ("smoke", TrainingConfig::smoke())] {
+            for b in [1, 3] {
+                println!("{name}: {:.2} ms per forward pass of {b} window(s)", bench::forward_ms(&cfg, b, 50));
+            }
             let ms = bench::train_step_ms(&cfg, 3, 20);
             println!("{name}: {ms:.1} ms per training step (batch {}), {threads} thread(s)", cfg.batch_size);
             let dir = tempfile::tempdir().unwrap();
@@ -24,8 +31,8 @@ fn main() {
             let p = gracht_predict::LbmPredictor::load(dir.path()).unwrap();
             let t = bench::forecast_ms(&p, &map, 20, 100).unwrap();
             println!(
-                "{name}: {:.2} ms per ego forecast of 3 neighbours (batched), {:.2} ms per single-vessel forecast",
-                t.batched_3_ms, t.single_ms
+                "{name}: {:.2} ms per ego forecast of 3 neighbours (batched; inputs {:.2}, network {:.2}), {:.2} ms per single-vessel forecast",
+                t.batched_3_ms, t.inputs_ms, t.network_ms, t.single_ms
             );
         }
     });

@@ -69,6 +69,21 @@ pub fn train_step_ms(cfg: &TrainingConfig, warmup: usize, steps: usize) -> f64 {
     start.elapsed().as_secs_f64() * 1e3 / steps.max(1) as f64
 }
 
+/// Mean ms of one deterministic forward pass of `b` windows (inference path, no autodiff).
+pub fn forward_ms(cfg: &TrainingConfig, b: usize, calls: usize) -> f64 {
+    let d = Device::flex();
+    let fc = &cfg.features;
+    let model = Lbm::new(&mut Init::new(1, &d), &cfg.model, fc);
+    let [v, emb, i] = inputs(b, fc, cfg.model.autoencoder.embedding, &d);
+    let _ = model.forward(v.clone(), emb.clone(), i.clone(), None);
+    let start = Instant::now();
+    for _ in 0..calls {
+        let out = model.forward(v.clone(), emb.clone(), i.clone(), None);
+        let _ = out.mean.into_data();
+    }
+    start.elapsed().as_secs_f64() * 1e3 / calls.max(1) as f64
+}
+
 /// Writes a model folder with untrained weights (for timing and tests of the loading path).
 pub fn write_untrained(dir: &Path, cfg: &TrainingConfig) -> Result<(), PredictError> {
     std::fs::create_dir_all(dir).map_err(|e| PredictError::io(dir, e))?;
@@ -99,6 +114,10 @@ pub struct ForecastTiming {
     pub batched_3_ms: f64,
     /// One vessel per call, ms.
     pub single_ms: f64,
+    /// Of the batched call: building the 3 vessels' inputs (resampling, interaction vectors), ms.
+    pub inputs_ms: f64,
+    /// Of the batched call: the network alone (plain-Rust forward of 3 windows), ms.
+    pub network_ms: f64,
 }
 
 /// Times `predictor` on synthetic arcs in `map` (the embedding cache warm after `warmup` calls).
@@ -156,8 +175,36 @@ pub fn forecast_ms(
     };
     let batched_3_ms = time(true, 0)?;
     let single_ms = time(false, calls)?;
+    let agents = scene_at(0);
+    let scene = PredictionScene {
+        map,
+        agents: &agents,
+    };
+    let t0 = Instant::now();
+    for _ in 0..calls {
+        for a in 1..4 {
+            predictor.agent_inputs(&scene, a)?;
+        }
+    }
+    let inputs_ms = t0.elapsed().as_secs_f64() * 1e3 / calls.max(1) as f64;
+    let cfg = &predictor.config;
+    let fc = &cfg.features;
+    let fast = crate::fast::FastLbm::new(predictor.model());
+    let (t, e) = (fc.obs_steps, cfg.model.autoencoder.embedding);
+    let (v, emb, i) = (
+        vec![0.1f32; 3 * t * 2],
+        vec![0.1f32; 3 * t * e],
+        vec![0.1f32; 3 * t * fc.interaction_dim()],
+    );
+    let t0 = Instant::now();
+    for _ in 0..calls {
+        std::hint::black_box(fast.forward(3, t, &v, &emb, &i));
+    }
+    let network_ms = t0.elapsed().as_secs_f64() * 1e3 / calls.max(1) as f64;
     Ok(ForecastTiming {
         batched_3_ms,
         single_ms,
+        inputs_ms,
+        network_ms,
     })
 }

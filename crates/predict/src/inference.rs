@@ -9,12 +9,13 @@
 
 use crate::data::Normalisation;
 use crate::error::{PredictError, read_json};
+use crate::fast::FastLbm;
 use crate::features::{self, Neighbour};
 use crate::model::{Init, Lbm, MapAutoencoder, MapEncoder};
 use crate::training::{
     CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE, TrainingConfig, load_module,
 };
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::Device;
 use gracht_world::predict::{AgentHistory, Forecast, PredictionScene, Predictor};
 use gracht_world::{Vec2, WorldError};
 use std::collections::HashMap;
@@ -32,6 +33,7 @@ pub struct LbmPredictor {
     pub dir: PathBuf,
     encoder: MapEncoder,
     model: Lbm,
+    fast: FastLbm,
     device: Device,
     cache: Mutex<HashMap<(String, i64, i64), Vec<f32>>>,
 }
@@ -104,12 +106,14 @@ impl LbmPredictor {
             Lbm::new(&mut Init::new(0, &device), &config.model, fc),
             &dir.join(MODEL_FILE),
         )?;
+        let fast = FastLbm::new(&model);
         Ok(Self {
             config,
             normalisation,
             dir: dir.to_path_buf(),
             encoder,
             model,
+            fast,
             device,
             cache: Mutex::new(HashMap::new()),
         })
@@ -280,11 +284,7 @@ impl LbmPredictor {
             return Ok(Vec::new());
         }
         let fc = &self.config.features;
-        let (to, th, e) = (
-            fc.obs_steps,
-            fc.pred_steps,
-            self.config.model.autoencoder.embedding,
-        );
+        let (to, th) = (fc.obs_steps, fc.pred_steps);
         let inputs: Vec<AgentInputs> = agents
             .iter()
             .map(|&i| self.agent_inputs(scene, i))
@@ -300,25 +300,7 @@ impl LbmPredictor {
             .iter()
             .flat_map(|a| a.inter.iter().copied())
             .collect();
-        let d = &self.device;
-        let out = self.model.forward(
-            Tensor::from_data(TensorData::new(vel, [b, to, 2]), d),
-            Tensor::from_data(TensorData::new(emb, [b, to, e]), d),
-            Tensor::from_data(TensorData::new(inter, [b, to, fc.interaction_dim()]), d),
-            None,
-        );
-        let mean: Vec<f32> = out
-            .mean
-            .narrow(1, to - 1, 1)
-            .into_data()
-            .iter::<f32>()
-            .collect();
-        let ls: Vec<f32> = out
-            .log_sigma
-            .narrow(1, to - 1, 1)
-            .into_data()
-            .iter::<f32>()
-            .collect();
+        let out = self.fast.forward(b, to, &vel, &emb, &inter);
         let v = self.normalisation.velocity_scale_mps;
         Ok(inputs
             .iter()
@@ -331,14 +313,14 @@ impl LbmPredictor {
                     velocity_sigma: Vec::with_capacity(th),
                 };
                 for k in 0..th {
-                    let i = (a * th + k) * 2;
-                    let vel = Vec2::new(mean[i] as f64 * v, mean[i + 1] as f64 * v);
+                    let i = (a * th + k) * 4;
+                    let vel = Vec2::new(out[i] as f64 * v, out[i + 1] as f64 * v);
                     p = p + vel * fc.dt_s;
                     d.positions.push(p);
                     d.velocity.push(vel);
                     d.velocity_sigma.push(Vec2::new(
-                        (ls[i] as f64).exp() * v,
-                        (ls[i + 1] as f64).exp() * v,
+                        (out[i + 2] as f64).exp() * v,
+                        (out[i + 3] as f64).exp() * v,
                     ));
                 }
                 d

@@ -13,6 +13,7 @@
 pub mod bench;
 pub mod data;
 pub mod error;
+pub mod fast;
 pub mod features;
 pub mod inference;
 pub mod loss;

@@ -47,7 +47,17 @@ pub struct ModelConfig {
 }
 
 impl Default for ModelConfig {
+    /// [`ModelConfig::compact`]: the paper's widths forecast an ego's 3 neighbours in 2–3.5 ms
+    /// on one core of this machine (the bar is 2 ms); see PREDICT_NOTES / the model card.
     fn default() -> Self {
+        Self::compact()
+    }
+}
+
+impl ModelConfig {
+    /// The widths of the paper's code: LSTMs 32 / 128 / 128 (+128 dense), φ_x 256, latent 64,
+    /// VRNN LSTM 256.
+    pub fn paper() -> Self {
         Self {
             velocity_hidden: 32,
             map_hidden: 128,
@@ -61,9 +71,24 @@ impl Default for ModelConfig {
             autoencoder: AutoencoderConfig::default(),
         }
     }
-}
 
-impl ModelConfig {
+    /// Half the recurrent widths of the paper's code and a 16-d latent (the CPU variant of
+    /// `reference/social-vrnn-original-code.md` §6.5): about a quarter of the compute per step.
+    pub fn compact() -> Self {
+        Self {
+            velocity_hidden: 32,
+            map_hidden: 64,
+            interaction_hidden: 64,
+            interaction_out: 64,
+            phi_x: 128,
+            latent_mlp_hidden: 64,
+            latent: 16,
+            phi_z: 32,
+            vrnn_hidden: 128,
+            autoencoder: AutoencoderConfig::default(),
+        }
+    }
+
     /// A small model for tests and smoke runs.
     pub fn tiny() -> Self {
         Self {

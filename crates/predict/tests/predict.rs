@@ -122,7 +122,7 @@ fn random_inputs(b: usize, fc: &FeatureConfig, e: usize, d: &Device) -> [Tensor<
 fn forward_shapes_and_bit_identical_save_load() {
     let d = Device::flex();
     let fc = FeatureConfig::default();
-    let mc = ModelConfig::default();
+    let mc = ModelConfig::paper();
     let model = Lbm::new(&mut Init::new(5, &d), &mc, &fc);
     let [v, e, i] = random_inputs(3, &fc, 64, &d);
     let out = model.forward(v.clone(), e.clone(), i.clone(), None);
@@ -145,7 +145,7 @@ fn forward_shapes_and_bit_identical_save_load() {
     // Weights of another width do not load, and the error names the file and the tensor.
     let other = ModelConfig {
         vrnn_hidden: 128,
-        ..ModelConfig::default()
+        ..ModelConfig::paper()
     };
     let err = training::load_module(Lbm::new(&mut Init::new(1, &d), &other, &fc), &p)
         .unwrap_err()
@@ -348,4 +348,47 @@ fn bad_model_folders_give_errors_naming_the_file() {
     let d = copy("swapped");
     std::fs::copy(d.join("encoder.safetensors"), d.join("model.safetensors")).unwrap();
     assert!(msg(&d).contains("model.safetensors"));
+}
+
+#[test]
+fn the_plain_rust_forward_matches_burn() {
+    let d = Device::flex();
+    let fc = FeatureConfig::default();
+    for mc in [
+        ModelConfig::default(),
+        ModelConfig::compact(),
+        ModelConfig::tiny(),
+    ] {
+        let model = Lbm::new(&mut Init::new(8, &d), &mc, &fc);
+        let e = mc.autoencoder.embedding;
+        let [v, emb, i] = random_inputs(3, &fc, e, &d);
+        let flat = |t: &Tensor<3>| -> Vec<f32> { t.to_data().iter::<f32>().collect() };
+        let fast = gracht_predict::fast::FastLbm::new(&model).forward(
+            3,
+            14,
+            &flat(&v),
+            &flat(&emb),
+            &flat(&i),
+        );
+        let out = model.forward(v, emb, i, None);
+        let mean: Vec<f32> = out
+            .mean
+            .narrow(1, 13, 1)
+            .into_data()
+            .iter::<f32>()
+            .collect();
+        let ls: Vec<f32> = out
+            .log_sigma
+            .narrow(1, 13, 1)
+            .into_data()
+            .iter::<f32>()
+            .collect();
+        assert_eq!(fast.len(), 3 * 24 * 4);
+        for j in 0..3 * 24 {
+            for q in 0..2 {
+                assert!((fast[j * 4 + q] - mean[j * 2 + q]).abs() < 1e-4, "{mc:?}");
+                assert!((fast[j * 4 + 2 + q] - ls[j * 2 + q]).abs() < 1e-4, "{mc:?}");
+            }
+        }
+    }
 }
