@@ -1,15 +1,15 @@
 //! `gracht suite high|low|decoupled`: the paper's experiment suites — the same random experiments
 //! for every method, in parallel, resumable — with `runs.csv`, `table.md` and box plots.
 
+use crate::config::PlannerArgs;
 use crate::dataset::override_from_file;
+use crate::progress::{self, OutcomeCounts};
 use anyhow::{Context, Result};
 use clap::Args;
 use gracht_experiments::method_label;
 use gracht_experiments::suite::{self, RunRow, SuiteConfig};
 use gracht_viz::{BoxGroup, write_box_plot};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::Instant;
 
 #[derive(Debug, Args)]
@@ -35,12 +35,8 @@ pub struct SuiteArgs {
     /// `[planner]`, `[cost]` keys of configs/default.toml.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Override planner.n_samples (K).
-    #[arg(long)]
-    pub samples: Option<usize>,
-    /// Override planner.n_steps (T).
-    #[arg(long)]
-    pub steps: Option<usize>,
+    #[command(flatten)]
+    pub planner: PlannerArgs,
     /// Episodes run in parallel (0 = all cores); results do not depend on it.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -79,12 +75,7 @@ pub fn resolve_config(a: &SuiteArgs) -> Result<SuiteConfig> {
             })
             .collect::<Result<_>>()?;
     }
-    if let Some(k) = a.samples {
-        cfg.planner.n_samples = k;
-    }
-    if let Some(t) = a.steps {
-        cfg.planner.n_steps = t;
-    }
+    a.planner.apply(&mut cfg.planner);
     cfg.validate()?;
     Ok(cfg)
 }
@@ -119,40 +110,16 @@ pub fn run(a: SuiteArgs) -> Result<()> {
     } else {
         0
     };
-    let bar = if a.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{spinner} {elapsed_precise} [{bar:30}] {pos}/{len} episodes, ETA {eta} {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
+    let bar = progress::bar(total as u64, "episodes", a.quiet);
     bar.set_position(done_before as u64);
     bar.reset_eta();
-    let counts = Mutex::new([0usize; 3]);
+    let counts = OutcomeCounts::default();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)
         .build()?;
     let t0 = Instant::now();
     let progress = |row: &RunRow| {
-        let msg = counts.lock().map(|mut c| {
-            c[match row.outcome.as_str() {
-                "success" => 0,
-                "deadlock" => 1,
-                _ => 2,
-            }] += 1;
-            format!(
-                "(success {} / deadlock {} / collision {})",
-                c[0], c[1], c[2]
-            )
-        });
-        if let Ok(m) = msg {
-            bar.set_message(m);
-        }
+        bar.set_message(counts.add(row.outcome));
         bar.println(format!(
             "{} {}: {} after {:.1} s, {} rule violations{} ({:.0} s wall)",
             row.experiment,

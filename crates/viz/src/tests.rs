@@ -6,40 +6,9 @@ use gracht_world::grid::OccupancyGrid;
 use gracht_world::{Map, Vec2, VesselParams, VesselState, load_shipped, shipped_names};
 use std::path::Path;
 
-/// A straight 24 m wide canal, 100 m long, running east-west, with a pier and a houseboat.
-const STRAIGHT: &str = r#"
-code = "ST"
-name = "straight"
-title = "Straight test canal"
-description = "Test canal"
-width_m = 100.0
-height_m = 40.0
-[[water]]
-name = "canal"
-points = [[0.0, 8.0], [100.0, 8.0], [100.0, 32.0], [0.0, 32.0], [0.0, 8.0]]
-[[obstacle]]
-name = "pier"
-kind = "pier"
-points = [[49.0, 26.0], [53.0, 26.0], [53.0, 32.0], [49.0, 32.0], [49.0, 26.0]]
-[[obstacle]]
-name = "houseboat"
-kind = "houseboat"
-points = [[60.0, 8.5], [82.0, 8.5], [82.0, 13.0], [60.0, 13.0], [60.0, 8.5]]
-[[region]]
-name = "west"
-tags = ["low", "high"]
-min = [2.0, 14.0]
-max = [20.0, 26.0]
-goals = ["east"]
-[[region]]
-name = "east"
-tags = ["low", "dataset"]
-min = [84.0, 14.0]
-max = [98.0, 26.0]
-"#;
-
+/// The straight test canal, with a pier and a houseboat.
 fn straight() -> Map {
-    Map::from_toml_str(STRAIGHT, "straight.toml", Some(0.25)).unwrap()
+    gracht_world::test_maps::load(gracht_world::test_maps::STRAIGHT_WITH_PIER, 0.25)
 }
 
 /// The same canal as a map_server-style grid, shifted to origin (-10, 5).
@@ -157,7 +126,7 @@ fn png_of_a_polygon_map_with_a_scene() {
     // Land, pier and houseboat.
     let land = px(Vec2::new(40.0, 3.0));
     assert!(close(img.get_pixel(land.0, land.1).0, style::LAND, 6));
-    let pier = px(Vec2::new(51.0, 29.0));
+    let pier = px(Vec2::new(50.0, 30.0));
     assert!(close(
         img.get_pixel(pier.0, pier.1).0,
         style::obstacle_colour(gracht_world::map::PolygonKind::Pier),
@@ -397,4 +366,65 @@ fn a_view_shows_part_of_the_map() {
     };
     let e = render_map(&map, None, &bad, &path).unwrap_err().to_string();
     assert!(e.contains("view") && e.contains("grid-view.png"), "{e}");
+}
+
+#[test]
+fn hostile_map_text_cannot_break_the_html_replay() {
+    let text = gracht_world::test_maps::STRAIGHT_WITH_PIER
+        .replace(
+            "title = \"Straight test canal\"",
+            "title = \"Canal __DATA__ & co\"",
+        )
+        .replace("name = \"west\"", "name = \"<!--<script>west</script>\"")
+        .replace(
+            "goals = [\"west\"]",
+            "goals = [\"<!--<script>west</script>\"]",
+        );
+    let map = gracht_world::Map::from_toml_str(&text, "hostile.toml", Some(0.25)).unwrap();
+    let p = VesselParams::preset("roboat-full").unwrap();
+    let replay = crate::Replay {
+        dir: std::path::PathBuf::from("."),
+        map: "hostile.toml".into(),
+        caption: "a caption with __TITLE__ and </script>".into(),
+        outcome: "success".into(),
+        dt_s: 0.1,
+        goal_tolerance_m: 2.0,
+        vessels: vec![crate::replay::ReplayVessel {
+            id: 0,
+            label: "vessel 0".into(),
+            length_m: p.length_m,
+            beam_m: p.beam_m,
+            start: Vec2::new(10.0, 20.0),
+            goal: Vec2::new(90.0, 20.0),
+            states: vec![(0.0, VesselState::at_rest(Vec2::new(10.0, 20.0), 0.0))],
+            status: "done".into(),
+            done_time_s: Some(0.0),
+        }],
+        plans: Vec::new(),
+    };
+    let html = crate::html::replay_html(&map, &replay);
+    let template = include_str!("viewer.html");
+    // As many script elements as the viewer has, and the data block is whole JSON.
+    assert_eq!(
+        html.matches("<script").count(),
+        template.matches("<script").count()
+    );
+    assert!(!html.contains("<!--<script>"));
+    let start = html
+        .find(r#"<script id="data" type="application/json">"#)
+        .unwrap();
+    let body = &html[start..];
+    let body = &body[body.find('>').unwrap() + 1..body.find("</script>").unwrap()];
+    let data: serde_json::Value = serde_json::from_str(body).unwrap();
+    assert_eq!(
+        data["map"]["regions"][0]["name"],
+        "<!--<script>west</script>"
+    );
+    // The title keeps the placeholder as text, escaped, and no JSON in it.
+    let title = &html[html.find("<title>").unwrap()..html.find("</title>").unwrap()];
+    assert!(
+        title.contains("Canal __DATA__ &amp; co") && !title.contains('{'),
+        "{title}"
+    );
+    assert!(title.contains("__TITLE__ and &lt;/script&gt;"), "{title}");
 }
