@@ -191,6 +191,12 @@ pub struct CostConfig {
     pub stand_on: f64,
     /// Vessels slower than this have no course for the rules, m/s (default: 0.2).
     pub rule_min_speed_mps: f64,
+    /// Hold a head-on encounter open at t0 for the whole horizon, whatever a sample does with
+    /// headings and speeds ([`crate::rules::find_head_on`]) (default: false). It mirrors the
+    /// violation metric, but on HG-002 (high suite, seed 1, w/comm.) it turned a success in 111 s
+    /// into a four-vessel standoff to the timeout: a vessel turning left across an oncoming bow
+    /// then pays until the other has passed, and the other was itself waiting.
+    pub head_on_from_t0: bool,
 }
 
 impl Default for CostConfig {
@@ -220,6 +226,7 @@ impl Default for CostConfig {
             crossing_lane_m: 5.0,
             stand_on: 5.0,
             rule_min_speed_mps: 0.2,
+            head_on_from_t0: false,
         }
     }
 }

@@ -103,6 +103,7 @@ fn break_cycles(agents: &[AgentInfo], crossings: Vec<Crossing>) -> Vec<Crossing>
 /// a sample: the violation metric judges an encounter when the other vessel comes abeam, however
 /// the vessels turned or slowed by then, and a term that switched off when a sample turned
 /// across the other's bow or slowed below the threshold made exactly those the cheapest escape.
+/// All false unless `head_on_from_t0` is set (see its documentation for why it is off).
 pub fn find_head_on(agents: &[AgentInfo], pairs: &[(usize, usize)], cfg: &CostConfig) -> Vec<bool> {
     let vmin = cfg.rule_min_speed_mps as f32;
     let range = 2.0 * cfg.head_on_radius_m as f32;
@@ -116,7 +117,8 @@ pub fn find_head_on(agents: &[AgentInfo], pairs: &[(usize, usize)], cfg: &CostCo
             let [hx, hy] = a.start_heading;
             let [gx, gy] = b.start_heading;
             let ahead = hx * rx + hy * ry > 0.0 || gx * rx + gy * ry < 0.0;
-            speed(a) >= vmin
+            cfg.head_on_from_t0
+                && speed(a) >= vmin
                 && speed(b) >= vmin
                 && hx * gx + hy * gy <= cos_max
                 && rx.hypot(ry) < range
@@ -224,7 +226,19 @@ mod tests {
 
     #[test]
     fn head_on_encounters_are_decided_at_t0() {
-        let cfg = CostConfig::default();
+        let cfg = CostConfig {
+            head_on_from_t0: true,
+            ..CostConfig::default()
+        };
+        // Off by default.
+        let f = Fixture::new(
+            &[moving(0.0, 0.0, 0.0, 1.0), moving(20.0, 2.0, PI, 1.0)],
+            &[[30.0, 0.0], [-20.0, 2.0]],
+        );
+        assert_eq!(
+            find_head_on(&f.system.agents, &[(0, 1)], &CostConfig::default()),
+            vec![false]
+        );
         let pairs = [(0, 1)];
         // Oncoming, 20 m apart: an encounter.
         let f = Fixture::new(

@@ -1,5 +1,6 @@
 //! Head-on rule: oncoming vessels pass port to port. For every ordered pair (i, j) that is
-//! oncoming — in a head-on encounter at t0 ([`crate::rules::find_head_on`]), or, in the sampled
+//! oncoming — in a head-on encounter at t0 ([`crate::rules::find_head_on`], with
+//! `head_on_from_t0`), or, in the sampled
 //! state, both moving faster than `rule_min_speed_mps` with headings at least `head_on_angle_deg`
 //! apart — with j ahead of i (`ĥ_i · (p_j − p_i) > 0`) and within `head_on_radius_m`, vessel i pays
 //! `head_on · (1 − d/radius)` when j is on its starboard side (`ĥ_i × (p_j − p_i) < 0`).
