@@ -12,6 +12,25 @@ use std::path::PathBuf;
 pub enum BenchCommand {
     /// Milliseconds per IA-MPPI iteration (median after warm-up) and joint sample-steps per second.
     Planner(PlannerBench),
+    /// Milliseconds per forecast of the learned predictor (an ego's 3 neighbours in one forward
+    /// pass, and one vessel alone) on one core, and per training step at batch 16.
+    Predictor(PredictorBench),
+}
+
+#[derive(Debug, Args)]
+pub struct PredictorBench {
+    /// Model folder (default: untrained weights at the default widths).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Timed forecast calls.
+    #[arg(long, default_value_t = 200)]
+    pub calls: usize,
+    /// Also time this many training steps (0: none).
+    #[arg(long, default_value_t = 0)]
+    pub train_steps: usize,
+    /// Threads of burn's CPU backend.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
 }
 
 #[derive(Debug, Args)]
@@ -49,7 +68,50 @@ pub struct PlannerBench {
 pub fn run(cmd: BenchCommand) -> Result<()> {
     match cmd {
         BenchCommand::Planner(b) => planner(b),
+        BenchCommand::Predictor(b) => predictor(b),
     }
+}
+
+fn predictor(b: PredictorBench) -> Result<()> {
+    use gracht_predict::{LbmPredictor, bench, training::TrainingConfig};
+    if b.calls == 0 {
+        bail!("--calls must be at least 1");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(b.threads.max(1))
+        .build()?;
+    pool.install(|| -> Result<()> {
+        let tmp;
+        let dir = match &b.model {
+            Some(d) => d.clone(),
+            None => {
+                tmp = std::env::temp_dir().join(format!("gracht-bench-lbm-{}", std::process::id()));
+                bench::write_untrained(&tmp, &TrainingConfig::default())?;
+                tmp.clone()
+            }
+        };
+        let p = LbmPredictor::load(&dir)?;
+        let map = resolve_map("open-crossing", None)?;
+        let t = bench::forecast_ms(&p, &map, 20, b.calls)?;
+        println!(
+            "lbm ({}): {:.3} ms per ego forecast of 3 neighbours (one forward pass), {:.3} ms per single-vessel forecast; {} thread(s)",
+            dir.display(),
+            t.batched_3_ms,
+            t.single_ms,
+            b.threads.max(1)
+        );
+        if b.train_steps > 0 {
+            let ms = bench::train_step_ms(&p.config, 3, b.train_steps);
+            println!(
+                "{ms:.1} ms per training step (batch {}, {} observed steps)",
+                p.config.batch_size, p.config.features.obs_steps
+            );
+        }
+        if b.model.is_none() {
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+        Ok(())
+    })
 }
 
 fn planner(b: PlannerBench) -> Result<()> {

@@ -6,6 +6,7 @@ mod bench;
 mod config;
 mod dataset;
 mod maps;
+mod predictor;
 mod progress;
 mod replay;
 mod run;
@@ -40,7 +41,10 @@ enum Command {
     /// Run an experiment suite of the paper (high, low, decoupled): every method on the same
     /// experiments; writes runs.csv, table.md, box plots.
     Suite(suite::SuiteArgs),
-    /// Measure the planner's speed.
+    /// Train and evaluate the learned predictor (LBM).
+    #[command(subcommand)]
+    Predictor(predictor::PredictorCommand),
+    /// Measure the planner's (or the predictor's) speed.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
 }
@@ -73,6 +77,7 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::Suite(args) => suite::run(args),
         Command::Bench(cmd) => bench::run(cmd),
+        Command::Predictor(cmd) => predictor::run(cmd),
         Command::Dataset(cmd) => dataset::run(cmd),
         Command::Animate(a) => replay::animate(a),
         Command::View(a) => replay::view(a),

@@ -790,3 +790,107 @@ fn players_refuse_damaged_logs_and_their_own_inputs_as_outputs() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn predictor_train_eval_and_bench_on_the_tiny_dataset() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("ds");
+    let o = gracht(&[
+        "dataset",
+        "generate",
+        "--preset",
+        "tiny",
+        "--out",
+        ds.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let model = dir.path().join("model");
+    // The tiny preset has no validation split: refused with a hint.
+    let e = assert_error(&gracht(&[
+        "predictor",
+        "train",
+        "--data",
+        ds.to_str().unwrap(),
+        "--out",
+        model.to_str().unwrap(),
+        "--smoke",
+        "--quiet",
+    ]));
+    assert!(
+        e.contains("splits.json") && e.contains("--validation-split test"),
+        "{e}"
+    );
+    let o = gracht(&[
+        "predictor",
+        "train",
+        "--data",
+        ds.to_str().unwrap(),
+        "--out",
+        model.to_str().unwrap(),
+        "--smoke",
+        "--max-steps",
+        "30",
+        "--validation-split",
+        "test",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("trained 30 steps"), "{}", stdout(&o));
+    for f in [
+        "config.json",
+        "normalisation.json",
+        "encoder.safetensors",
+        "model.safetensors",
+        "curve.csv",
+    ] {
+        assert!(model.join(f).exists(), "{f}");
+    }
+    let eval = dir.path().join("eval");
+    let o = gracht(&[
+        "predictor",
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--data",
+        ds.to_str().unwrap(),
+        "--split",
+        "all",
+        "--out",
+        eval.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = std::fs::read_to_string(eval.join("table.md")).unwrap();
+    for m in ["prinsengracht", "open-crossing", "amstel"] {
+        assert!(table.contains(m), "{table}");
+        assert!(eval.join(format!("fig4-{m}.png")).metadata().unwrap().len() > 1000);
+    }
+    // A trajectory file with another map works too.
+    let o = gracht(&[
+        "predictor",
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--data",
+        ds.join("trajectories.parquet").to_str().unwrap(),
+        "--map",
+        "open-crossing",
+        "--out",
+        eval.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A broken model folder names the missing file.
+    std::fs::remove_file(model.join("encoder.safetensors")).unwrap();
+    let e = assert_error(&gracht(&[
+        "predictor",
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--data",
+        ds.to_str().unwrap(),
+    ]));
+    assert!(e.contains("encoder.safetensors"), "{e}");
+    let o = gracht(&["bench", "predictor", "--calls", "5"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("ms per ego forecast"), "{}", stdout(&o));
+}

@@ -24,6 +24,8 @@ fn main() {
             for b in [1, 3] {
                 println!("{name}: {:.2} ms per forward pass of {b} window(s)", bench::forward_ms(&cfg, b, 50));
             }
+            let ae = bench::autoencoder_step_ms(&cfg, 5);
+            println!("{name}: {ae:.1} ms per autoencoder step (batch {})", cfg.autoencoder_training.batch_size);
             let ms = bench::train_step_ms(&cfg, 3, 20);
             println!("{name}: {ms:.1} ms per training step (batch {}), {threads} thread(s)", cfg.batch_size);
             let dir = tempfile::tempdir().unwrap();

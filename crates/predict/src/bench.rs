@@ -69,6 +69,37 @@ pub fn train_step_ms(cfg: &TrainingConfig, warmup: usize, steps: usize) -> f64 {
     start.elapsed().as_secs_f64() * 1e3 / steps.max(1) as f64
 }
 
+/// Mean ms per pre-training step of the map autoencoder (batch `cfg.autoencoder_training`).
+pub fn autoencoder_step_ms(cfg: &TrainingConfig, steps: usize) -> f64 {
+    let d = training::training_device();
+    let fc = &cfg.features;
+    let b = cfg.autoencoder_training.batch_size;
+    let mut ae = MapAutoencoder::new(
+        &mut Init::new(1, &d),
+        &cfg.model.autoencoder,
+        fc.patch_cells,
+    )
+    .map(&mut SequentialIds::default());
+    let x: Vec<f32> = (0..b * fc.patch_len())
+        .map(|i| ((i / 7) % 2) as f32)
+        .collect();
+    let x = Tensor::<4>::from_data(
+        TensorData::new(x, [b, 1, fc.patch_cells, fc.patch_cells]),
+        &d,
+    );
+    let mut optim = RmsPropConfig::new()
+        .with_alpha(0.9)
+        .with_momentum(0.0)
+        .init();
+    let start = Instant::now();
+    for _ in 0..steps {
+        let mse = (ae.forward(x.clone()) - x.clone()).square().mean();
+        let g = GradientsParams::from_grads(mse.backward(), &ae);
+        ae = optim.step(1e-3, ae, g);
+    }
+    start.elapsed().as_secs_f64() * 1e3 / steps.max(1) as f64
+}
+
 /// Mean ms of one deterministic forward pass of `b` windows (inference path, no autodiff).
 pub fn forward_ms(cfg: &TrainingConfig, b: usize, calls: usize) -> f64 {
     let d = Device::flex();

@@ -11,6 +11,54 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
+/// Reads a trajectory file in the dataset format: Parquet (`.parquet`) or the CSV log (`.csv`).
+pub fn read_records(path: &std::path::Path) -> Result<Vec<TrajectoryRecord>, PredictError> {
+    if path.extension().is_some_and(|e| e == "csv") {
+        Ok(gracht_world::log::read_csv(path)?)
+    } else {
+        Ok(gracht_dataset::parquet::read(path)?)
+    }
+}
+
+/// A dataset folder's records and split.
+pub fn read_dataset(
+    dir: &std::path::Path,
+) -> Result<(Vec<TrajectoryRecord>, gracht_dataset::Splits), PredictError> {
+    use gracht_dataset::files;
+    let records = read_records(&dir.join(files::TRAJECTORIES))?;
+    let splits = gracht_dataset::Splits::read(&dir.join(files::SPLITS))?;
+    Ok((records, splits))
+}
+
+/// The maps the records name (shipped names or map files), or the map `over` for every record
+/// (its name written into them).
+pub fn load_maps(
+    records: &mut [TrajectoryRecord],
+    over: Option<&str>,
+) -> Result<BTreeMap<String, Arc<Map>>, PredictError> {
+    let mut maps = BTreeMap::new();
+    if let Some(m) = over {
+        let map = gracht_world::resolve_map(m, None)?;
+        for r in records.iter_mut() {
+            r.map.clone_from(&map.name);
+        }
+        maps.insert(map.name.clone(), Arc::new(map));
+        return Ok(maps);
+    }
+    for r in records.iter() {
+        if !maps.contains_key(&r.map) {
+            let map = gracht_world::resolve_map(&r.map, None).map_err(|e| {
+                PredictError::Data(format!(
+                    "the records name map `{}`: {e} (give another map to use instead)",
+                    r.map
+                ))
+            })?;
+            maps.insert(r.map.clone(), Arc::new(map));
+        }
+    }
+    Ok(maps)
+}
+
 /// Scales stored with the weights (`normalisation.json`): velocities (inputs and targets, and
 /// the neighbours' relative velocities) are divided by `velocity_scale_mps`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -24,6 +24,12 @@ pub enum PredictError {
     /// Training or evaluation data that cannot be used.
     #[error("data: {0}")]
     Data(String),
+    /// A dataset file that cannot be read (the error names the file).
+    #[error(transparent)]
+    Dataset(#[from] gracht_dataset::DatasetError),
+    /// A map or trajectory log of the world crate that cannot be read.
+    #[error(transparent)]
+    World(#[from] gracht_world::WorldError),
     /// A scene the predictor cannot forecast.
     #[error("scene: {0}")]
     Scene(String),
@@ -50,17 +56,10 @@ impl PredictError {
     }
 }
 
-/// Writes through a temporary file in the same folder and a rename, so a reader (or a resumed
-/// run) never sees half a file.
+/// Writes through a temporary file in the same folder and a rename (the world crate's helper),
+/// so a reader (or a resumed run) never sees half a file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PredictError> {
-    let mut name = path
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
-    name.push(".tmp");
-    let tmp = path.with_file_name(name);
-    std::fs::write(&tmp, bytes).map_err(|e| PredictError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| PredictError::io(path, e))
+    Ok(gracht_world::files::write_atomic(path, bytes)?)
 }
 
 /// Serialises `value` as pretty JSON and writes it atomically.

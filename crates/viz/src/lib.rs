@@ -20,6 +20,7 @@
 pub mod animate;
 pub mod boxplot;
 mod error;
+pub mod errorplot;
 mod font;
 pub mod html;
 mod layout;
@@ -31,6 +32,7 @@ pub mod style;
 pub use animate::{AnimateOptions, AnimationReport, write_gif};
 pub use boxplot::{BoxGroup, write_box_plot};
 pub use error::VizError;
+pub use errorplot::{ErrorSeries, write_error_plot};
 pub use html::write_replay_html;
 pub use render::{RenderOptions, render_map, render_rgb};
 pub use replay::Replay;
