@@ -47,7 +47,7 @@ struct Control<S> {
 fn drive<S>(
     setup: &EpisodeSetup<'_>,
     mut recorder: TrajectoryRecorder,
-    mut control: impl FnMut(&World) -> Control<S>,
+    mut control: impl FnMut(&World) -> Result<Control<S>, ExperimentError>,
     mut on_step: impl FnMut(&World, &S),
 ) -> Result<EpisodeResult, ExperimentError> {
     let s = setup.scenario;
@@ -61,7 +61,7 @@ fn drive<S>(
     let mut planner_ms = Vec::new();
     let mut failures = 0;
     let outcome = loop {
-        let c = control(&world);
+        let c = control(&world)?;
         failures += c.failures;
         planner_ms.push(c.ms);
         let out = world.step(&c.inputs)?;
@@ -100,12 +100,12 @@ pub fn run_centralized(
         recorder,
         |world| {
             let (inputs, plan) = ctl.control(world);
-            Control {
+            Ok(Control {
                 inputs,
                 ms: plan.timings.total_ms,
                 failures: plan.failure.is_some() as usize,
                 detail: plan,
-            }
+            })
         },
         on_step,
     )
@@ -162,10 +162,12 @@ pub fn run_decentralized(
                     h.states.remove(0);
                 }
             }
-            let steps: Vec<NavStep> = navigators
-                .iter_mut()
-                .filter_map(|n| n.step(world, &histories))
-                .collect();
+            let mut steps: Vec<NavStep> = Vec::with_capacity(navigators.len());
+            for n in navigators.iter_mut() {
+                if let Some(s) = n.step(world, &histories)? {
+                    steps.push(s);
+                }
+            }
             let inputs = world
                 .vessels
                 .iter()
@@ -177,12 +179,12 @@ pub fn run_decentralized(
                         .unwrap_or([0.0; 4])
                 })
                 .collect();
-            Control {
+            Ok(Control {
                 inputs,
                 ms: steps.iter().map(|s| s.plan.timings.total_ms).sum(),
                 failures: steps.iter().filter(|s| s.plan.failure.is_some()).count(),
                 detail: steps,
-            }
+            })
         },
         |world, steps: &Vec<NavStep>| on_step(world, steps),
     )

@@ -93,3 +93,87 @@ fn decentralized_head_on_with_communicated_and_estimated_goals_and_decoupled() {
     }
     assert!(gracht_experiments::methods::goal_estimator("nope").is_err());
 }
+
+/// A predictor that cannot forecast anything.
+#[derive(Debug)]
+struct Broken;
+
+impl Predictor for Broken {
+    fn name(&self) -> &str {
+        "broken"
+    }
+    fn predict(
+        &self,
+        _scene: &PredictionScene<'_>,
+        _agent: usize,
+        _horizon_s: f64,
+    ) -> Result<Forecast, WorldError> {
+        Err(WorldError::Simulation {
+            message: "model file unreadable".into(),
+        })
+    }
+}
+
+#[test]
+fn a_predictor_error_is_an_error_of_the_episode() {
+    let map = Arc::new(Map::from_toml_str(STRAIGHT_CANAL, "straight.toml", Some(0.2)).unwrap());
+    let p = VesselParams::preset("roboat-full").unwrap();
+    let rp = RoutePlanner::new(&map, RouteConfig::for_beam(p.beam_m));
+    let pairs = [
+        (Vec2::new(12.0, 20.0), Vec2::new(108.0, 20.0)),
+        (Vec2::new(108.0, 20.0), Vec2::new(12.0, 20.0)),
+    ];
+    let mut vessels = Vec::new();
+    let mut routes = Vec::new();
+    for (i, (s, g)) in pairs.iter().enumerate() {
+        let route = rp.plan(*s, *g).unwrap();
+        vessels.push(ScenarioVessel {
+            id: i as AgentId,
+            start: VesselState::at_rest(*s, (route.point_at(3.0) - *s).angle()),
+            goal: *g,
+            start_region: String::new(),
+            goal_region: String::new(),
+        });
+        routes.push(route);
+    }
+    let scenario = Scenario {
+        map: map.name.clone(),
+        tag: RegionTag::Low,
+        seed: 0,
+        vessels,
+        routes,
+    };
+    let planner = PlannerConfig {
+        n_samples: 64,
+        n_steps: 20,
+        ..PlannerConfig::default()
+    };
+    let (sim, cost) = (SimConfig::default(), CostConfig::default());
+    let setup = EpisodeSetup {
+        map: map.clone(),
+        params: &p,
+        sim: &sim,
+        planner: &planner,
+        cost: &cost,
+        scenario: &scenario,
+    };
+    let est = gracht_mppi::navigator::GoalEstimator::Forecast(Arc::new(Broken));
+    for coupling in [
+        gracht_mppi::navigator::Coupling::Interactive,
+        gracht_mppi::navigator::Coupling::Decoupled,
+    ] {
+        let e = gracht_experiments::run_decentralized(
+            &setup,
+            &est,
+            coupling,
+            TrajectoryRecorder::default(),
+            |_, _| {},
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("broken") && e.contains("model file unreadable") && e.contains("vessel 0"),
+            "{e}"
+        );
+    }
+}

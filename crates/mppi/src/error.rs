@@ -12,4 +12,15 @@ pub enum PlanError {
     NoFiniteSample,
     #[error("the planned system is empty")]
     NoAgents,
+    /// A goal estimator's predictor could not forecast a neighbour: an error of the episode, not
+    /// a neighbour silently assumed at rest.
+    #[error(
+        "vessel {agent}: the `{predictor}` predictor could not forecast vessel {other}: {message}"
+    )]
+    Forecast {
+        agent: u32,
+        other: u32,
+        predictor: String,
+        message: String,
+    },
 }

@@ -4,6 +4,7 @@
 //! decoupled (the paper's MPPI-LBM baseline), its own single-vessel MPPI among the neighbours'
 //! forecast trajectories as fixed moving obstacles ([`Planner::plan_among`]).
 
+use crate::error::PlanError;
 use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states, route_goal};
 use crate::optimizer::{MovingObstacle, Plan, Planner, select_system};
 use crate::system::PlanAgent;
@@ -64,13 +65,21 @@ pub struct Navigator {
 }
 
 impl Navigator {
-    /// Plans for vessel `self.id` in `world`; `histories` holds every vessel's recent states (the
-    /// predictor's input), in the world's vessel order.
-    pub fn step(&mut self, world: &World, histories: &[AgentHistory]) -> Option<NavStep> {
+    /// Plans for vessel `self.id` in `world` (`None` when it is no longer sailing); `histories`
+    /// holds every vessel's recent states (the predictor's input), in the world's vessel order.
+    /// A neighbour the predictor cannot forecast is an error.
+    pub fn step(
+        &mut self,
+        world: &World,
+        histories: &[AgentHistory],
+    ) -> Result<Option<NavStep>, PlanError> {
         let k = world
             .vessels
             .iter()
-            .position(|v| v.id == self.id && v.is_active())?;
+            .position(|v| v.id == self.id && v.is_active());
+        let Some(k) = k else {
+            return Ok(None);
+        };
         let ego_v = &world.vessels[k];
         let r_pg = ego_v.params.local_goal_radius_m;
         let planner_config = self.planner.config().clone();
@@ -90,36 +99,53 @@ impl Navigator {
         let (dt, n_steps) = (self.planner.config().dt_s, self.planner.config().n_steps);
         // Every other vessel: its estimated goal and, for decoupled planning, its forecast states.
         let mut tracks: Vec<(AgentId, Vec<gracht_world::VesselState>)> = Vec::new();
+        let mut failed: Option<PlanError> = None;
         let others: Vec<PlanAgent> = world
             .vessels
             .iter()
             .enumerate()
             .filter(|(i, v)| *i != k && v.is_active())
-            .map(|(i, v)| {
+            .filter_map(|(i, v)| {
                 let goal = match &self.estimator {
                     GoalEstimator::Communication => own(i),
                     GoalEstimator::Forecast(p) => {
-                        // No forecast: assume it holds its position.
-                        let f = p.predict(&scene, i, horizon_s).ok();
-                        let positions = f.as_ref().map(|f| f.positions.as_slice()).unwrap_or(&[]);
+                        let f = match p.predict(&scene, i, horizon_s) {
+                            Ok(f) => f,
+                            Err(e) => {
+                                failed.get_or_insert(PlanError::Forecast {
+                                    agent: self.id,
+                                    other: v.id,
+                                    predictor: p.name().to_string(),
+                                    message: e.to_string(),
+                                });
+                                return None;
+                            }
+                        };
                         if self.coupling == Coupling::Decoupled {
-                            let fdt = f.as_ref().map(|f| f.dt_s).unwrap_or(dt);
                             tracks.push((
                                 v.id,
-                                forecast_states(&v.state, positions, fdt, dt, n_steps),
+                                forecast_states(&v.state, &f.positions, f.dt_s, dt, n_steps),
                             ));
                         }
-                        extract_local_goal(&world.map, v.state.position(), positions, &extraction)
+                        extract_local_goal(
+                            &world.map,
+                            v.state.position(),
+                            &f.positions,
+                            &extraction,
+                        )
                     }
                 };
-                PlanAgent {
+                Some(PlanAgent {
                     id: v.id,
                     state: v.state,
                     goal,
                     goal_estimated: matches!(self.estimator, GoalEstimator::Forecast(_)),
-                }
+                })
             })
             .collect();
+        if let Some(e) = failed {
+            return Err(e);
+        }
         let system = select_system(&ego, &others, self.planner.config().sensing_radius_m);
         let truth = system[1..]
             .iter()
@@ -150,13 +176,13 @@ impl Navigator {
                 self.planner.plan_among(&ego, &obstacles)
             }
         };
-        Some(NavStep {
+        Ok(Some(NavStep {
             id: self.id,
             command: plan.command,
             goal: ego.goal,
             estimated: system[1..].iter().map(|a| (a.id, a.goal)).collect(),
             truth,
             plan,
-        })
+        }))
     }
 }
