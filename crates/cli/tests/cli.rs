@@ -873,14 +873,28 @@ fn run_never_mixes_two_runs_in_one_folder() {
             .unwrap(),
     );
     assert!(e.contains("not empty") && e.contains("--force"), "{e}");
-    // Killed mid-episode (at the paper's K the episode takes many seconds): the old run is intact.
-    let mut slow = args(true);
-    slow.extend([
-        "--samples".into(),
-        "4500".into(),
-        "--steps".into(),
-        "100".into(),
-    ]);
+    // Killed mid-episode (four vessels across Bloemgracht at the paper's K and T: a minute or
+    // more of planning, killed after 1.5 s): the old run is intact.
+    let slow: Vec<String> = [
+        "run",
+        "--map",
+        "bloemgracht",
+        "--vessels",
+        "4",
+        "--regions",
+        "low",
+        "--samples",
+        "4500",
+        "--steps",
+        "100",
+        "--force",
+        "--quiet",
+        "--out",
+    ]
+    .iter()
+    .map(|a| a.to_string())
+    .chain([out.to_str().unwrap().to_string()])
+    .collect();
     let mut child = Command::new(env!("CARGO_BIN_EXE_gracht"))
         .args(&slow)
         .spawn()
