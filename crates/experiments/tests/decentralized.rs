@@ -10,8 +10,11 @@ use gracht_world::test_maps::STRAIGHT_CANAL;
 use gracht_world::*;
 use std::sync::Arc;
 
-fn head_on(method: &str) -> (Outcome, Option<bool>, usize) {
-    let map = Arc::new(Map::from_toml_str(STRAIGHT_CANAL, "straight.toml", Some(0.1)).unwrap());
+/// The head-on encounter in the straight canal (map rasterised at `resolution_m`): two vessels
+/// at rest, 96 m apart, each bound for the other's start.
+fn head_on_scenario(resolution_m: f64) -> (Arc<Map>, VesselParams, Scenario) {
+    let map =
+        Arc::new(Map::from_toml_str(STRAIGHT_CANAL, "straight.toml", Some(resolution_m)).unwrap());
     let p = VesselParams::preset("roboat-full").unwrap();
     let rp = RoutePlanner::new(&map, RouteConfig::for_beam(p.beam_m));
     let pairs = [
@@ -39,6 +42,11 @@ fn head_on(method: &str) -> (Outcome, Option<bool>, usize) {
         vessels,
         routes,
     };
+    (map, p, scenario)
+}
+
+fn head_on(method: &str) -> (Outcome, Option<bool>, usize) {
+    let (map, p, scenario) = head_on_scenario(0.1);
     let planner = PlannerConfig {
         n_samples: 768,
         seed: 7,
@@ -116,33 +124,7 @@ impl Predictor for Broken {
 
 #[test]
 fn a_predictor_error_is_an_error_of_the_episode() {
-    let map = Arc::new(Map::from_toml_str(STRAIGHT_CANAL, "straight.toml", Some(0.2)).unwrap());
-    let p = VesselParams::preset("roboat-full").unwrap();
-    let rp = RoutePlanner::new(&map, RouteConfig::for_beam(p.beam_m));
-    let pairs = [
-        (Vec2::new(12.0, 20.0), Vec2::new(108.0, 20.0)),
-        (Vec2::new(108.0, 20.0), Vec2::new(12.0, 20.0)),
-    ];
-    let mut vessels = Vec::new();
-    let mut routes = Vec::new();
-    for (i, (s, g)) in pairs.iter().enumerate() {
-        let route = rp.plan(*s, *g).unwrap();
-        vessels.push(ScenarioVessel {
-            id: i as AgentId,
-            start: VesselState::at_rest(*s, (route.point_at(3.0) - *s).angle()),
-            goal: *g,
-            start_region: String::new(),
-            goal_region: String::new(),
-        });
-        routes.push(route);
-    }
-    let scenario = Scenario {
-        map: map.name.clone(),
-        tag: RegionTag::Low,
-        seed: 0,
-        vessels,
-        routes,
-    };
+    let (map, p, scenario) = head_on_scenario(0.2);
     let planner = PlannerConfig {
         n_samples: 64,
         n_steps: 20,
