@@ -4,11 +4,11 @@
 use crate::error::PlanError;
 use serde::{Deserialize, Serialize};
 
-/// IA-MPPI sampling settings. Defaults are the paper's K and T with λ, ν, Σ tuned for `roboat-full`
 /// The most planner threads a configuration may ask for: beyond the cores they only add
 /// scheduling, and thousands of threads make a machine unusable.
 pub const MAX_THREADS: usize = 256;
 
+/// IA-MPPI sampling settings. Defaults are the paper's K and T with λ, ν, Σ tuned for `roboat-full`
 /// (see ARCHITECTURE.md, "Tuning").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -28,7 +28,7 @@ pub struct PlannerConfig {
     pub sigma_n: [f64; 4],
     /// Noise is drawn every this many steps and interpolated linearly in between (1 = i.i.d. per
     /// step, as in the paper). Fewer draws keep the noise from dominating the iteration time, and
-    /// smoother input sequences suit thrusters (default: 10, i.e. every 1 s).
+    /// smoother input sequences suit thrusters (default: 5, i.e. every 0.5 s).
     pub noise_knot_interval: usize,
     /// Vessels within this distance of the ego are planned with it, m (default: 60).
     pub sensing_radius_m: f64,
