@@ -19,7 +19,7 @@ use crate::system::{
     AgentInfo, Footprint, Lanes, ModelF32, PairLanes, PlanAgent, PlannerField, SystemInfo,
 };
 use gracht_world::seed::splitmix;
-use gracht_world::{AgentId, Map, Thrust, Vec2, VesselParams, VesselState};
+use gracht_world::{AgentId, Map, Thrust, Vec2, VesselParams, VesselState, holding_thrust};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
@@ -131,6 +131,8 @@ pub struct Planner {
     model: ModelF32,
     footprint: Footprint,
     v_ref: f32,
+    /// The planned vessels' parameters (for the first guess of a new vessel's inputs).
+    params: VesselParams,
     /// The least denominator of the tracking cost for an estimated goal, m: the local-goal radius
     /// r_pg (see [`crate::costs::TrackingCost`]).
     tracking_floor_m: f32,
@@ -179,6 +181,7 @@ impl Planner {
             model: ModelF32::new(params),
             footprint: Footprint::new(params),
             v_ref: params.v_ref_mps as f32,
+            params: params.clone(),
             tracking_floor_m: params.local_goal_radius_m.max(1.0) as f32,
             config,
             cost_config,
@@ -211,8 +214,8 @@ impl Planner {
         &self.config
     }
 
-    /// Forgets all warm starts (the next call starts every vessel from a zero prior), e.g. to
-    /// reuse one planner for unrelated episodes.
+    /// Forgets all warm starts (the next call starts every vessel from the thrust that holds its
+    /// velocity, as a new one), e.g. to reuse one planner for unrelated episodes.
     pub fn reset(&mut self) {
         self.priors.clear();
     }
@@ -416,14 +419,23 @@ impl Planner {
         }
     }
 
-    /// Fills `prior_flat[t · 4N + 4a + c]` from the stored warm starts (zeros for new vessels).
+    /// Fills `prior_flat[t · 4N + 4a + c]` from the stored warm starts; a vessel new to the
+    /// planned system starts from the thrust that holds its current velocity (zero at rest), so
+    /// that the unperturbed sample of a neighbour met at cruise does not brake.
     fn load_prior(&mut self, agents: &[PlanAgent]) {
         let nc = 4 * agents.len();
-        self.prior_flat.fill(0.0);
         for (a, ag) in agents.iter().enumerate() {
-            if let Some((_, seq)) = self.priors.iter().find(|(id, _)| *id == ag.id) {
-                for (t, u) in seq.iter().enumerate().take(self.config.n_steps) {
-                    self.prior_flat[t * nc + a * 4..t * nc + a * 4 + 4].copy_from_slice(u);
+            match self.priors.iter().find(|(id, _)| *id == ag.id) {
+                Some((_, seq)) => {
+                    for (t, u) in seq.iter().enumerate().take(self.config.n_steps) {
+                        self.prior_flat[t * nc + a * 4..t * nc + a * 4 + 4].copy_from_slice(u);
+                    }
+                }
+                None => {
+                    let hold = holding_thrust(&self.params, &ag.state).map(|u| u as f32);
+                    for t in 0..self.config.n_steps {
+                        self.prior_flat[t * nc + a * 4..t * nc + a * 4 + 4].copy_from_slice(&hold);
+                    }
                 }
             }
         }

@@ -186,7 +186,15 @@ fn warm_start_carries_the_plan_forward() {
     .unwrap();
     let a = q.plan(&agents);
     let b = q.plan(&agents);
-    assert_eq!(a.agents[0].inputs, vec![[0.0; 4]; 60]);
+    // A vessel new to the planner starts from the thrust that holds its velocity (here it
+    // sails, so not zero).
+    let hold = gracht_world::holding_thrust(
+        &VesselParams::preset("roboat-full").unwrap(),
+        &agents[0].state,
+    )
+    .map(|u| u as f32 as f64);
+    assert!(hold.iter().any(|u| *u != 0.0));
+    assert_eq!(a.agents[0].inputs, vec![hold; 60]);
     assert_eq!(b.agents[0].inputs[0], a.agents[0].inputs[1]);
     assert!(first.failure.is_none());
 }

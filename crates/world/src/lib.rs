@@ -39,4 +39,4 @@ pub use sim::{
     AgentId, Contact, DeadlockReason, Outcome, OutcomeKind, SimConfig, SimVessel, VesselStatus,
     World,
 };
-pub use vessel::{Thrust, VesselParams, VesselState};
+pub use vessel::{Thrust, VesselParams, VesselState, holding_thrust};

@@ -228,6 +228,31 @@ pub fn step(p: &VesselParams, q: &VesselState, u: &Thrust, dt: f64) -> VesselSta
     }
 }
 
+/// The thrust that holds the vessel's current body velocity (surge, sway, yaw rate) in the model
+/// of [`step`]: the Coriolis and damping forces balanced exactly, shared among the four thrusters
+/// with the least Σu² (the minimum-norm solution of the allocation), clamped to the limits. Zero
+/// for a vessel at rest; the planner's first guess for a vessel it has not planned before.
+pub fn holding_thrust(p: &VesselParams, q: &VesselState) -> Thrust {
+    let (s, c) = q.heading.sin_cos();
+    let surge = c * q.vx + s * q.vy;
+    let sway = s * q.vx - c * q.vy;
+    let r = -q.yaw_rate;
+    let tau_u = -p.m22 * sway * r + p.d11 * surge;
+    let tau_v = p.m11 * surge * r + p.d22 * sway;
+    let tau_r = (p.m22 - p.m11) * sway * surge + p.d33 * r;
+    let (a, b) = (0.5 * p.aa_m, 0.5 * p.bb_m);
+    let k = tau_r / (2.0 * (a * a + b * b));
+    clamp_thrust(
+        p,
+        &[
+            0.5 * tau_u + a * k,
+            0.5 * tau_u - a * k,
+            0.5 * tau_v + b * k,
+            0.5 * tau_v - b * k,
+        ],
+    )
+}
+
 /// Clamps every thruster force to `±max_thrust_n`; non-finite inputs become 0.
 pub fn clamp_thrust(p: &VesselParams, u: &Thrust) -> Thrust {
     let m = p.max_thrust_n;
@@ -263,6 +288,35 @@ mod tests {
         text = BUILTIN_PRESETS.replace("d11 = 250.0", "d11 = 250.0\nwings = 2");
         let err = parse_presets(&text, "f.toml").unwrap_err().to_string();
         assert!(err.contains("wings"), "{err}");
+    }
+
+    #[test]
+    fn holding_thrust_keeps_the_body_velocity() {
+        let p = VesselParams::preset("roboat-full").unwrap();
+        assert_eq!(
+            holding_thrust(&p, &VesselState::at_rest(Vec2::new(1.0, 2.0), 0.7)),
+            [0.0; 4]
+        );
+        let q = VesselState {
+            x: 3.0,
+            y: -1.0,
+            heading: 0.9,
+            vx: 0.8,
+            vy: 0.9,
+            yaw_rate: 0.05,
+        };
+        let u = holding_thrust(&p, &q);
+        assert!(u.iter().all(|v| v.abs() < p.max_thrust_n), "{u:?}");
+        let n = step(&p, &q, &u, 0.1);
+        // No acceleration: the step keeps the velocity and the yaw rate.
+        assert!(
+            (n.vx - q.vx).abs() < 1e-9 && (n.vy - q.vy).abs() < 1e-9,
+            "{n:?}"
+        );
+        assert!((n.yaw_rate - q.yaw_rate).abs() < 1e-12);
+        // Zero thrust slows the same vessel down.
+        let coast = step(&p, &q, &[0.0; 4], 0.1);
+        assert!(coast.speed() < q.speed() - 1e-3);
     }
 
     #[test]
