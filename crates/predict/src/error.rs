@@ -80,7 +80,15 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, Predi
         }
         Err(e) => return Err(PredictError::io(path, e)),
     };
-    serde_json::from_str(&text).map_err(|e| PredictError::file(path, format!("invalid JSON: {e}")))
+    parse_json(&text, path)
+}
+
+/// JSON text of the file `path` (named in errors).
+pub fn parse_json<T: serde::de::DeserializeOwned>(
+    text: &str,
+    path: &Path,
+) -> Result<T, PredictError> {
+    serde_json::from_str(text).map_err(|e| PredictError::file(path, format!("invalid JSON: {e}")))
 }
 
 /// SplitMix64's finaliser: a well-mixed seed from any integer.

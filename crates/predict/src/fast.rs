@@ -150,6 +150,7 @@ pub struct FastLbm {
     vrnn_z: Dense,
     head: Dense,
     pred_steps: usize,
+    residual_velocity: bool,
 }
 
 fn relu(v: &mut [f32]) {
@@ -174,6 +175,7 @@ impl FastLbm {
             vrnn_z: Dense::from(&m.vrnn_z),
             head: Dense::from(&m.head),
             pred_steps: m.pred_steps,
+            residual_velocity: m.residual_velocity,
         }
     }
 
@@ -249,9 +251,14 @@ impl FastLbm {
         let mut out = vec![0.0; b * self.head.d_out];
         self.head.apply(&h_r, b, &mut out, false, true);
         for r in 0..b {
+            let last = &vel[(r * t + t - 1) * dv..(r * t + t - 1) * dv + 2];
             for k in 0..self.pred_steps {
-                for q in 2..4 {
-                    let v = &mut out[r * self.head.d_out + k * 4 + q];
+                let o = &mut out[r * self.head.d_out + k * 4..r * self.head.d_out + k * 4 + 4];
+                if self.residual_velocity {
+                    o[0] += last[0];
+                    o[1] += last[1];
+                }
+                for v in &mut o[2..4] {
                     *v = v.clamp(LOG_SIGMA_MIN as f32, LOG_SIGMA_MAX as f32);
                 }
             }

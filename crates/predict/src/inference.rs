@@ -8,12 +8,12 @@
 //! (map, patch cell), so a planner asking every 0.1 s mostly hits the cache.
 
 use crate::data::Normalisation;
-use crate::error::{PredictError, read_json};
+use crate::error::{PredictError, parse_json};
 use crate::fast::FastLbm;
 use crate::features::{self, Neighbour};
 use crate::model::{Init, Lbm, MapAutoencoder, MapEncoder};
 use crate::training::{
-    CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE, TrainingConfig, load_module,
+    CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE, TrainingConfig, load_module_bytes,
 };
 use burn::tensor::Device;
 use gracht_world::predict::{AgentHistory, Forecast, PredictionScene, Predictor};
@@ -36,6 +36,19 @@ pub struct LbmPredictor {
     fast: FastLbm,
     device: Device,
     cache: Mutex<HashMap<(String, i64, i64), Vec<f32>>>,
+}
+
+/// The contents of a model folder's files.
+#[derive(Clone, Debug)]
+pub struct ModelFiles {
+    /// `config.json`
+    pub config: String,
+    /// `normalisation.json`
+    pub normalisation: String,
+    /// `encoder.safetensors`
+    pub encoder: Vec<u8>,
+    /// `model.safetensors`
+    pub model: Vec<u8>,
 }
 
 /// The model inputs of one vessel at its current time.
@@ -81,29 +94,62 @@ impl LbmPredictor {
                 "not a model folder (no such directory)",
             ));
         }
-        let config: TrainingConfig = read_json(&dir.join(CONFIG_FILE))?;
+        let read = |name: &str| {
+            let path = dir.join(name);
+            match std::fs::read(&path) {
+                Ok(b) => Ok(b),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                    Err(PredictError::Missing { path })
+                }
+                Err(e) => Err(PredictError::io(&path, e)),
+            }
+        };
+        let text = |name: &str| {
+            read(name).and_then(|b| {
+                String::from_utf8(b)
+                    .map_err(|_| PredictError::file(&dir.join(name), "not UTF-8 text"))
+            })
+        };
+        Self::from_files(
+            ModelFiles {
+                config: text(CONFIG_FILE)?,
+                normalisation: text(NORMALISATION_FILE)?,
+                encoder: read(ENCODER_FILE)?,
+                model: read(MODEL_FILE)?,
+            },
+            dir,
+        )
+    }
+
+    /// A model from the contents of its folder's four files; `dir` names them in errors (and is
+    /// the model's [`LbmPredictor::dir`]).
+    pub fn from_files(files: ModelFiles, dir: &Path) -> Result<Self, PredictError> {
+        let cp = dir.join(CONFIG_FILE);
+        let config: TrainingConfig = parse_json(&files.config, &cp)?;
         config
             .validate()
-            .map_err(|e| PredictError::file(&dir.join(CONFIG_FILE), e.to_string()))?;
+            .map_err(|e| PredictError::file(&cp, e.to_string()))?;
         let np = dir.join(NORMALISATION_FILE);
-        let normalisation: Normalisation = read_json(&np)?;
+        let normalisation: Normalisation = parse_json(&files.normalisation, &np)?;
         if !(normalisation.velocity_scale_mps.is_finite() && normalisation.velocity_scale_mps > 0.0)
         {
             return Err(PredictError::file(&np, "velocity_scale_mps must be > 0"));
         }
         let device = Device::flex();
         let fc = &config.features;
-        let encoder = load_module(
+        let encoder = load_module_bytes(
             MapAutoencoder::new(
                 &mut Init::new(0, &device),
                 &config.model.autoencoder,
                 fc.patch_cells,
             )
             .encoder,
+            files.encoder,
             &dir.join(ENCODER_FILE),
         )?;
-        let model = load_module(
+        let model = load_module_bytes(
             Lbm::new(&mut Init::new(0, &device), &config.model, fc),
+            files.model,
             &dir.join(MODEL_FILE),
         )?;
         let fast = FastLbm::new(&model);
@@ -375,5 +421,25 @@ impl Predictor for LbmPredictor {
                 message: "lbm: no forecast".into(),
             }),
         }
+    }
+
+    /// All of them in one forward pass; if that fails, one by one, so that the error names the
+    /// vessel it belongs to.
+    fn predict_scene(
+        &self,
+        scene: &PredictionScene<'_>,
+        agents: &[usize],
+        horizon_s: f64,
+    ) -> Vec<Result<Forecast, WorldError>> {
+        if horizon_s.is_finite()
+            && horizon_s >= 0.0
+            && let Ok(ds) = self.predict_many(scene, agents)
+        {
+            return ds.iter().map(|d| Ok(self.forecast(d, horizon_s))).collect();
+        }
+        agents
+            .iter()
+            .map(|&a| self.predict(scene, a, horizon_s))
+            .collect()
     }
 }

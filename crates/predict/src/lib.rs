@@ -8,7 +8,8 @@
 //! - [`loss`]: Gaussian NLL + β·KL + L2;
 //! - [`training`]: the hand-written training loop (early stopping, checkpoints, resume);
 //! - [`inference`]: [`LbmPredictor`], a `gracht_world::Predictor` loaded from a model folder;
-//! - [`metrics`]: displacement error per step, LBM vs CVM.
+//! - [`metrics`]: displacement error per step, LBM vs CVM;
+//! - [`shipped`]: the model of `models/lbm/`, compiled in.
 
 pub mod bench;
 pub mod data;
@@ -19,6 +20,7 @@ pub mod inference;
 pub mod loss;
 pub mod metrics;
 pub mod model;
+pub mod shipped;
 pub mod synthetic;
 pub mod training;
 

@@ -44,6 +44,10 @@ pub struct ModelConfig {
     pub vrnn_hidden: usize,
     /// The map autoencoder.
     pub autoencoder: AutoencoderConfig,
+    /// The head predicts each future velocity's difference from the velocity of the observed
+    /// step (the constant-velocity forecast is the zero output), instead of the velocity itself
+    /// (default: false, the paper's head; old model folders read as false).
+    pub residual_velocity: bool,
 }
 
 impl Default for ModelConfig {
@@ -69,6 +73,7 @@ impl ModelConfig {
             phi_z: 64,
             vrnn_hidden: 256,
             autoencoder: AutoencoderConfig::default(),
+            residual_velocity: false,
         }
     }
 
@@ -86,6 +91,7 @@ impl ModelConfig {
             phi_z: 32,
             vrnn_hidden: 128,
             autoencoder: AutoencoderConfig::default(),
+            residual_velocity: false,
         }
     }
 
@@ -105,6 +111,7 @@ impl ModelConfig {
                 filters: [8, 8, 8],
                 embedding: 16,
             },
+            residual_velocity: false,
         }
     }
 
@@ -427,6 +434,8 @@ pub struct Lbm {
     pub head: Linear,
     pub pred_steps: usize,
     pub latent: usize,
+    /// See [`ModelConfig::residual_velocity`].
+    pub residual_velocity: bool,
 }
 
 /// What a forward pass gives.
@@ -462,6 +471,7 @@ impl Lbm {
             head: init.linear(cfg.vrnn_hidden, features.pred_steps * 4, true),
             pred_steps: features.pred_steps,
             latent: cfg.latent,
+            residual_velocity: cfg.residual_velocity,
         };
         m = m.map(&mut SequentialIds::default());
         m
@@ -477,6 +487,11 @@ impl Lbm {
         noise: Option<Tensor<3>>,
     ) -> LbmOutput {
         let [b, t, _] = vel.dims();
+        let base = self.residual_velocity.then(|| {
+            vel.clone()
+                .reshape([b, t, 1, 2])
+                .repeat_dim(2, self.pred_steps)
+        });
         let a = self.velocity.sequence(vel); // [B, T, Hv]
         let g = self.map.sequence(emb); // [B, T, Hm]
         let o = self
@@ -529,7 +544,10 @@ impl Lbm {
             .head
             .forward(elu(hs, 1.0))
             .reshape([b, t, self.pred_steps, 4]); // [B, T, T_H, (μx, μy, log σx, log σy)]
-        let mean = out.clone().narrow(3, 0, 2);
+        let mean = match base {
+            Some(v) => out.clone().narrow(3, 0, 2) + v,
+            None => out.clone().narrow(3, 0, 2),
+        };
         let log_sigma = out.narrow(3, 2, 2).clamp(LOG_SIGMA_MIN, LOG_SIGMA_MAX);
         LbmOutput {
             mean,

@@ -341,10 +341,7 @@ pub fn save_module<M: Module + ModuleSnapshot>(
 
 /// Loads safetensors weights into `module`; every tensor must be there with its shape, and no
 /// other tensor may be in the file.
-pub fn load_module<M: Module + ModuleSnapshot>(
-    mut module: M,
-    path: &Path,
-) -> Result<M, PredictError> {
+pub fn load_module<M: Module + ModuleSnapshot>(module: M, path: &Path) -> Result<M, PredictError> {
     let bytes = match std::fs::read(path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
@@ -354,6 +351,15 @@ pub fn load_module<M: Module + ModuleSnapshot>(
         }
         Err(e) => return Err(PredictError::io(path, e)),
     };
+    load_module_bytes(module, bytes, path)
+}
+
+/// [`load_module`] from the file's bytes; `path` names it in errors.
+pub fn load_module_bytes<M: Module + ModuleSnapshot>(
+    mut module: M,
+    bytes: Vec<u8>,
+    path: &Path,
+) -> Result<M, PredictError> {
     let mut store = SafetensorsStore::from_bytes(Some(bytes)).allow_partial(true);
     let res = module.load_from(&mut store).map_err(|e| {
         let text = e.to_string();

@@ -277,6 +277,18 @@ fn training_is_deterministic_resumable_and_loads_as_a_predictor() {
         }
     }
     assert!(p1.predict(&scene, 9, 9.6).is_err());
+    // Through the trait, a scene at once: the batched forecasts; a bad agent fails alone.
+    let scene_fc = p1.predict_scene(&scene, &[0, 1, 9, 3], 9.6);
+    assert_eq!(scene_fc.len(), 4);
+    assert!(scene_fc[2].is_err());
+    for i in [0usize, 1, 3] {
+        let f = scene_fc[i].as_ref().unwrap();
+        let one = p1.predict(&scene, i, 9.6).unwrap();
+        assert_eq!(f.positions.len(), one.positions.len());
+        for (a, b) in f.positions.iter().zip(&one.positions) {
+            assert!(a.distance(*b) < 1e-4);
+        }
+    }
 
     // Evaluation: per-step errors for LBM and CVM on the same windows.
     let recs = synthetic::arcs(MAP, 8, 3, 30.0, 10.0, 3);
@@ -358,6 +370,10 @@ fn the_plain_rust_forward_matches_burn() {
         ModelConfig::default(),
         ModelConfig::compact(),
         ModelConfig::tiny(),
+        ModelConfig {
+            residual_velocity: true,
+            ..ModelConfig::tiny()
+        },
     ] {
         let model = Lbm::new(&mut Init::new(8, &d), &mc, &fc);
         let e = mc.autoencoder.embedding;
@@ -391,4 +407,71 @@ fn the_plain_rust_forward_matches_burn() {
             }
         }
     }
+}
+
+#[test]
+fn the_residual_head_is_the_observed_velocity_plus_the_plain_head() {
+    // Same weights, with and without the residual: the difference of the mean forecasts is the
+    // velocity of each observed step, for every future step.
+    let d = Device::flex();
+    let fc = FeatureConfig::default();
+    let plain = ModelConfig::tiny();
+    let residual = ModelConfig {
+        residual_velocity: true,
+        ..plain.clone()
+    };
+    let a = Lbm::new(&mut Init::new(8, &d), &plain, &fc);
+    let b = Lbm::new(&mut Init::new(8, &d), &residual, &fc);
+    let [v, emb, i] = random_inputs(2, &fc, plain.autoencoder.embedding, &d);
+    let vel: Vec<f32> = v.to_data().iter::<f32>().collect();
+    let flat = |t: Tensor<4>| -> Vec<f32> { t.into_data().iter::<f32>().collect() };
+    let ma = flat(a.forward(v.clone(), emb.clone(), i.clone(), None).mean);
+    let mb = flat(b.forward(v, emb, i, None).mean);
+    let (t, th) = (fc.obs_steps, fc.pred_steps);
+    for r in 0..2 {
+        for s in 0..t {
+            for k in 0..th {
+                for q in 0..2 {
+                    let at = ((r * t + s) * th + k) * 2 + q;
+                    let want = vel[(r * t + s) * 2 + q];
+                    assert!((mb[at] - ma[at] - want).abs() < 1e-5, "{r} {s} {k} {q}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_shipped_model_loads_and_forecasts() {
+    let p = gracht_predict::shipped::load().unwrap();
+    assert_eq!(p.dir, Path::new(gracht_predict::shipped::DIR));
+    let map = load_shipped("prinsengracht", None).unwrap();
+    let agents = [AgentHistory {
+        id: 1,
+        states: (0..60)
+            .map(|k| {
+                let t = k as f64 * 0.1;
+                let c = map.regions[0].bounds.center();
+                let (x, y) = (c.x, c.y);
+                (
+                    t,
+                    VesselState {
+                        x: x + 1.0 * t,
+                        y,
+                        heading: 0.0,
+                        vx: 1.0,
+                        vy: 0.0,
+                        yaw_rate: 0.0,
+                    },
+                )
+            })
+            .collect(),
+    }];
+    let scene = PredictionScene {
+        map: &map,
+        agents: &agents,
+    };
+    let f = p.predict(&scene, 0, 9.6).unwrap();
+    assert_eq!(f.positions.len(), 24);
+    assert!(f.positions.iter().all(|q| q.is_finite()));
 }

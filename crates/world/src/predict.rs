@@ -47,6 +47,21 @@ pub trait Predictor: Send + Sync + std::fmt::Debug {
         agent: usize,
         horizon_s: f64,
     ) -> Result<Forecast, WorldError>;
+
+    /// Forecasts of several vessels of one scene (`agents` index `scene.agents`), one result per
+    /// agent, in order. The default asks [`Predictor::predict`] for each; a batched model
+    /// overrides it to forecast them all in one pass.
+    fn predict_scene(
+        &self,
+        scene: &PredictionScene<'_>,
+        agents: &[usize],
+        horizon_s: f64,
+    ) -> Vec<Result<Forecast, WorldError>> {
+        agents
+            .iter()
+            .map(|&a| self.predict(scene, a, horizon_s))
+            .collect()
+    }
 }
 
 /// The constant-velocity model: the current world velocity held over the horizon.
