@@ -19,7 +19,7 @@ pub enum BenchCommand {
 
 #[derive(Debug, Args)]
 pub struct PredictorBench {
-    /// Model folder (default: untrained weights at the default widths).
+    /// Model folder (default: the shipped model, models/lbm).
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Timed forecast calls.
@@ -73,7 +73,7 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
 }
 
 fn predictor(b: PredictorBench) -> Result<()> {
-    use gracht_predict::{LbmPredictor, bench, training::TrainingConfig};
+    use gracht_predict::{LbmPredictor, bench};
     if b.calls == 0 {
         bail!("--calls must be at least 1");
     }
@@ -81,16 +81,11 @@ fn predictor(b: PredictorBench) -> Result<()> {
         .num_threads(b.threads.max(1))
         .build()?;
     pool.install(|| -> Result<()> {
-        let tmp;
-        let dir = match &b.model {
-            Some(d) => d.clone(),
-            None => {
-                tmp = std::env::temp_dir().join(format!("gracht-bench-lbm-{}", std::process::id()));
-                bench::write_untrained(&tmp, &TrainingConfig::default())?;
-                tmp.clone()
-            }
+        let p = match &b.model {
+            Some(d) => LbmPredictor::load(d)?,
+            None => gracht_predict::shipped::load()?,
         };
-        let p = LbmPredictor::load(&dir)?;
+        let dir = p.dir.clone();
         let map = resolve_map("open-crossing", None)?;
         let t = bench::forecast_ms(&p, &map, 20, b.calls)?;
         crate::say!(
@@ -106,9 +101,6 @@ fn predictor(b: PredictorBench) -> Result<()> {
                 "{ms:.1} ms per training step (batch {}, {} observed steps)",
                 p.config.batch_size, p.config.features.obs_steps
             )?;
-        }
-        if b.model.is_none() {
-            let _ = std::fs::remove_dir_all(&dir);
         }
         Ok(())
     })

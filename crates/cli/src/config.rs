@@ -80,6 +80,30 @@ impl RunConfig {
     }
 }
 
+/// Which learned model the `-lbm` methods use: `--model DIR` (made absolute, so that a resumed
+/// suite finds it from any folder) or the shipped one. `--model` without an `-lbm` method is a
+/// mistake worth saying.
+pub fn predictor_options(
+    model: Option<&std::path::Path>,
+    methods: &[&str],
+) -> anyhow::Result<gracht_experiments::methods::PredictorOptions> {
+    let Some(dir) = model else {
+        return Ok(Default::default());
+    };
+    if !methods.iter().any(|m| m.ends_with("-lbm")) {
+        anyhow::bail!(
+            "--model {}: only the -lbm methods use a model (methods: {})",
+            dir.display(),
+            methods.join(", ")
+        );
+    }
+    let abs = std::fs::canonicalize(dir)
+        .with_context(|| format!("--model {}: no such model folder", dir.display()))?;
+    Ok(gracht_experiments::methods::PredictorOptions {
+        lbm_model: Some(abs),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -43,10 +43,15 @@ pub struct RunArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// centralized (one planner for all, true goals), or decentralized: ia-mppi-comm
-    /// (communicated goals), ia-mppi-cvm (goals from constant-velocity forecasts) or mppi-cvm
-    /// (decoupled: single-vessel MPPI among the others' forecasts).
+    /// (communicated goals), ia-mppi-cvm / ia-mppi-lbm (goals from constant-velocity or learned
+    /// forecasts) or mppi-cvm / mppi-lbm (decoupled: single-vessel MPPI among the others'
+    /// forecasts).
     #[arg(long, default_value = "centralized")]
     pub method: String,
+    /// Model folder of the learned predictor for the `-lbm` methods (default: the shipped model,
+    /// models/lbm).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -78,7 +83,8 @@ pub fn run(args: RunArgs) -> Result<()> {
     if args.vessels == 0 {
         bail!("--vessels must be at least 1");
     }
-    let method = Method::parse(&args.method)?;
+    let predictors = crate::config::predictor_options(args.model.as_deref(), &[&args.method])?;
+    let method = Method::parse_with(&args.method, &predictors)?;
 
     let map = Arc::new(resolve_map(&args.map, None)?);
     let vessel_name = if cfg.vessel.is_empty() {

@@ -17,8 +17,8 @@ pub struct SuiteArgs {
     /// high (HG, PG, BG × 20, Table I), low (five maps × 40, Table II) or decoupled (100 low
     /// experiments over the five maps, Table IV).
     pub suite: String,
-    /// Methods, comma-separated: ia-mppi-comm, ia-mppi-cvm, mppi-cvm, centralized (default: the
-    /// suite's).
+    /// Methods, comma-separated: ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, mppi-cvm, mppi-lbm,
+    /// centralized (default: the suite's).
     #[arg(long, value_delimiter = ',')]
     pub methods: Option<Vec<String>>,
     /// Experiments per map (default: the suite's).
@@ -43,6 +43,10 @@ pub struct SuiteArgs {
     /// Output folder (created if missing; an interrupted suite resumes in it).
     #[arg(long)]
     pub out: PathBuf,
+    /// Model folder of the learned predictor for the `-lbm` methods (default: the shipped model,
+    /// models/lbm); recorded in the suite's config.toml.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// Run no episodes: recount the rule violations of the finished rows from their trajectory
     /// logs (after a change to the rule definitions) and rewrite runs.csv, table.md and the plots.
     #[arg(long)]
@@ -76,6 +80,8 @@ pub fn resolve_config(a: &SuiteArgs) -> Result<SuiteConfig> {
             .collect::<Result<_>>()?;
     }
     a.planner.apply(&mut cfg.planner);
+    let methods: Vec<&str> = cfg.methods.iter().map(String::as_str).collect();
+    cfg.predictors = crate::config::predictor_options(a.model.as_deref(), &methods)?;
     cfg.validate()?;
     Ok(cfg)
 }

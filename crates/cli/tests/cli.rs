@@ -646,12 +646,13 @@ fn run_decentralized_methods_record_estimated_goals() {
         "--regions",
         "low",
         "--method",
-        "ia-mppi-lbm",
+        "ia-mppi-nope",
         "--out",
         out.to_str().unwrap(),
         "--quiet",
     ]));
-    assert!(e.contains("lbm"), "{e}");
+    // An unknown estimator is refused, naming the known ones.
+    assert!(e.contains("nope") && e.contains("lbm"), "{e}");
 }
 
 #[test]
@@ -1182,6 +1183,41 @@ fn predictor_train_eval_and_bench_on_the_tiny_dataset() {
         eval.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // One decentralized episode with the model just trained (and its refusal for a method that
+    // uses no model).
+    let run = dir.path().join("run");
+    let run_args = |method: &str| {
+        vec![
+            "run".to_string(),
+            "--map".into(),
+            "open-crossing".into(),
+            "--vessels".into(),
+            "2".into(),
+            "--regions".into(),
+            "low".into(),
+            "--method".into(),
+            method.into(),
+            "--model".into(),
+            model.display().to_string(),
+            "--samples".into(),
+            "64".into(),
+            "--steps".into(),
+            "20".into(),
+            "--out".into(),
+            run.display().to_string(),
+            "--quiet".into(),
+        ]
+    };
+    let args = run_args("ia-mppi-lbm");
+    let o = gracht(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = std::fs::read_to_string(run.join("summary.json")).unwrap();
+    assert!(summary.contains("ia-mppi-lbm"), "{summary}");
+    let args = run_args("ia-mppi-cvm");
+    let e = assert_error(&gracht(
+        &args.iter().map(String::as_str).collect::<Vec<_>>(),
+    ));
+    assert!(e.contains("--model") && e.contains("-lbm"), "{e}");
     // A broken model folder names the missing file.
     std::fs::remove_file(model.join("encoder.safetensors")).unwrap();
     let e = assert_error(&gracht(&[
@@ -1192,6 +1228,11 @@ fn predictor_train_eval_and_bench_on_the_tiny_dataset() {
         "--data",
         ds.to_str().unwrap(),
     ]));
+    assert!(e.contains("encoder.safetensors"), "{e}");
+    let args = run_args("mppi-lbm");
+    let e = assert_error(&gracht(
+        &args.iter().map(String::as_str).collect::<Vec<_>>(),
+    ));
     assert!(e.contains("encoder.safetensors"), "{e}");
     let o = gracht(&["bench", "predictor", "--calls", "5"]);
     assert!(o.status.success(), "{}", stderr(&o));

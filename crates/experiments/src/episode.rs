@@ -1,7 +1,7 @@
 //! One episode with the centralized IA-MPPI planner, recorded in the dataset format.
 
 use crate::error::ExperimentError;
-use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep, Navigator};
+use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep, Navigator, StepForecasts};
 use gracht_mppi::{CentralizedController, CostConfig, Plan, Planner, PlannerConfig};
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder};
 use gracht_world::predict::AgentHistory;
@@ -139,6 +139,7 @@ pub fn run_decentralized(
         });
     }
     let keep = (HISTORY_S / setup.sim.dt_s).round() as usize + 1;
+    let horizon_s = setup.planner.n_steps as f64 * setup.planner.dt_s;
     let mut histories: Vec<AgentHistory> = Vec::new();
     let mut on_step = on_step;
     drive(
@@ -162,9 +163,19 @@ pub fn run_decentralized(
                     h.states.remove(0);
                 }
             }
+            // Each vessel forecast once per step, for every navigator that plans with it.
+            let shared = match estimator {
+                GoalEstimator::Forecast(p) => Some(StepForecasts::compute(
+                    p.as_ref(),
+                    world,
+                    &histories,
+                    horizon_s,
+                )),
+                GoalEstimator::Communication => None,
+            };
             let mut steps: Vec<NavStep> = Vec::with_capacity(navigators.len());
             for n in navigators.iter_mut() {
-                if let Some(s) = n.step(world, &histories)? {
+                if let Some(s) = n.step_shared(world, &histories, shared.as_ref())? {
                     steps.push(s);
                 }
             }

@@ -5,7 +5,8 @@
 //! planner), `ia-mppi-comm` (decentralized IA-MPPI, communicated goals), `ia-mppi-<predictor>`
 //! (decentralized IA-MPPI, goals extracted from the predictor's forecasts) and
 //! `mppi-<predictor>` (decoupled: single-vessel MPPI, the others' forecasts are fixed moving
-//! obstacles). Predictors: `cvm`; a new [`gracht_world::predict::Predictor`] registered in
+//! obstacles). Predictors: `cvm` (constant velocity) and `lbm` (the learned model of
+//! `gracht-predict`: the shipped one, or a folder in [`PredictorOptions`]); a new [`gracht_world::predict::Predictor`] registered in
 //! [`predictor_by_name`] is usable by both families with no other code. The registry lives here,
 //! the one crate that sees both the planner and the predictors.
 
@@ -14,11 +15,12 @@ use crate::error::ExperimentError;
 use crate::metrics::{GoalDe, RuleMonitor};
 use gracht_mppi::Plan;
 use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep};
+use gracht_predict::LbmPredictor;
 use gracht_world::log::TrajectoryRecorder;
 use gracht_world::predict::Predictor;
 use gracht_world::{AgentId, ConstantVelocity, VesselState, VesselStatus, World};
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// A navigation method.
 #[derive(Clone, Debug)]
@@ -35,11 +37,16 @@ pub enum Method {
 }
 
 impl Method {
-    /// Parses a method name (see the module docs).
+    /// Parses a method name (see the module docs), with the shipped learned model.
     pub fn parse(name: &str) -> Result<Method, ExperimentError> {
+        Self::parse_with(name, &PredictorOptions::default())
+    }
+
+    /// Parses a method name, its predictor loaded as `options` say.
+    pub fn parse_with(name: &str, options: &PredictorOptions) -> Result<Method, ExperimentError> {
         let unknown = || {
             ExperimentError::Invalid(format!(
-                "unknown method `{name}` (known: centralized, ia-mppi-comm, ia-mppi-cvm, mppi-cvm)"
+                "unknown method `{name}` (known: centralized, ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, mppi-cvm, mppi-lbm)"
             ))
         };
         if name == "centralized" {
@@ -52,7 +59,7 @@ impl Method {
         } else {
             return Err(unknown());
         };
-        let estimator = goal_estimator(est)
+        let estimator = goal_estimator(est, options)
             .map_err(|e| ExperimentError::Invalid(format!("method `{name}`: {e}")))?;
         if coupling == Coupling::Decoupled && matches!(estimator, GoalEstimator::Communication) {
             return Err(ExperimentError::Invalid(format!(
@@ -93,12 +100,44 @@ impl Method {
 }
 
 /// Names of the registered predictors.
-pub const PREDICTORS: [&str; 1] = ["cvm"];
+pub const PREDICTORS: [&str; 2] = ["cvm", "lbm"];
+
+/// Which weights the learned predictor (`lbm`) uses: the model shipped in `models/lbm/` (compiled
+/// into the program) unless a model folder is named.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct PredictorOptions {
+    /// A model folder written by `gracht predictor train`, instead of the shipped model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lbm_model: Option<std::path::PathBuf>,
+}
+
+/// Loaded learned models, by folder (`None`: the shipped one): an episode, a suite or a method
+/// parsed many times loads each model once.
+fn lbm(options: &PredictorOptions) -> Result<Arc<dyn Predictor>, String> {
+    static LOADED: Mutex<Vec<(Option<std::path::PathBuf>, Arc<LbmPredictor>)>> =
+        Mutex::new(Vec::new());
+    let mut loaded = LOADED.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = loaded.iter().find(|(d, _)| *d == options.lbm_model) {
+        return Ok(p.clone());
+    }
+    let p = match &options.lbm_model {
+        Some(dir) => LbmPredictor::load(dir),
+        None => gracht_predict::shipped::load(),
+    }
+    .map_err(|e| format!("predictor lbm: {e}"))?;
+    let p = Arc::new(p);
+    loaded.push((options.lbm_model.clone(), p.clone()));
+    Ok(p)
+}
 
 /// The predictor registered under `name`.
-pub fn predictor_by_name(name: &str) -> Result<Arc<dyn Predictor>, String> {
+pub fn predictor_by_name(
+    name: &str,
+    options: &PredictorOptions,
+) -> Result<Arc<dyn Predictor>, String> {
     match name {
         "cvm" => Ok(Arc::new(ConstantVelocity::default())),
+        "lbm" => lbm(options),
         other => Err(format!(
             "unknown predictor `{other}` (known: {})",
             PREDICTORS.join(", ")
@@ -107,18 +146,23 @@ pub fn predictor_by_name(name: &str) -> Result<Arc<dyn Predictor>, String> {
 }
 
 /// `comm` (communicated goals) or a goal estimator from a registered predictor's forecasts.
-pub fn goal_estimator(name: &str) -> Result<GoalEstimator, String> {
+pub fn goal_estimator(name: &str, options: &PredictorOptions) -> Result<GoalEstimator, String> {
     if name == "comm" {
         return Ok(GoalEstimator::Communication);
     }
-    predictor_by_name(name)
-        .map(GoalEstimator::Forecast)
-        .map_err(|_| {
-            format!(
-                "unknown goal estimator `{name}` (known: comm, {})",
-                PREDICTORS.join(", ")
-            )
-        })
+    if !PREDICTORS.contains(&name) {
+        return Err(format!(
+            "unknown goal estimator `{name}` (known: comm, {})",
+            PREDICTORS.join(", ")
+        ));
+    }
+    predictor_by_name(name, options).map(GoalEstimator::Forecast)
+}
+
+/// Whether the method named `name` plans with the neighbours' true goals (its Goal DE is 0 by
+/// construction), without loading its predictor.
+pub fn knows_goals(name: &str) -> bool {
+    name == "centralized" || name == "ia-mppi-comm"
 }
 
 /// How the paper writes a method's name (`IA-MPPI-CVM`, `IA-MPPI-w/comm.`, …).

@@ -99,7 +99,7 @@ fn decentralized_head_on_with_communicated_and_estimated_goals_and_decoupled() {
             "{est}: each vessel estimated the other's goal every step"
         );
     }
-    assert!(gracht_experiments::methods::goal_estimator("nope").is_err());
+    assert!(gracht_experiments::methods::goal_estimator("nope", &Default::default()).is_err());
 }
 
 /// A predictor that cannot forecast anything.
@@ -158,4 +158,89 @@ fn a_predictor_error_is_an_error_of_the_episode() {
             "{e}"
         );
     }
+}
+
+/// The constant-velocity model, counting its forecasts.
+#[derive(Debug, Default)]
+struct Counting(std::sync::atomic::AtomicUsize);
+
+impl Predictor for Counting {
+    fn name(&self) -> &str {
+        "cvm"
+    }
+    fn predict(
+        &self,
+        scene: &PredictionScene<'_>,
+        agent: usize,
+        horizon_s: f64,
+    ) -> Result<Forecast, WorldError> {
+        self.0.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        ConstantVelocity::default().predict(scene, agent, horizon_s)
+    }
+}
+
+#[test]
+fn each_vessel_is_forecast_once_per_step_for_all_navigators() {
+    // Three vessels: shared, 3 forecasts per step; one per ego and neighbour would be 6.
+    let (map, p, mut scenario) = head_on_scenario(0.2);
+    let rp = RoutePlanner::new(&map, RouteConfig::for_beam(p.beam_m));
+    let (s, g) = (Vec2::new(40.0, 17.0), Vec2::new(100.0, 17.0));
+    scenario.vessels.push(ScenarioVessel {
+        id: 2,
+        start: VesselState::at_rest(s, 0.0),
+        goal: g,
+        start_region: String::new(),
+        goal_region: String::new(),
+    });
+    scenario.routes.push(rp.plan(s, g).unwrap());
+    let planner = PlannerConfig {
+        n_samples: 64,
+        n_steps: 20,
+        seed: 3,
+        ..PlannerConfig::default()
+    };
+    let sim = SimConfig {
+        min_timeout_s: 2.0,
+        timeout_route_factor: 1e-3,
+        ..SimConfig::default()
+    };
+    let cost = CostConfig::default();
+    let setup = EpisodeSetup {
+        map: map.clone(),
+        params: &p,
+        sim: &sim,
+        planner: &planner,
+        cost: &cost,
+        scenario: &scenario,
+    };
+    let counting = Arc::new(Counting::default());
+    let mut steps = 0usize;
+    let run = |est: gracht_mppi::navigator::GoalEstimator, steps: &mut usize| {
+        gracht_experiments::run_decentralized(
+            &setup,
+            &est,
+            gracht_mppi::navigator::Coupling::Interactive,
+            TrajectoryRecorder::default(),
+            |_, s| {
+                assert_eq!(s.len(), 3);
+                *steps += 1;
+            },
+        )
+        .unwrap()
+    };
+    let shared = run(
+        gracht_mppi::navigator::GoalEstimator::Forecast(counting.clone()),
+        &mut steps,
+    );
+    assert!(steps >= 10, "{steps} steps");
+    assert_eq!(
+        counting.0.load(std::sync::atomic::Ordering::Relaxed),
+        3 * steps
+    );
+    // The same episode as with the plain constant-velocity model.
+    let plain = run(
+        gracht_experiments::methods::goal_estimator("cvm", &Default::default()).unwrap(),
+        &mut 0,
+    );
+    assert_eq!(shared.records, plain.records);
 }

@@ -8,7 +8,7 @@ use crate::error::PlanError;
 use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states, route_goal};
 use crate::optimizer::{MovingObstacle, Plan, Planner, select_system};
 use crate::system::PlanAgent;
-use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
+use gracht_world::predict::{AgentHistory, Forecast, PredictionScene, Predictor};
 use gracht_world::{AgentId, Thrust, Vec2, World};
 use std::sync::Arc;
 
@@ -55,6 +55,57 @@ pub enum Coupling {
     Decoupled,
 }
 
+/// Every sailing vessel's forecast at one simulator step, made once by one predictor and shared by
+/// all the navigators that need it (otherwise each neighbour is forecast by each of the N − 1
+/// egos, with the same scene and the same result).
+#[derive(Debug)]
+pub struct StepForecasts {
+    predictor: String,
+    horizon_s: f64,
+    /// By the world's vessel index; `None` for a vessel not sailing.
+    forecasts: Vec<Option<Result<Forecast, String>>>,
+}
+
+impl StepForecasts {
+    /// Forecasts every active vessel of `world` over `horizon_s`; `histories` holds every vessel's
+    /// recent states in the world's vessel order, as for [`Navigator::step`].
+    pub fn compute(
+        predictor: &dyn Predictor,
+        world: &World,
+        histories: &[AgentHistory],
+        horizon_s: f64,
+    ) -> Self {
+        let scene = PredictionScene {
+            map: &world.map,
+            agents: histories,
+        };
+        let active: Vec<usize> = (0..world.vessels.len().min(histories.len()))
+            .filter(|&i| world.vessels[i].is_active())
+            .collect();
+        let mut forecasts: Vec<Option<Result<Forecast, String>>> =
+            (0..world.vessels.len()).map(|_| None).collect();
+        for (i, f) in active
+            .iter()
+            .zip(predictor.predict_scene(&scene, &active, horizon_s))
+        {
+            forecasts[*i] = Some(f.map_err(|e| e.to_string()));
+        }
+        Self {
+            predictor: predictor.name().to_string(),
+            horizon_s,
+            forecasts,
+        }
+    }
+
+    /// The forecast of vessel index `i`, if this set was made by `predictor` over `horizon_s`.
+    fn get(&self, predictor: &str, horizon_s: f64, i: usize) -> Option<&Result<Forecast, String>> {
+        if self.predictor != predictor || self.horizon_s != horizon_s {
+            return None;
+        }
+        self.forecasts.get(i)?.as_ref()
+    }
+}
+
 /// A vessel's navigator: its planner, its goal estimator and how it couples to the others.
 #[derive(Debug)]
 pub struct Navigator {
@@ -72,6 +123,18 @@ impl Navigator {
         &mut self,
         world: &World,
         histories: &[AgentHistory],
+    ) -> Result<Option<NavStep>, PlanError> {
+        self.step_shared(world, histories, None)
+    }
+
+    /// [`Navigator::step`] with the neighbours' forecasts taken from `shared` where it has them
+    /// (made by this navigator's predictor over its horizon), so that one step's forecasts are
+    /// made once for all navigators; the plan is the same either way.
+    pub fn step_shared(
+        &mut self,
+        world: &World,
+        histories: &[AgentHistory],
+        shared: Option<&StepForecasts>,
     ) -> Result<Option<NavStep>, PlanError> {
         let k = world
             .vessels
@@ -109,14 +172,18 @@ impl Navigator {
                 let goal = match &self.estimator {
                     GoalEstimator::Communication => own(i),
                     GoalEstimator::Forecast(p) => {
-                        let f = match p.predict(&scene, i, horizon_s) {
+                        let made = match shared.and_then(|s| s.get(p.name(), horizon_s, i)) {
+                            Some(f) => f.clone(),
+                            None => p.predict(&scene, i, horizon_s).map_err(|e| e.to_string()),
+                        };
+                        let f = match made {
                             Ok(f) => f,
-                            Err(e) => {
+                            Err(message) => {
                                 failed.get_or_insert(PlanError::Forecast {
                                     agent: self.id,
                                     other: v.id,
                                     predictor: p.name().to_string(),
-                                    message: e.to_string(),
+                                    message,
                                 });
                                 return None;
                             }

@@ -1,7 +1,7 @@
 //! A suite's configuration (`config.toml`): the presets, the experiments and their seeds.
 
 use crate::error::ExperimentError;
-use crate::methods::Method;
+use crate::methods::{Method, PredictorOptions};
 use gracht_mppi::{CostConfig, PlannerConfig};
 use gracht_world::seed::{fnv, splitmix};
 use gracht_world::{RegionTag, SimConfig, VesselParams, shipped_names};
@@ -28,6 +28,9 @@ pub struct SuiteConfig {
     pub sim: SimConfig,
     pub planner: PlannerConfig,
     pub cost: CostConfig,
+    /// The learned predictor's weights (`[predictors] lbm_model`; default: the shipped model).
+    #[serde(default)]
+    pub predictors: PredictorOptions,
 }
 
 impl SuiteConfig {
@@ -66,6 +69,7 @@ impl SuiteConfig {
                 ..PlannerConfig::default()
             },
             cost: CostConfig::default(),
+            predictors: PredictorOptions::default(),
         })
     }
 
@@ -86,7 +90,7 @@ impl SuiteConfig {
             ));
         }
         for m in &self.methods {
-            Method::parse(m)?;
+            Method::parse_with(m, &self.predictors)?;
         }
         for (i, m) in self.methods.iter().enumerate() {
             if self.methods[..i].contains(m) {

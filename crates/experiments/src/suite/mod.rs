@@ -116,7 +116,7 @@ pub fn run_suite(
     let methods: Vec<Method> = cfg
         .methods
         .iter()
-        .map(|m| Method::parse(m))
+        .map(|m| Method::parse_with(m, &cfg.predictors))
         .collect::<Result<_, _>>()?;
     let plan = cfg.plan();
     let jobs: Vec<(&SuiteExperiment, &Method)> = plan

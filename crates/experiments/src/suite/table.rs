@@ -1,7 +1,7 @@
 //! Aggregates over common successes and the paper-style `table.md`.
 
 use super::*;
-use crate::methods::{Method, method_label};
+use crate::methods::method_label;
 use gracht_world::OutcomeKind;
 use std::fmt::Write as _;
 
@@ -78,7 +78,7 @@ pub fn aggregate(cfg: &SuiteConfig, rows: &[RunRow]) -> Vec<Aggregate> {
 /// The paper's table (Table I / II / IV layout) as markdown, with the counts it is over.
 pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
     let aggs = aggregate(cfg, rows);
-    let knows = |m: &str| Method::parse(m).map(|m| m.knows_goals()).unwrap_or(false);
+    let knows = crate::methods::knows_goals;
     let mut s = String::new();
     let _ = writeln!(
         s,
