@@ -32,6 +32,9 @@ pub enum DatasetCommand {
         /// Experiments drawn per map.
         #[arg(long, default_value_t = 3)]
         per_map: usize,
+        /// Draw these experiments (ids, comma-separated; any outcome) instead of random ones.
+        #[arg(long, value_delimiter = ',')]
+        experiments: Option<Vec<u64>>,
         /// Seed of the choice.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -102,9 +105,10 @@ pub fn run(cmd: DatasetCommand) -> Result<()> {
             dir,
             out,
             per_map,
+            experiments,
             seed,
             width,
-        } => show(&dir, &out, per_map, seed, width),
+        } => show(&dir, &out, per_map, experiments.as_deref(), seed, width),
         DatasetCommand::Merge { out, shards } => {
             let cfg = dataset::merge(&out, &shards)?;
             crate::say!(
@@ -246,8 +250,16 @@ fn generate(a: GenerateArgs) -> Result<()> {
     Ok(())
 }
 
-/// One PNG per map with `per_map` randomly chosen included experiments drawn over it.
-fn show(dir: &Path, out: &Path, per_map: usize, seed: u64, width: u32) -> Result<()> {
+/// One PNG per map with `per_map` randomly chosen included experiments drawn over it, or the
+/// experiments `chosen`.
+fn show(
+    dir: &Path,
+    out: &Path,
+    per_map: usize,
+    chosen: Option<&[u64]>,
+    seed: u64,
+    width: u32,
+) -> Result<()> {
     use gracht_viz::{RenderOptions, Scene, VesselTrack, render_map};
     use rand::SeedableRng;
     use rand::seq::SliceRandom;
@@ -260,16 +272,35 @@ fn show(dir: &Path, out: &Path, per_map: usize, seed: u64, width: u32) -> Result
     let recs = gracht_dataset::parquet::read(&dir.join("trajectories.parquet"))?;
     let params = gracht_world::VesselParams::preset(&meta.config.vessel)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    if let Some(c) = chosen
+        && let Some(id) = c
+            .iter()
+            .find(|id| !meta.experiments.iter().any(|e| e.id == **id))
+    {
+        bail!(
+            "--experiments: {} has no experiment {id} (ids 0–{})",
+            dir.display(),
+            meta.experiments.len().saturating_sub(1)
+        );
+    }
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
     for m in &meta.maps {
         let mut ids: Vec<u64> = meta
             .experiments
             .iter()
-            .filter(|e| e.map == m.map && !meta.config.exclude_outcomes.contains(&e.outcome))
+            .filter(|e| {
+                e.map == m.map
+                    && match chosen {
+                        Some(c) => c.contains(&e.id),
+                        None => !meta.config.exclude_outcomes.contains(&e.outcome),
+                    }
+            })
             .map(|e| e.id)
             .collect();
-        ids.shuffle(&mut rng);
-        ids.truncate(per_map);
+        if chosen.is_none() {
+            ids.shuffle(&mut rng);
+            ids.truncate(per_map);
+        }
         ids.sort_unstable();
         if ids.is_empty() {
             continue;

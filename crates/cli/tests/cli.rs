@@ -397,6 +397,27 @@ fn dataset_generate_stats_check_show() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(pics.join("open-crossing.png").metadata().unwrap().len() > 0);
+    // Chosen experiments (the open crossing's are 2 and 3 in the tiny preset); an id the
+    // dataset does not have is an error naming it.
+    let chosen = dir.path().join("chosen");
+    let show = |ids: &str| {
+        gracht(&[
+            "dataset",
+            "show",
+            out.to_str().unwrap(),
+            "--out",
+            chosen.to_str().unwrap(),
+            "--experiments",
+            ids,
+            "--width",
+            "400",
+        ])
+    };
+    let o = show("3");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(chosen.join("open-crossing.png").metadata().unwrap().len() > 0);
+    let e = assert_error(&show("3,77"));
+    assert!(e.contains("77"), "{e}");
     // Bad input: unknown preset, malformed shard, a folder that is no dataset.
     let e = assert_error(&gracht(&[
         "dataset",
