@@ -125,6 +125,42 @@ fn suites_are_paired_deterministic_and_resumable() {
         err.contains("config.toml") && err.contains("different"),
         "{err}"
     );
+
+    // config.toml deleted: a resume with another K finds rows of the other configuration and
+    // refuses to mix them, naming the row.
+    std::fs::remove_file(a.path().join("config.toml")).unwrap();
+    std::fs::remove_file(
+        a.path()
+            .join("rows")
+            .join("open-crossing-001.mppi-cvm.json"),
+    )
+    .unwrap();
+    let err = run_suite(a.path(), &other, &|_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("another configuration") && err.contains("open-crossing-000"),
+        "{err}"
+    );
+
+    // A truncated trajectory log: --rescore refuses it, naming the log, and rewrites nothing.
+    let b_rows = load_rows(b.path(), &cfg).unwrap();
+    let plan = cfg.plan();
+    let log = trajectory_path(b.path(), &plan[0], "ia-mppi-comm");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let half: Vec<&str> = text.lines().take(text.lines().count() / 2).collect();
+    std::fs::write(&log, half.join("\n") + "\n").unwrap();
+    let csv_before = std::fs::read(b.path().join("runs.csv")).unwrap();
+    let err = rescore(b.path(), &cfg).unwrap_err().to_string();
+    assert!(
+        err.contains("does not match") && err.contains(".csv"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(b.path().join("runs.csv")).unwrap(),
+        csv_before
+    );
+    assert_eq!(load_rows(b.path(), &cfg).unwrap(), b_rows);
 }
 
 #[test]

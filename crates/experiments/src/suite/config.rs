@@ -122,6 +122,20 @@ impl SuiteConfig {
         strip(self) == strip(other)
     }
 
+    /// A hash of what [`SuiteConfig::same_experiments`] compares (FNV-1a of its TOML, hex): the
+    /// same for every selection of maps, methods and experiment count of one configuration.
+    pub fn experiments_hash(&self) -> String {
+        let strip = SuiteConfig {
+            maps: Vec::new(),
+            methods: Vec::new(),
+            experiments: 0,
+            suite: String::new(),
+            ..self.clone()
+        };
+        let text = toml::to_string(&strip).unwrap_or_else(|e| format!("{strip:?} {e}"));
+        format!("{:016x}", fnv(&text))
+    }
+
     /// Every experiment of the selection, map by map.
     pub fn plan(&self) -> Vec<SuiteExperiment> {
         let mut out = Vec::new();

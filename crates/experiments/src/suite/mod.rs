@@ -87,6 +87,7 @@ pub fn run_one(
         planner_failures: result.failures,
         planner_ms: result.planner_ms.iter().sum::<f64>() / result.planner_ms.len().max(1) as f64,
         wall_s: wall.elapsed().as_secs_f64(),
+        config_hash: Some(cfg.experiments_hash()),
     };
     Ok((row, result.records))
 }
@@ -112,6 +113,11 @@ pub fn run_suite(
     progress: &(dyn Fn(&RunRow) + Sync),
 ) -> Result<SuiteReport, ExperimentError> {
     cfg.validate()?;
+    // Rows of another configuration in a folder without config.toml (deleted, and K changed) are
+    // refused before anything is written or sailed; with config.toml, `claim` compares it.
+    if !dir.join("config.toml").exists() {
+        load_rows(dir, cfg)?;
+    }
     claim(dir, cfg)?;
     let methods: Vec<Method> = cfg
         .methods

@@ -6,6 +6,7 @@ use crate::metrics::RuleMonitor;
 use gracht_world::files::write_atomic;
 use gracht_world::log::TrajectoryRecord;
 use gracht_world::{AgentId, VesselState};
+use std::path::PathBuf;
 
 /// Rule violations of a recorded episode, from its trajectory log: the records of every instant
 /// after the start (what [`run_method`] observes), fed to a fresh [`RuleMonitor`].
@@ -34,9 +35,12 @@ pub fn rescore_rules(records: &[TrajectoryRecord]) -> RuleMonitor {
 
 /// Recounts the rule violations of every finished row of the selection from its trajectory log
 /// (after a change to the definitions in [`crate::metrics`]), rewrites the rows, `runs.csv` and
-/// `table.md`, and returns the rows.
+/// `table.md`, and returns the rows. Every log is checked against its row first — its vessels
+/// and its length — and a log that does not match (truncated, or another episode's) is an error
+/// naming it, with nothing rewritten.
 pub fn rescore(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, ExperimentError> {
     let plan = cfg.plan();
+    let mut updated: Vec<(PathBuf, RunRow)> = Vec::new();
     for e in &plan {
         for m in &cfg.methods {
             let path = row_path(dir, e, m);
@@ -49,17 +53,56 @@ pub fn rescore(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, ExperimentE
                 .map_err(|err| ExperimentError::dataset(&path, err.to_string()))?;
             let log = trajectory_path(dir, e, m);
             let records = gracht_world::log::read_csv(&log)?;
+            check_log(&records, &row, cfg.sim.dt_s).map_err(|what| {
+                ExperimentError::dataset(
+                    &log,
+                    format!(
+                        "does not match its row {} ({what}); not rescored, nothing rewritten",
+                        path.display()
+                    ),
+                )
+            })?;
             let rules = rescore_rules(&records);
             row.head_on_violations = rules.head_on_count();
             row.crossing_violations = rules.crossing_count();
             row.encounter_violations =
                 rules.head_on_encounter_count() + rules.crossing_encounter_count();
-            let json = serde_json::to_string_pretty(&row).unwrap_or_default();
-            write_atomic(&path, json.as_bytes())?;
+            updated.push((path, row));
         }
+    }
+    for (path, row) in &updated {
+        let json = serde_json::to_string_pretty(row)
+            .map_err(|err| ExperimentError::Invalid(format!("cannot serialise the row: {err}")))?;
+        write_atomic(path, json.as_bytes())?;
     }
     let rows = load_rows(dir, cfg)?;
     write_csv(dir, &rows)?;
     write_atomic(&dir.join("table.md"), table_markdown(cfg, &rows).as_bytes())?;
     Ok(rows)
+}
+
+/// Whether a trajectory log is the whole episode of its row: the row's number of vessels, and
+/// from its first to its last instant the row's simulated time (to a step).
+fn check_log(records: &[TrajectoryRecord], row: &RunRow, dt_s: f64) -> Result<(), String> {
+    let (Some(first), Some(last)) = (records.first(), records.last()) else {
+        return Err("the log is empty".into());
+    };
+    let mut ids: Vec<AgentId> = records.iter().map(|r| r.vessel_id).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    if ids.len() != row.n_vessels {
+        return Err(format!(
+            "{} vessels in the log, {} in the row",
+            ids.len(),
+            row.n_vessels
+        ));
+    }
+    let span = last.timestamp - first.timestamp;
+    if (span - row.sim_time_s).abs() > dt_s + 1e-6 {
+        return Err(format!(
+            "the log covers {span:.1} s, the row {:.1} s",
+            row.sim_time_s
+        ));
+    }
+    Ok(())
 }

@@ -38,6 +38,11 @@ pub struct RunRow {
     pub planner_ms: f64,
     /// Wall time of the episode, s.
     pub wall_s: f64,
+    /// [`SuiteConfig::experiments_hash`] of the configuration the episode ran with: rows of two
+    /// configurations are never mixed, even with `config.toml` deleted (rows written before it
+    /// existed have none and are taken as they are).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config_hash: Option<String>,
 }
 
 impl RunRow {
@@ -117,6 +122,7 @@ pub(super) fn claim(dir: &Path, cfg: &SuiteConfig) -> Result<(), ExperimentError
 
 /// The rows of the selection that exist in `dir`, in plan order (experiment, then method).
 pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, ExperimentError> {
+    let hash = cfg.experiments_hash();
     let mut rows = Vec::new();
     for e in cfg.plan() {
         for m in &cfg.methods {
@@ -126,6 +132,16 @@ pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, Experimen
                     std::fs::read_to_string(&p).map_err(|err| ExperimentError::io(&p, err))?;
                 let row: RunRow = serde_json::from_str(&text)
                     .map_err(|err| ExperimentError::dataset(&p, err.to_string()))?;
+                if let Some(h) = &row.config_hash
+                    && *h != hash
+                {
+                    return Err(ExperimentError::dataset(
+                        &p,
+                        format!(
+                            "this row ran with another configuration (hash {h}, this suite's is {hash}); resume with the settings it ran with, or use a new folder"
+                        ),
+                    ));
+                }
                 rows.push(row);
             }
         }
