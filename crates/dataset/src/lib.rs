@@ -8,6 +8,7 @@
 //! datasets without the planner.
 
 pub mod error;
+pub mod integrity;
 pub mod parquet;
 pub mod splits;
 

@@ -141,6 +141,69 @@ fn tiny_dataset_end_to_end() {
         problems.iter().any(|p| p.contains("experiment 0")),
         "{problems:?}"
     );
+    std::fs::write(
+        full.join("metadata.json"),
+        serde_json::to_string(&meta).unwrap(),
+    )
+    .unwrap();
+    assert!(meta.trajectories_sha256.is_some());
+    assert!(meta.experiments.iter().all(|e| e.parquet_sha256.is_some()));
+
+    // One flipped byte in the data: check, stats and the predictor's reader all say so.
+    let data = full.join("trajectories.parquet");
+    let good = std::fs::read(&data).unwrap();
+    let mut bad = good.clone();
+    let mid = bad.len() / 2;
+    bad[mid] ^= 0x20;
+    std::fs::write(&data, &bad).unwrap();
+    let problems = dataset::check(&full).unwrap();
+    assert!(
+        problems.iter().any(|p| p.contains("hash mismatch")),
+        "{problems:?}"
+    );
+    let e = dataset::stats_table(&full).unwrap_err().to_string();
+    assert!(
+        e.contains("trajectories.parquet") && e.contains("mismatch"),
+        "{e}"
+    );
+    let e = gracht_predict::data::read_dataset(&full)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("mismatch"), "{e}");
+    // Truncated or deleted: stats is an error, not a table.
+    std::fs::write(&data, &good[..good.len() / 3]).unwrap();
+    assert!(dataset::stats_table(&full).is_err());
+    std::fs::remove_file(&data).unwrap();
+    assert!(dataset::stats_table(&full).is_err());
+    std::fs::write(&data, &good).unwrap();
+    assert_eq!(dataset::check(&full).unwrap(), Vec::<String>::new());
+
+    // A flipped byte in a shard's part: merge refuses it, naming the part; so does finalising.
+    let part = tmp.path().join("b/parts/00000001.parquet");
+    let mut p = std::fs::read(&part).unwrap();
+    let mid = p.len() / 2;
+    p[mid] ^= 0x20;
+    std::fs::write(&part, &p).unwrap();
+    let e = dataset::merge(
+        &tmp.path().join("merged3"),
+        &[tmp.path().join("a"), tmp.path().join("b")],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("00000001.parquet") && e.contains("mismatch"),
+        "{e}"
+    );
+    let part = full.join("parts/00000001.parquet");
+    std::fs::write(&part, &p).unwrap();
+    std::fs::remove_file(full.join("metadata.json")).unwrap();
+    let e = dataset::generate(&full, &cfg, Shard::ALL, &|_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("00000001.parquet") && e.contains("mismatch"),
+        "{e}"
+    );
 }
 
 #[test]

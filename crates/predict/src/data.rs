@@ -25,7 +25,13 @@ pub fn read_dataset(
     dir: &std::path::Path,
 ) -> Result<(Vec<TrajectoryRecord>, gracht_dataset::Splits), PredictError> {
     use gracht_dataset::files;
-    let records = read_records(&dir.join(files::TRAJECTORIES))?;
+    let data = dir.join(files::TRAJECTORIES);
+    // The hash metadata.json records for the data, if it records one: a corrupted file is an
+    // error, not training data.
+    if let Some(h) = gracht_dataset::integrity::recorded_trajectories_hash(dir)? {
+        gracht_dataset::integrity::verify(&data, &h)?;
+    }
+    let records = read_records(&data)?;
     let splits = gracht_dataset::Splits::read(&dir.join(files::SPLITS))?;
     Ok((records, splits))
 }

@@ -108,6 +108,10 @@ pub struct TrainingConfig {
     pub loss_on_last_step_only: bool,
     /// Stride over window ends in the training split.
     pub train_stride: usize,
+    /// Draw every training window from a map chosen uniformly at random (then a window of that
+    /// map uniformly, with replacement), instead of in proportion to the maps' window counts —
+    /// which lets the map with the longest tracks dominate (default: false).
+    pub balance_maps: bool,
     /// Stride over window ends in the validation split; at most `max_validation_windows`
     /// windows (evenly spaced) are evaluated.
     pub validation_stride: usize,
@@ -154,6 +158,7 @@ impl Default for TrainingConfig {
             },
             loss_on_last_step_only: false,
             train_stride: 1,
+            balance_maps: false,
             validation_stride: 4,
             max_validation_windows: 2000,
             eval_every: 500,
@@ -764,6 +769,16 @@ pub fn train(
         };
 
     let n_train = train_windows.len();
+    // The training windows' indices, map by map (for `balance_maps`).
+    let by_map: Vec<Vec<usize>> = {
+        let mut m: std::collections::BTreeMap<&str, Vec<usize>> = Default::default();
+        for (i, w) in train_windows.iter().enumerate() {
+            m.entry(data.train.tracks[w.track as usize].map.as_str())
+                .or_default()
+                .push(i);
+        }
+        m.into_values().collect()
+    };
     let per_epoch = n_train.div_ceil(cfg.batch_size);
     let mut order: Vec<usize> = Vec::new();
     let mut order_epoch = usize::MAX;
@@ -775,10 +790,19 @@ pub fn train(
         let step = state.step;
         let epoch = step / per_epoch;
         if epoch != order_epoch {
-            order = (0..n_train).collect();
             let mut rng =
                 Xoshiro256PlusPlus::seed_from_u64(splitmix(cfg.seed ^ splitmix(epoch as u64 + 1)));
-            order.shuffle(&mut rng);
+            if cfg.balance_maps {
+                order = (0..n_train)
+                    .map(|_| {
+                        let m = &by_map[rng.random_range(0..by_map.len())];
+                        m[rng.random_range(0..m.len())]
+                    })
+                    .collect();
+            } else {
+                order = (0..n_train).collect();
+                order.shuffle(&mut rng);
+            }
             order_epoch = epoch;
         }
         let within = step % per_epoch;

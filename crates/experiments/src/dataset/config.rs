@@ -176,6 +176,10 @@ pub struct ExperimentSummary {
     pub mean_abs_yaw_rate: f64,
     /// Planner steps that failed (the vessels coasted).
     pub planner_failures: usize,
+    /// SHA-256 of the experiment's Parquet part, verified before the part is used (parts
+    /// written before hashes existed have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parquet_sha256: Option<String>,
 }
 
 /// A shard `index/count` of the experiments.

@@ -81,6 +81,17 @@ pub struct Metadata {
     /// Per map: included experiments, frames (rows) and vessels (Table III) and outcome counts.
     pub maps: Vec<MapStats>,
     pub experiments: Vec<ExperimentSummary>,
+    /// SHA-256 of `trajectories.parquet` (datasets written before hashes existed have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectories_sha256: Option<String>,
+}
+
+/// Verifies a part's Parquet file against the hash its summary recorded (if it recorded one).
+pub(super) fn verify_part(dir: &Path, s: &ExperimentSummary) -> Result<(), ExperimentError> {
+    if let Some(h) = &s.parquet_sha256 {
+        gracht_dataset::integrity::verify(&part_path(dir, s.id, "parquet"), h)?;
+    }
+    Ok(())
 }
 
 /// Writes `trajectories.parquet`, `metadata.json` and `splits.json` when every planned experiment
@@ -101,6 +112,7 @@ pub fn finalise_if_complete(dir: &Path, cfg: &DatasetConfig) -> Result<bool, Exp
     let mut writer =
         gracht_dataset::parquet::StreamWriter::create(&dir.join("trajectories.parquet"))?;
     for s in &included {
+        verify_part(dir, s)?;
         writer.write(&gracht_dataset::parquet::read(&part_path(
             dir, s.id, "parquet",
         ))?)?;
@@ -111,6 +123,9 @@ pub fn finalise_if_complete(dir: &Path, cfg: &DatasetConfig) -> Result<bool, Exp
         config: cfg.clone(),
         maps: map_stats(cfg, &summaries),
         experiments: summaries.clone(),
+        trajectories_sha256: Some(gracht_dataset::integrity::sha256_file(
+            &dir.join("trajectories.parquet"),
+        )?),
     };
     write_atomic(
         &dir.join("splits.json"),
@@ -143,6 +158,8 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<DatasetConfig, Experiment
     for s in shards {
         for e in cfg.plan() {
             if is_done(s, e.id) && !is_done(out, e.id) {
+                let summary: ExperimentSummary = read_json(&part_path(s, e.id, "json"))?;
+                verify_part(s, &summary)?;
                 for ext in ["parquet", "json"] {
                     let (from, to) = (part_path(s, e.id, ext), part_path(out, e.id, ext));
                     std::fs::copy(&from, &to).map_err(|err| ExperimentError::io(&from, err))?;

@@ -42,7 +42,7 @@ pub fn run_experiment(
     let mut times: Vec<u64> = recs.iter().map(|r| r.timestamp.to_bits()).collect();
     times.sort_unstable();
     times.dedup();
-    let summary = ExperimentSummary {
+    let mut summary = ExperimentSummary {
         id: e.id,
         map: e.map.clone(),
         seed: e.seed,
@@ -55,8 +55,11 @@ pub fn run_experiment(
         mean_abs_yaw_rate: recs.iter().map(|r| r.yaw_rate.abs()).sum::<f64>()
             / recs.len().max(1) as f64,
         planner_failures: result.failures,
+        parquet_sha256: None,
     };
-    gracht_dataset::parquet::write(&part_path(dir, e.id, "parquet"), recs)?;
+    let part = part_path(dir, e.id, "parquet");
+    gracht_dataset::parquet::write(&part, recs)?;
+    summary.parquet_sha256 = Some(gracht_dataset::integrity::sha256_file(&part)?);
     write_atomic(&part_path(dir, e.id, "json"), &to_json(&summary)?)?;
     Ok(summary)
 }

@@ -26,9 +26,26 @@ pub struct MapStats {
     pub excluded: usize,
 }
 
-/// The markdown table of a finished dataset.
+/// The markdown table of a finished dataset. The data are verified first — against the hash
+/// `metadata.json` records for `trajectories.parquet`, or, for a dataset written before hashes,
+/// by reading it and counting its rows — so that a deleted, emptied or truncated file is an
+/// error, not a table.
 pub fn stats_table(dir: &Path) -> Result<String, ExperimentError> {
     let meta: Metadata = read_json(&dir.join("metadata.json"))?;
+    let data = dir.join("trajectories.parquet");
+    match &meta.trajectories_sha256 {
+        Some(h) => gracht_dataset::integrity::verify(&data, h)?,
+        None => {
+            let rows = gracht_dataset::parquet::read(&data)?.len();
+            let frames: usize = meta.maps.iter().map(|m| m.frames).sum();
+            if rows != frames {
+                return Err(ExperimentError::dataset(
+                    &data,
+                    format!("has {rows} rows, metadata.json counts {frames}"),
+                ));
+            }
+        }
+    }
     let mut s = String::from(
         "| Scenario | Exp. | Frames | Vessels | Generated | Success | Collision | Deadlock | Excluded |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
@@ -113,6 +130,9 @@ pub fn check(dir: &Path) -> Result<Vec<String>, ExperimentError> {
                 e.id
             ));
         }
+        if let Err(e) = super::finalise::verify_part(dir, s) {
+            problems.push(e.to_string());
+        }
         match read_json::<ExperimentSummary>(&part_path(dir, s.id, "json")) {
             Ok(p) if &p == s => {}
             Ok(_) => problems.push(format!(
@@ -158,6 +178,12 @@ pub fn check(dir: &Path) -> Result<Vec<String>, ExperimentError> {
 
     // The records themselves.
     let path = dir.join("trajectories.parquet");
+    // (A dataset written before hashes existed is checked by its rows alone.)
+    if let Some(h) = &meta.trajectories_sha256
+        && let Err(e) = gracht_dataset::integrity::verify(&path, h)
+    {
+        problems.push(e.to_string());
+    }
     let recs = gracht_dataset::parquet::read(&path)?;
     let by_exp: BTreeMap<u64, &ExperimentSummary> = included.iter().map(|s| (s.id, *s)).collect();
     let mut frames: BTreeMap<u64, usize> = BTreeMap::new();
