@@ -93,15 +93,45 @@ impl PlannerConfig {
                 format!("must be in [2, 10000], got {}", self.n_steps),
             ));
         }
-        for (k, v) in [
-            ("planner.dt_s", self.dt_s),
-            ("planner.lambda", self.lambda),
-            ("planner.nu", self.nu),
-            ("planner.sensing_radius_m", self.sensing_radius_m),
-            ("planner.goal_sight_step_m", self.goal_sight_step_m),
+        // (key, value, least, most, whether the least is allowed): ranges outside which the
+        // planner would be meaningless (a 1 km distance-field cell stops seeing quays).
+        for (k, v, lo, hi, lo_ok) in [
+            ("planner.dt_s", self.dt_s, 0.001, 1.0, true),
+            ("planner.lambda", self.lambda, 0.0, 1e6, false),
+            ("planner.nu", self.nu, 0.0, 100.0, false),
+            (
+                "planner.sensing_radius_m",
+                self.sensing_radius_m,
+                0.0,
+                1000.0,
+                false,
+            ),
+            (
+                "planner.goal_sight_step_m",
+                self.goal_sight_step_m,
+                0.05,
+                10.0,
+                true,
+            ),
+            (
+                "planner.goal_sight_margin_m",
+                self.goal_sight_margin_m,
+                0.0,
+                10.0,
+                true,
+            ),
+            (
+                "planner.field_resolution_m",
+                self.field_resolution_m,
+                0.01,
+                1.0,
+                true,
+            ),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(bad(k, format!("must be a positive number, got {v}")));
+            let inside = v.is_finite() && v <= hi && (v > lo || (lo_ok && v == lo));
+            if !inside {
+                let open = if lo_ok { "[" } else { "(" };
+                return Err(bad(k, format!("must be in {open}{lo}, {hi}], got {v}")));
             }
         }
         if self.n_threads > MAX_THREADS {
@@ -117,15 +147,6 @@ impl PlannerConfig {
             return Err(bad(
                 "planner.sigma_n",
                 "must be four non-negative numbers".into(),
-            ));
-        }
-        if !(self.goal_sight_margin_m.is_finite() && self.goal_sight_margin_m >= 0.0) {
-            return Err(bad(
-                "planner.goal_sight_margin_m",
-                format!(
-                    "must be a non-negative number, got {}",
-                    self.goal_sight_margin_m
-                ),
             ));
         }
         if self.noise_knot_interval == 0 || self.noise_knot_interval > self.n_steps {

@@ -154,6 +154,37 @@ fn bad_config_is_rejected_with_its_key() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("planner.lambda"), "{e}");
+    // Physically meaningless values are refused with the allowed range (a 1 km distance-field
+    // cell would stop the planner seeing quays).
+    for v in [1000.0, 1e9, f64::NAN, -1.0, 0.0] {
+        let e = PlannerConfig {
+            field_resolution_m: v,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("planner.field_resolution_m") && e.contains("[0.01, 1]"),
+            "{v}: {e}"
+        );
+    }
+    for c in [
+        PlannerConfig {
+            dt_s: 1e-300,
+            ..Default::default()
+        },
+        PlannerConfig {
+            sensing_radius_m: 1e9,
+            ..Default::default()
+        },
+        PlannerConfig {
+            goal_sight_margin_m: f64::INFINITY,
+            ..Default::default()
+        },
+    ] {
+        assert!(c.validate().is_err(), "{c:?}");
+    }
     let e = Planner::for_map(
         PlannerConfig::default(),
         CostConfig {

@@ -12,6 +12,14 @@ use std::path::Path;
 /// Default rasterisation cell size, m.
 pub const DEFAULT_RESOLUTION_M: f64 = 0.1;
 
+/// The most cells an occupancy grid may have (TOML and map_server maps alike), checked before
+/// anything is allocated: 50 million (about 0.5 GB for the grid and its distance field).
+pub const MAX_MAP_CELLS: f64 = 50e6;
+
+/// The most vertices one polygon of a TOML map may have (the self-intersection test is
+/// quadratic; canal outlines need hundreds).
+pub const MAX_POLYGON_VERTICES: usize = 10_000;
+
 /// What a start/goal region is for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -210,7 +218,7 @@ impl Map {
             ));
         }
         let cells = (spec.width_m / res).ceil() * (spec.height_m / res).ceil();
-        if cells > 50e6 {
+        if cells > MAX_MAP_CELLS {
             return Err(cfg_err(
                 "resolution_m".into(),
                 format!(
@@ -229,6 +237,15 @@ impl Map {
             for (i, p) in list.iter().enumerate() {
                 let line = line_of(text, p.points.span().start);
                 let key = format!("{table}[{i}].points (\"{}\", line {line})", p.name);
+                if p.points.get_ref().len() > MAX_POLYGON_VERTICES {
+                    return Err(cfg_err(
+                        key,
+                        format!(
+                            "{} vertices; at most {MAX_POLYGON_VERTICES} per polygon",
+                            p.points.get_ref().len()
+                        ),
+                    ));
+                }
                 let poly = Polygon::from_closed_ring(p.points.get_ref())
                     .map_err(|e| cfg_err(key.clone(), e.to_string()))?;
                 let bb = poly.bbox();
@@ -535,6 +552,33 @@ pub(crate) mod tests {
         Map::from_toml_str(text, "bad.toml", Some(0.5))
             .unwrap_err()
             .to_string()
+    }
+
+    #[test]
+    fn a_polygon_with_too_many_vertices_is_refused_at_once() {
+        // A 200 000-vertex water polygon: refused before the quadratic self-intersection test.
+        let ring: Vec<String> = (0..200_000)
+            .map(|k| {
+                let a = k as f64 / 200_000.0 * std::f64::consts::TAU;
+                format!(
+                    "[{:.6}, {:.6}]",
+                    50.0 + 10.0 * a.cos(),
+                    20.0 + 10.0 * a.sin()
+                )
+            })
+            .collect();
+        let text = STRAIGHT.replace(
+            "points = [[0.0, 8.0], [100.0, 8.0], [100.0, 32.0], [0.0, 32.0], [0.0, 8.0]]",
+            &format!("points = [{}]", ring.join(", ")),
+        );
+        let t0 = std::time::Instant::now();
+        let e = err_of(&text);
+        assert!(
+            e.contains("water[0].points") && e.contains("at most 10000"),
+            "{e}"
+        );
+        // (Generous: the refusal is a count, it must not take the quadratic test's minutes.)
+        assert!(t0.elapsed().as_secs() < 30);
     }
 
     #[test]

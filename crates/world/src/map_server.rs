@@ -35,11 +35,11 @@ pub fn load(path: &Path) -> Result<Map, WorldError> {
         message: e.to_string(),
     })?;
     let bad = |key: &str, msg: String| WorldError::config(origin_s.clone(), key, msg);
-    if !(y.resolution.is_finite() && y.resolution > 0.0) {
+    if !(0.01..=5.0).contains(&y.resolution) {
         return Err(bad(
             "resolution",
             format!(
-                "must be a positive number of metres per pixel, got {}",
+                "must be in [0.01, 5] metres per pixel, got {}",
                 y.resolution
             ),
         ));
@@ -86,6 +86,24 @@ pub fn load(path: &Path) -> Result<Map, WorldError> {
         return Err(bad(
             "image",
             format!("names {}, which does not exist", image_path.display()),
+        ));
+    }
+    // The size from the header, before the pixels are decoded and the grid allocated.
+    let (w, h) = image::ImageReader::open(&image_path)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| WorldError::io(&image_path, e))?
+        .into_dimensions()
+        .map_err(|e| WorldError::Parse {
+            origin: image_path.display().to_string(),
+            message: format!("cannot read image: {e}"),
+        })?;
+    if w as f64 * h as f64 > crate::map::MAX_MAP_CELLS {
+        return Err(bad(
+            "image",
+            format!(
+                "{w} × {h} pixels is more than {:.0} million cells",
+                crate::map::MAX_MAP_CELLS / 1e6
+            ),
         ));
     }
     let img = image::open(&image_path)
@@ -171,6 +189,15 @@ mod tests {
         std::fs::write(&p, yaml.replace("resolution: 0.1", "resolution: -1")).unwrap();
         let e = Map::load(&p).unwrap_err().to_string();
         assert!(e.contains("resolution"), "{e}");
+        std::fs::write(&p, yaml.replace("resolution: 0.1", "resolution: 5e-324")).unwrap();
+        let e = Map::load(&p).unwrap_err().to_string();
+        assert!(e.contains("resolution") && e.contains("[0.01, 5]"), "{e}");
+        // A 20000 × 20000 image is refused from its header, before anything is allocated (the
+        // file holds only the header).
+        std::fs::write(dir.path().join("huge.pgm"), b"P5\n20000 20000\n255\n\0\0\0").unwrap();
+        std::fs::write(&p, yaml.replace("nowhere.png", "huge.pgm")).unwrap();
+        let e = Map::load(&p).unwrap_err().to_string();
+        assert!(e.contains("image") && e.contains("20000 × 20000"), "{e}");
         std::fs::write(&p, "image: [oops\n").unwrap();
         let e = Map::load(&p).unwrap_err().to_string();
         assert!(e.contains("m.yaml"), "{e}");

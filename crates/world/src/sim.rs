@@ -54,18 +54,24 @@ impl SimConfig {
     }
 
     pub fn validate(&self, origin: &str) -> Result<(), WorldError> {
-        for (key, v) in [
-            ("dt_s", self.dt_s),
-            ("goal_tolerance_m", self.goal_tolerance_m),
-            ("min_timeout_s", self.min_timeout_s),
-            ("timeout_route_factor", self.timeout_route_factor),
-            ("stall_timeout_s", self.stall_timeout_s),
+        // Ranges that bound an episode's work: a step of 1e-300 s would never end.
+        for (key, v, lo, hi) in [
+            ("dt_s", self.dt_s, 0.001, 1.0),
+            ("goal_tolerance_m", self.goal_tolerance_m, 0.01, 100.0),
+            ("min_timeout_s", self.min_timeout_s, 0.1, 1e5),
+            (
+                "timeout_route_factor",
+                self.timeout_route_factor,
+                1e-3,
+                100.0,
+            ),
+            ("stall_timeout_s", self.stall_timeout_s, 0.1, 1e5),
         ] {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
                 return Err(WorldError::config(
                     origin,
                     format!("sim.{key}"),
-                    format!("must be positive, got {v}"),
+                    format!("must be in [{lo}, {hi}], got {v}"),
                 ));
             }
         }
@@ -473,6 +479,37 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unbounded_simulator_settings_are_refused_with_their_range() {
+        for (cfg, key) in [
+            (
+                SimConfig {
+                    dt_s: 1e-300,
+                    ..SimConfig::default()
+                },
+                "sim.dt_s",
+            ),
+            (
+                SimConfig {
+                    min_timeout_s: 1e12,
+                    ..SimConfig::default()
+                },
+                "sim.min_timeout_s",
+            ),
+            (
+                SimConfig {
+                    goal_tolerance_m: f64::NAN,
+                    ..SimConfig::default()
+                },
+                "sim.goal_tolerance_m",
+            ),
+        ] {
+            let e = cfg.validate("x.toml").unwrap_err().to_string();
+            assert!(e.contains(key) && e.contains("must be in ["), "{e}");
+        }
+        SimConfig::default().validate("x.toml").unwrap();
+    }
     use crate::map::tests::straight;
     use crate::route::{RouteConfig, RoutePlanner};
 
