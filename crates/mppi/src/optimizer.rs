@@ -163,7 +163,10 @@ impl Planner {
     ) -> Result<Self, PlanError> {
         config.validate()?;
         cost_config.validate()?;
-        let pool = if config.n_threads > 0 {
+        // One thread: the calling thread does the work, with no pool. (A one-thread pool would
+        // make the caller wait in `install` — and a caller that is itself a rayon worker steals
+        // other jobs of its pool meanwhile, nesting episodes on its stack until it overflows.)
+        let pool = if config.n_threads > 1 {
             Some(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(config.n_threads)
@@ -487,7 +490,12 @@ impl Planner {
             config: &self.cost_config,
             dt,
         };
-        let threads = rayon::current_num_threads().max(1);
+        let sequential = cfg.n_threads == 1;
+        let threads = if sequential {
+            1
+        } else {
+            rayon::current_num_threads().max(1)
+        };
         let n_pairs = system.pairs.len();
         while self.scratch.len() < threads {
             self.scratch.push(Padded(Mutex::new(BlockScratch::new(
@@ -497,44 +505,50 @@ impl Planner {
             ))));
         }
         let scratch = &self.scratch;
-        self.costs
-            .par_chunks_mut(b)
-            .enumerate()
-            .for_each(|(blk, cost)| {
-                // One scratch per worker thread; the lock is never contended.
-                let slot = rayon::current_thread_index().unwrap_or(0) % scratch.len();
-                let mut guard = scratch[slot].0.lock().unwrap_or_else(|e| e.into_inner());
-                let sc = &mut *guard;
-                let t_n = Instant::now();
-                noise_for.block(blk, b, sc);
-                noise_ns.fetch_add(t_n.elapsed().as_nanos() as u64, Ordering::Relaxed);
-                sc.lanes.reset(starts);
-                cost.fill(0.0);
-                for t in 0..n_steps {
-                    let q = t / interval;
-                    let alpha = (t % interval) as f32 / interval as f32;
-                    for ch in 0..nc {
-                        let base = prior[t * nc + ch];
-                        let n0 = &sc.noise[(q * nc + ch) * b..(q * nc + ch + 1) * b];
-                        let n1 = &sc.noise[((q + 1) * nc + ch) * b..((q + 1) * nc + ch + 1) * b];
-                        let (a, c) = (ch / 4, ch % 4);
-                        let dst = &mut sc.inputs[c][a * b..(a + 1) * b];
-                        for l in 0..b {
-                            dst[l] = sampled_input(base, n0[l], n1[l], alpha, max_u);
-                        }
-                    }
-                    shared.advance(sc, t, |ctx| {
-                        for term in terms.iter() {
-                            term.add(ctx, cost);
-                        }
-                    });
-                }
-                for (l, c) in cost.iter_mut().enumerate() {
-                    if blk * b + l >= k_total || !c.is_finite() {
-                        *c = f32::INFINITY;
+        let block = |(blk, cost): (usize, &mut [f32])| {
+            // One scratch per worker thread; the lock is never contended.
+            let slot = if sequential {
+                0
+            } else {
+                rayon::current_thread_index().unwrap_or(0) % scratch.len()
+            };
+            let mut guard = scratch[slot].0.lock().unwrap_or_else(|e| e.into_inner());
+            let sc = &mut *guard;
+            let t_n = Instant::now();
+            noise_for.block(blk, b, sc);
+            noise_ns.fetch_add(t_n.elapsed().as_nanos() as u64, Ordering::Relaxed);
+            sc.lanes.reset(starts);
+            cost.fill(0.0);
+            for t in 0..n_steps {
+                let q = t / interval;
+                let alpha = (t % interval) as f32 / interval as f32;
+                for ch in 0..nc {
+                    let base = prior[t * nc + ch];
+                    let n0 = &sc.noise[(q * nc + ch) * b..(q * nc + ch + 1) * b];
+                    let n1 = &sc.noise[((q + 1) * nc + ch) * b..((q + 1) * nc + ch + 1) * b];
+                    let (a, c) = (ch / 4, ch % 4);
+                    let dst = &mut sc.inputs[c][a * b..(a + 1) * b];
+                    for l in 0..b {
+                        dst[l] = sampled_input(base, n0[l], n1[l], alpha, max_u);
                     }
                 }
-            });
+                shared.advance(sc, t, |ctx| {
+                    for term in terms.iter() {
+                        term.add(ctx, cost);
+                    }
+                });
+            }
+            for (l, c) in cost.iter_mut().enumerate() {
+                if blk * b + l >= k_total || !c.is_finite() {
+                    *c = f32::INFINITY;
+                }
+            }
+        };
+        if sequential {
+            self.costs.chunks_mut(b).enumerate().for_each(block);
+        } else {
+            self.costs.par_chunks_mut(b).enumerate().for_each(block);
+        }
         // Noise time per thread; the rest of the pass is rollouts and costs.
         timings.noise_ms = noise_ns.load(Ordering::Relaxed) as f64 * 1e-6 / threads as f64;
         timings.rollout_ms = (ms(t_roll) - timings.noise_ms).max(0.0);

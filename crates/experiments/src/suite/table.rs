@@ -156,6 +156,7 @@ mod tests {
             planner_failures: 0,
             planner_ms: 1.0,
             wall_s: 1.0,
+            config_hash: None,
         }
     }
 
