@@ -227,3 +227,13 @@ impl OutputFolder {
             .with_context(|| format!("cannot move the run into {}", self.target.display()))
     }
 }
+
+impl Drop for OutputFolder {
+    /// A run that failed leaves no staging folder (one left by a killed run is cleared by the
+    /// next `claim`).
+    fn drop(&mut self) {
+        if self.staging.exists() {
+            let _ = std::fs::remove_dir_all(&self.staging);
+        }
+    }
+}

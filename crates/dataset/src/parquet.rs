@@ -62,11 +62,20 @@ fn batch(records: &[TrajectoryRecord]) -> Result<RecordBatch, arrow_schema::Arro
     RecordBatch::try_new(Arc::new(schema()), columns)
 }
 
-/// Writes records batch by batch into one file, through a temporary file renamed at the end.
+/// Writes records batch by batch into one file, through a temporary file renamed at the end. A
+/// writer that fails or is dropped before [`StreamWriter::finish`] removes its temporary file.
 pub struct StreamWriter {
     path: std::path::PathBuf,
     tmp: std::path::PathBuf,
-    writer: ArrowWriter<std::fs::File>,
+    writer: Option<ArrowWriter<std::fs::File>>,
+}
+
+impl Drop for StreamWriter {
+    fn drop(&mut self) {
+        if self.writer.is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 impl std::fmt::Debug for StreamWriter {
@@ -81,15 +90,27 @@ impl StreamWriter {
     pub fn create(path: &Path) -> Result<Self, DatasetError> {
         let tmp = gracht_world::files::temporary_path(path);
         let file = std::fs::File::create(&tmp).map_err(|e| DatasetError::io(&tmp, e))?;
+        if let Err(e) = gracht_world::files::injected_fault(path) {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(DatasetError::io(path, e));
+        }
         let props = WriterProperties::builder()
             .set_compression(Compression::SNAPPY)
             .build();
-        let writer = ArrowWriter::try_new(file, Arc::new(schema()), Some(props))
-            .map_err(|e| DatasetError::format(path, format!("cannot write Parquet: {e}")))?;
+        let writer = match ArrowWriter::try_new(file, Arc::new(schema()), Some(props)) {
+            Ok(w) => w,
+            Err(e) => {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(DatasetError::format(
+                    path,
+                    format!("cannot write Parquet: {e}"),
+                ));
+            }
+        };
         Ok(Self {
             path: path.to_path_buf(),
             tmp,
-            writer,
+            writer: Some(writer),
         })
     }
 
@@ -98,14 +119,26 @@ impl StreamWriter {
             DatasetError::format(&self.path, format!("cannot write Parquet: {e}"))
         };
         let b = batch(records).map_err(|e| err(&e))?;
-        self.writer.write(&b).map_err(|e| err(&e))
+        match self.writer.as_mut() {
+            Some(w) => w.write(&b).map_err(|e| err(&e)),
+            None => Err(err(&"the writer is finished")),
+        }
     }
 
-    pub fn finish(self) -> Result<(), DatasetError> {
-        self.writer
+    pub fn finish(mut self) -> Result<(), DatasetError> {
+        let Some(w) = self.writer.take() else {
+            return Err(DatasetError::format(&self.path, "the writer is finished"));
+        };
+        let done = w
             .close()
-            .map_err(|e| DatasetError::format(&self.path, format!("cannot write Parquet: {e}")))?;
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| DatasetError::io(&self.path, e))
+            .map_err(|e| DatasetError::format(&self.path, format!("cannot write Parquet: {e}")))
+            .and_then(|_| {
+                std::fs::rename(&self.tmp, &self.path).map_err(|e| DatasetError::io(&self.path, e))
+            });
+        if done.is_err() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+        done
     }
 }
 

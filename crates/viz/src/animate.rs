@@ -192,10 +192,12 @@ fn encode_gif(
     let n = (duration / opts.speed * opts.fps).floor() as usize + 1;
     let delay_cs = (100.0 / opts.fps).round().max(2.0) as u16;
     let mut palette = Palette::new();
-    let file = std::fs::File::create(file).map_err(|source| VizError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let file = std::fs::File::create(file)
+        .and_then(|f| gracht_world::files::injected_fault(path).map(|_| f))
+        .map_err(|source| VizError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     let enc_err = |e: gif::EncodingError| VizError::invalid(path, format!("cannot write GIF: {e}"));
     let mut encoder: Option<gif::Encoder<std::io::BufWriter<std::fs::File>>> = None;
     let mut file = Some(std::io::BufWriter::new(file));

@@ -16,6 +16,28 @@ pub fn temporary_path(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
+/// Fault injection for tests of every output: when the environment variable
+/// `GRACHT_FAULT_WRITE` names this file (its file name, or `*` for every file), the write fails
+/// as on a full disk, after its temporary file was created — so that tests can check that a
+/// failed write leaves the earlier outputs intact and no temporary file behind. Unset, it costs
+/// one environment lookup per file written.
+pub fn injected_fault(path: &Path) -> std::io::Result<()> {
+    let Some(target) = std::env::var_os("GRACHT_FAULT_WRITE") else {
+        return Ok(());
+    };
+    let hit = target == "*"
+        || path.file_name() == Some(target.as_os_str())
+        || temporary_path(Path::new(&target)).file_name() == path.file_name();
+    if hit {
+        Err(std::io::Error::new(
+            std::io::ErrorKind::StorageFull,
+            "no space left on device (injected by GRACHT_FAULT_WRITE)",
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 /// Writes `bytes` to `path` through a temporary file and a rename. On failure the temporary file
 /// is removed and `path` is left as it was.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WorldError> {
@@ -30,6 +52,7 @@ pub fn write_atomic_with(
     let tmp = temporary_path(path);
     let result = (|| {
         let file = std::fs::File::create(&tmp)?;
+        injected_fault(path)?;
         let mut w = std::io::BufWriter::new(file);
         fill(&mut w)?;
         let file = w.into_inner().map_err(|e| e.into_error())?;
