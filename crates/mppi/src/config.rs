@@ -286,11 +286,18 @@ impl CostConfig {
             ("stand_on", self.stand_on),
             ("rule_min_speed_mps", self.rule_min_speed_mps),
         ];
+        // Upper bounds keep the f32 sums of 100 steps and several terms finite (a weight of 1e30
+        // would make every sample's cost infinite) and distances within a canal's scale.
         for (k, v) in fields {
-            if !(v.is_finite() && v >= 0.0) {
+            let hi = if k.ends_with("_m") || k.ends_with("_mps") {
+                100.0
+            } else {
+                1e6
+            };
+            if !(v.is_finite() && (0.0..=hi).contains(&v)) {
                 return Err(bad(
                     &format!("cost.{k}"),
-                    format!("must be a non-negative number, got {v}"),
+                    format!("must be in [0, {hi}], got {v}"),
                 ));
             }
         }
@@ -302,10 +309,10 @@ impl CostConfig {
             ("crossing_ahead_m", self.crossing_ahead_m),
             ("crossing_lane_m", self.crossing_lane_m),
         ] {
-            if !(v.is_finite() && v > 0.0) {
+            if !(v.is_finite() && v > 0.0 && v <= 1000.0) {
                 return Err(bad(
                     &format!("cost.{k}"),
-                    format!("must be a positive number, got {v}"),
+                    format!("must be in (0, 1000] m, got {v}"),
                 ));
             }
         }

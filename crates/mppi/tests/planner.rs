@@ -169,6 +169,32 @@ fn bad_config_is_rejected_with_its_key() {
             "{v}: {e}"
         );
     }
+    for (c, key) in [
+        (
+            CostConfig {
+                collision: 1e30,
+                ..Default::default()
+            },
+            "cost.collision",
+        ),
+        (
+            CostConfig {
+                head_on_radius_m: 1e9,
+                ..Default::default()
+            },
+            "cost.head_on_radius_m",
+        ),
+        (
+            CostConfig {
+                collision_margin_m: 500.0,
+                ..Default::default()
+            },
+            "cost.collision_margin_m",
+        ),
+    ] {
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains(key) && e.contains("must be in"), "{e}");
+    }
     for c in [
         PlannerConfig {
             dt_s: 1e-300,

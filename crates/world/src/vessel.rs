@@ -86,11 +86,24 @@ impl VesselParams {
             ("local_goal_radius_m", self.local_goal_radius_m),
         ];
         for (key, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
+            // Bounds of a surface vessel: lengths to 100 m, speeds to 20 m/s, masses, inertias,
+            // damping and thrust to 1e7 in SI units.
+            let hi = if key.ends_with("_mps") {
+                20.0
+            } else if key.ends_with("_m") {
+                if key == "local_goal_radius_m" {
+                    200.0
+                } else {
+                    100.0
+                }
+            } else {
+                1e7
+            };
+            if !(v.is_finite() && v > 0.0 && v <= hi) {
                 return Err(WorldError::Config {
                     origin: origin.to_string(),
                     key: key.to_string(),
-                    message: format!("must be a positive number, got {v}"),
+                    message: format!("must be in (0, {hi}], got {v}"),
                 });
             }
         }
@@ -288,6 +301,13 @@ mod tests {
         text = BUILTIN_PRESETS.replace("d11 = 250.0", "d11 = 250.0\nwings = 2");
         let err = parse_presets(&text, "f.toml").unwrap_err().to_string();
         assert!(err.contains("wings"), "{err}");
+        // Physically meaningless sizes are refused with the range.
+        text = BUILTIN_PRESETS.replace("d11 = 6.0", "d11 = 1e300");
+        let err = parse_presets(&text, "f.toml").unwrap_err().to_string();
+        assert!(
+            err.contains("d11") && err.contains("(0, 10000000]"),
+            "{err}"
+        );
     }
 
     #[test]
