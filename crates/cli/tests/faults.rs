@@ -1,6 +1,6 @@
 //! Fault injection (issue 14): a write that fails as on a full disk (`GRACHT_FAULT_WRITE`, see
 //! `gracht_world::files::injected_fault`) at each output of `run`, `animate`, `view`, `dataset
-//! generate` and `suite` is an error (exit 2) that leaves the earlier outputs as they were and no
+//! generate`, `dataset merge` and `suite` is an error (exit 2) that leaves the earlier outputs as they were and no
 //! temporary file behind; the interrupted dataset and suite resume to completion.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
@@ -150,6 +150,40 @@ fn a_failed_write_at_any_output_loses_nothing() {
     let o = gracht(&generate, None);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(ds.join("metadata.json").exists());
+
+    // dataset merge: the joined file cannot be written; merged again, it completes.
+    let mut shards = Vec::new();
+    for i in 0..2 {
+        let sh = root.join(format!("shard{i}"));
+        let (sd, spec) = (sh.display().to_string(), format!("{i}/2"));
+        let o = gracht(
+            &[
+                "dataset",
+                "generate",
+                "--preset",
+                "tiny",
+                "--maps",
+                "open-crossing",
+                "--shard",
+                &spec,
+                "--out",
+                &sd,
+                "--quiet",
+            ],
+            None,
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        shards.push(sd);
+    }
+    let merged = root.join("merged");
+    let m = merged.display().to_string();
+    let merge = ["dataset", "merge", "--out", &m, &shards[0], &shards[1]];
+    failed(&gracht(&merge, Some("trajectories.parquet")), "merge");
+    no_temporaries(&merged);
+    assert!(!merged.join("metadata.json").exists());
+    let o = gracht(&merge, None);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(merged.join("metadata.json").exists());
 
     // suite: runs.csv cannot be written; resumed, the suite completes.
     let cfg = root.join("small.toml");
