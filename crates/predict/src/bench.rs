@@ -19,7 +19,9 @@ use gracht_world::{Map, VesselState};
 use std::path::Path;
 use std::time::Instant;
 
-fn inputs(b: usize, fc: &FeatureConfig, e: usize, d: &Device) -> [Tensor<3>; 3] {
+/// Deterministic model inputs of batch `b` with map embeddings of size `e` (velocity,
+/// embedding and interaction tensors), for timings and tests.
+pub fn inputs(b: usize, fc: &FeatureConfig, e: usize, d: &Device) -> [Tensor<3>; 3] {
     let t = fc.obs_steps;
     let mk = |n: usize, k: usize| -> Vec<f32> {
         (0..n)

@@ -71,16 +71,23 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Pre
 
 /// Reads a JSON file; a missing file is [`PredictError::Missing`].
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, PredictError> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(PredictError::Missing {
-                path: path.to_path_buf(),
-            });
-        }
-        Err(e) => return Err(PredictError::io(path, e)),
-    };
-    parse_json(&text, path)
+    parse_json(&read_text(path)?, path)
+}
+
+/// The bytes of a file; a missing one is [`PredictError::Missing`].
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>, PredictError> {
+    match std::fs::read(path) {
+        Ok(b) => Ok(b),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(PredictError::Missing {
+            path: path.to_path_buf(),
+        }),
+        Err(e) => Err(PredictError::io(path, e)),
+    }
+}
+
+/// The text of a file (UTF-8); a missing one is [`PredictError::Missing`].
+pub fn read_text(path: &Path) -> Result<String, PredictError> {
+    String::from_utf8(read_bytes(path)?).map_err(|_| PredictError::file(path, "not UTF-8 text"))
 }
 
 /// JSON text of the file `path` (named in errors).

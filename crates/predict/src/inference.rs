@@ -8,7 +8,7 @@
 //! (map, patch cell), so a planner asking every 0.1 s mostly hits the cache.
 
 use crate::data::Normalisation;
-use crate::error::{PredictError, parse_json};
+use crate::error::{PredictError, parse_json, read_bytes, read_text};
 use crate::fast::FastLbm;
 use crate::features::{self, Neighbour};
 use crate::model::{Init, Lbm, MapAutoencoder, MapEncoder};
@@ -94,28 +94,12 @@ impl LbmPredictor {
                 "not a model folder (no such directory)",
             ));
         }
-        let read = |name: &str| {
-            let path = dir.join(name);
-            match std::fs::read(&path) {
-                Ok(b) => Ok(b),
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                    Err(PredictError::Missing { path })
-                }
-                Err(e) => Err(PredictError::io(&path, e)),
-            }
-        };
-        let text = |name: &str| {
-            read(name).and_then(|b| {
-                String::from_utf8(b)
-                    .map_err(|_| PredictError::file(&dir.join(name), "not UTF-8 text"))
-            })
-        };
         Self::from_files(
             ModelFiles {
-                config: text(CONFIG_FILE)?,
-                normalisation: text(NORMALISATION_FILE)?,
-                encoder: read(ENCODER_FILE)?,
-                model: read(MODEL_FILE)?,
+                config: read_text(&dir.join(CONFIG_FILE))?,
+                normalisation: read_text(&dir.join(NORMALISATION_FILE))?,
+                encoder: read_bytes(&dir.join(ENCODER_FILE))?,
+                model: read_bytes(&dir.join(MODEL_FILE))?,
             },
             dir,
         )

@@ -347,16 +347,7 @@ pub fn save_module<M: Module + ModuleSnapshot>(
 /// Loads safetensors weights into `module`; every tensor must be there with its shape, and no
 /// other tensor may be in the file.
 pub fn load_module<M: Module + ModuleSnapshot>(module: M, path: &Path) -> Result<M, PredictError> {
-    let bytes = match std::fs::read(path) {
-        Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(PredictError::Missing {
-                path: path.to_path_buf(),
-            });
-        }
-        Err(e) => return Err(PredictError::io(path, e)),
-    };
-    load_module_bytes(module, bytes, path)
+    load_module_bytes(module, crate::error::read_bytes(path)?, path)
 }
 
 /// [`load_module`] from the file's bytes; `path` names it in errors.

@@ -98,25 +98,7 @@ fn nll_matches_a_hand_computation() {
     assert!((got - want).abs() < 1e-5, "{got} vs {want}");
 }
 
-fn random_inputs(b: usize, fc: &FeatureConfig, e: usize, d: &Device) -> [Tensor<3>; 3] {
-    let t = fc.obs_steps;
-    let mk = |n: usize, k: usize| -> Vec<f32> {
-        (0..n)
-            .map(|i| ((i * 37 + k) % 17) as f32 / 17.0 - 0.5)
-            .collect()
-    };
-    [
-        Tensor::from_data(TensorData::new(mk(b * t * 2, 1), [b, t, 2]), d),
-        Tensor::from_data(TensorData::new(mk(b * t * e, 2), [b, t, e]), d),
-        Tensor::from_data(
-            TensorData::new(
-                mk(b * t * fc.interaction_dim(), 3),
-                [b, t, fc.interaction_dim()],
-            ),
-            d,
-        ),
-    ]
-}
+use gracht_predict::bench::inputs as random_inputs;
 
 #[test]
 fn forward_shapes_and_bit_identical_save_load() {

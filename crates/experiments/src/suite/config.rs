@@ -112,26 +112,25 @@ impl SuiteConfig {
     /// What makes two folders' rows comparable: everything but the selection of maps, methods
     /// and experiment count.
     pub(super) fn same_experiments(&self, other: &SuiteConfig) -> bool {
-        let strip = |c: &SuiteConfig| SuiteConfig {
-            maps: Vec::new(),
-            methods: Vec::new(),
-            experiments: 0,
-            suite: String::new(),
-            ..c.clone()
-        };
-        strip(self) == strip(other)
+        self.stripped() == other.stripped()
     }
 
-    /// A hash of what [`SuiteConfig::same_experiments`] compares (FNV-1a of its TOML, hex): the
-    /// same for every selection of maps, methods and experiment count of one configuration.
-    pub fn experiments_hash(&self) -> String {
-        let strip = SuiteConfig {
+    /// The configuration without its selection (maps, methods, experiment count, suite name):
+    /// what defines the episodes.
+    fn stripped(&self) -> SuiteConfig {
+        SuiteConfig {
             maps: Vec::new(),
             methods: Vec::new(),
             experiments: 0,
             suite: String::new(),
             ..self.clone()
-        };
+        }
+    }
+
+    /// A hash of what [`SuiteConfig::same_experiments`] compares (FNV-1a of its TOML, hex): the
+    /// same for every selection of maps, methods and experiment count of one configuration.
+    pub fn experiments_hash(&self) -> String {
+        let strip = self.stripped();
         let text = toml::to_string(&strip).unwrap_or_else(|e| format!("{strip:?} {e}"));
         format!("{:016x}", fnv(&text))
     }
