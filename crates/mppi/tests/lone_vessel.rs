@@ -129,11 +129,21 @@ fn lone_vessel_sails_between_every_pair_of_low_regions_amstel() {
 /// west pier, and it stalled there for good after the other three had arrived. Alone, on its own
 /// route, from there (its progress as it was: where it had sailed), it must arrive. With the goal
 /// r_pg ahead along the route it deadlocks here (no progress for 20 s) at K = 256 and at 4500.
+///
+/// The route is the one HG-014 had, down the middle of the canals (`keep_starboard = 0`): with
+/// today's lanes the route from its start runs through the south arch of the bridge instead, 15 m
+/// from this pose, and the situation does not arise.
 #[test]
 fn lone_vessel_leaves_the_hg014_quay_corner() {
     let map = Arc::new(load_shipped("herengracht", None).unwrap());
     let p = VesselParams::preset(&map.vessel).unwrap();
-    let rp = RoutePlanner::new(&map, RouteConfig::for_beam(p.beam_m));
+    let rp = RoutePlanner::new(
+        &map,
+        RouteConfig {
+            keep_starboard: 0.0,
+            ..RouteConfig::for_beam(p.beam_m)
+        },
+    );
     let (start, goal) = (Vec2::new(40.22, 20.13), Vec2::new(89.33, 55.72));
     let route = rp.plan(start, goal).unwrap();
     // Where it was at 100 s, facing west (at rest: its speed was 0.13 m/s).

@@ -81,8 +81,19 @@ pub struct DistanceField {
 }
 
 impl DistanceField {
-    /// Computes the exact field of `grid` (Felzenszwalb–Huttenlocher squared EDT, O(cells)).
+    /// Computes the exact field of `grid` (Felzenszwalb–Huttenlocher squared EDT, O(cells)). The
+    /// grid's border counts as an obstacle.
     pub fn from_grid(grid: &OccupancyGrid) -> Self {
+        Self::compute(grid, true)
+    }
+
+    /// Like [`Self::from_grid`], but the grid's border is not an obstacle: water that leaves the
+    /// map (a canal cut by the map's edge) goes on beyond it.
+    pub fn from_grid_open_edges(grid: &OccupancyGrid) -> Self {
+        Self::compute(grid, false)
+    }
+
+    fn compute(grid: &OccupancyGrid, border_is_obstacle: bool) -> Self {
         let (w, h, res) = (grid.width, grid.height, grid.resolution_m);
         let to_obstacle = squared_edt(w, h, |k| grid.occupied[k]);
         let to_free = squared_edt(w, h, |k| !grid.occupied[k]);
@@ -95,7 +106,11 @@ impl DistanceField {
                     -((to_free[k].sqrt() - 0.5) * res)
                 } else {
                     let c = Vec2::new((i as f64 + 0.5) * res, (j as f64 + 0.5) * res);
-                    let edge = c.x.min(ext.x - c.x).min(c.y).min(ext.y - c.y);
+                    let edge = if border_is_obstacle {
+                        c.x.min(ext.x - c.x).min(c.y).min(ext.y - c.y)
+                    } else {
+                        f64::INFINITY
+                    };
                     ((to_obstacle[k].sqrt() - 0.5) * res).min(edge)
                 };
                 values[k] = v as f32;

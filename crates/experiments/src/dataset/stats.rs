@@ -184,7 +184,15 @@ pub fn check(dir: &Path) -> Result<Vec<String>, ExperimentError> {
     {
         problems.push(e.to_string());
     }
-    let recs = gracht_dataset::parquet::read(&path)?;
+    // A file that does not even decode is one more problem of this dataset, not a failure of
+    // the check (a flipped byte may land in a page header as well as in the values).
+    let recs = match gracht_dataset::parquet::read(&path) {
+        Ok(recs) => recs,
+        Err(e) => {
+            problems.push(e.to_string());
+            return Ok(problems);
+        }
+    };
     let by_exp: BTreeMap<u64, &ExperimentSummary> = included.iter().map(|s| (s.id, *s)).collect();
     let mut frames: BTreeMap<u64, usize> = BTreeMap::new();
     let mut last: BTreeMap<u32, (u64, f64)> = BTreeMap::new();
