@@ -61,8 +61,9 @@ pub struct GenerateArgs {
     /// Only these maps of the preset, comma-separated (experiment ids stay those of the preset).
     #[arg(long, value_delimiter = ',')]
     pub maps: Option<Vec<String>>,
-    /// Run only experiments with id mod n = i (for a Slurm array or an indexed job).
-    #[arg(long, default_value = "0/1", value_parser = |s: &str| s.parse::<Shard>())]
+    /// Run only experiments with id mod n = i (for an indexed job), or `slurm`: the shard of this
+    /// Slurm array task (SLURM_ARRAY_TASK_ID of SLURM_ARRAY_TASK_COUNT).
+    #[arg(long, default_value = "0/1", value_parser = Shard::parse_arg)]
     pub shard: Shard,
     /// Seed of the whole dataset.
     #[arg(long, default_value_t = 2024)]

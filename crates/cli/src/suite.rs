@@ -6,8 +6,8 @@ use crate::dataset::override_from_file;
 use crate::progress::{self, OutcomeCounts};
 use anyhow::{Context, Result};
 use clap::Args;
-use gracht_experiments::method_label;
 use gracht_experiments::suite::{self, RunRow, SuiteConfig};
+use gracht_experiments::{Shard, method_label};
 use gracht_viz::{BoxGroup, write_box_plot};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -15,8 +15,16 @@ use std::time::Instant;
 #[derive(Debug, Args)]
 pub struct SuiteArgs {
     /// high (HG, PG, BG × 20, Table I), low (five maps × 40, Table II) or decoupled (100 low
-    /// experiments over the five maps, Table IV).
+    /// experiments over the five maps, Table IV); or `merge`: join the shard folders given after
+    /// it into --out.
     pub suite: String,
+    /// With `merge`: the shard folders (from `--shard i/n`).
+    pub shards: Vec<PathBuf>,
+    /// Run only the episodes (experiment × method, in plan order) whose number k has
+    /// k mod n = i, or `slurm`: the shard of this Slurm array task (SLURM_ARRAY_TASK_ID of
+    /// SLURM_ARRAY_TASK_COUNT). Join the shards with `gracht suite merge`.
+    #[arg(long, default_value = "0/1", value_parser = Shard::parse_arg)]
+    pub shard: Shard,
     /// Methods, comma-separated: ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, mppi-cvm, mppi-lbm,
     /// centralized (default: the suite's).
     #[arg(long, value_delimiter = ',')]
@@ -87,6 +95,15 @@ pub fn resolve_config(a: &SuiteArgs) -> Result<SuiteConfig> {
 }
 
 pub fn run(a: SuiteArgs) -> Result<()> {
+    if a.suite == "merge" {
+        return merge(&a);
+    }
+    if !a.shards.is_empty() {
+        anyhow::bail!(
+            "unexpected argument `{}`: only `gracht suite merge --out DIR SHARD…` takes folders",
+            a.shards[0].display()
+        );
+    }
     let cfg = resolve_config(&a)?;
     if a.rescore {
         let old = suite::read_config(&a.out).with_context(|| {
@@ -110,7 +127,8 @@ pub fn run(a: SuiteArgs) -> Result<()> {
         crate::say!("rescored {} rows in {}", rows.len(), a.out.display())?;
         return Ok(());
     }
-    let total = cfg.plan().len() * cfg.methods.len();
+    let all = cfg.plan().len() * cfg.methods.len();
+    let total = (0..all as u64).filter(|k| a.shard.contains(*k)).count();
     let done_before = if a.out.join("config.toml").exists() {
         suite::load_rows(&a.out, &cfg).map(|r| r.len()).unwrap_or(0)
     } else {
@@ -138,10 +156,23 @@ pub fn run(a: SuiteArgs) -> Result<()> {
         ));
         bar.inc(1);
     };
-    let report = pool.install(|| suite::run_suite(&a.out, &cfg, &progress))?;
+    let report = pool.install(|| suite::run_suite_shard(&a.out, &cfg, a.shard, &progress))?;
     bar.finish_and_clear();
-    write_plots(&a.out, &cfg, &report.rows)?;
     let wall = t0.elapsed().as_secs_f64();
+    if !a.shard.is_all() {
+        crate::say!(
+            "suite {} shard {} in {}: {} episodes, {} already done, ran {} in {:.1} s; wrote runs.csv, shard.json, config.toml; join the shards with `gracht suite merge --out DIR SHARD…`",
+            cfg.suite,
+            a.shard,
+            a.out.display(),
+            report.planned,
+            report.skipped,
+            report.ran,
+            wall
+        )?;
+        return Ok(());
+    }
+    write_plots(&a.out, &cfg, &report.rows)?;
     crate::say_raw!(
         "{}",
         std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
@@ -154,6 +185,27 @@ pub fn run(a: SuiteArgs) -> Result<()> {
         report.skipped,
         report.ran,
         wall
+    )?;
+    Ok(())
+}
+
+/// `gracht suite merge --out DIR SHARD…`.
+fn merge(a: &SuiteArgs) -> Result<()> {
+    if a.shards.is_empty() {
+        anyhow::bail!("gracht suite merge --out DIR SHARD…: give the shard folders to join");
+    }
+    let (cfg, rows) = suite::merge(&a.out, &a.shards)?;
+    write_plots(&a.out, &cfg, &rows)?;
+    crate::say_raw!(
+        "{}",
+        std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
+    )?;
+    crate::say!(
+        "merged {} shard(s) of suite {}: {} episodes in {}; wrote runs.csv, table.md, distance.png, time.png, config.toml",
+        a.shards.len(),
+        cfg.suite,
+        rows.len(),
+        a.out.display()
     )?;
     Ok(())
 }

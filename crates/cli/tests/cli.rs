@@ -1259,3 +1259,101 @@ fn predictor_train_eval_and_bench_on_the_tiny_dataset() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("ms per ego forecast"), "{}", stdout(&o));
 }
+
+#[test]
+fn suite_shards_from_slurm_merge_into_the_unsharded_suite() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("two.toml");
+    std::fs::write(
+        &cfg,
+        "n_vessels = 2\n[planner]\nn_samples = 64\nn_steps = 20\n",
+    )
+    .unwrap();
+    let common = |out: &Path| -> Vec<String> {
+        [
+            "suite",
+            "decoupled",
+            "--maps",
+            "OC",
+            "--experiments",
+            "1",
+            "--methods",
+            "mppi-cvm,ia-mppi-comm",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let whole = dir.path().join("whole");
+    let o = gracht(
+        &common(&whole)
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Two Slurm array tasks (--array=1-2): SLURM_ARRAY_TASK_ID − MIN of COUNT.
+    let mut shards = Vec::new();
+    for id in ["1", "2"] {
+        let out = dir.path().join(format!("task-{id}"));
+        let mut args = common(&out);
+        args.extend(["--shard".to_string(), "slurm".to_string()]);
+        let o = Command::new(env!("CARGO_BIN_EXE_gracht"))
+            .args(&args)
+            .env("SLURM_ARRAY_TASK_ID", id)
+            .env("SLURM_ARRAY_TASK_COUNT", "2")
+            .env("SLURM_ARRAY_TASK_MIN", "1")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stdout(&o).contains("gracht suite merge"), "{}", stdout(&o));
+        shards.push(out.to_str().unwrap().to_string());
+    }
+    // Without the array's environment, --shard slurm says what is missing.
+    let mut args = common(&dir.path().join("none"));
+    args.extend(["--shard".to_string(), "slurm".to_string()]);
+    let o = Command::new(env!("CARGO_BIN_EXE_gracht"))
+        .args(&args)
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("SLURM_ARRAY_TASK_ID is not set"),
+        "{}",
+        stderr(&o)
+    );
+
+    let merged = dir.path().join("merged");
+    let mut args = vec!["suite", "merge", "--out", merged.to_str().unwrap()];
+    args.extend(shards.iter().map(String::as_str));
+    let o = gracht(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in ["runs.csv", "table.md"] {
+        assert_eq!(
+            std::fs::read(merged.join(f)).unwrap(),
+            std::fs::read(whole.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    assert!(merged.join("distance.png").exists());
+    // One shard alone: the other is named as missing.
+    let o = gracht(&[
+        "suite",
+        "merge",
+        "--out",
+        dir.path().join("m").to_str().unwrap(),
+        &shards[0],
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("shards 1/2 not given"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -12,6 +12,7 @@ pub mod error;
 pub mod methods;
 pub mod metrics;
 pub mod record;
+pub mod shard;
 pub mod suite;
 mod util;
 
@@ -19,3 +20,4 @@ pub use episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralize
 pub use error::ExperimentError;
 pub use methods::{EpisodeMetrics, Method, StepView, method_label, run_method};
 pub use record::{RecordedRun, RunInfo, record_run};
+pub use shard::Shard;

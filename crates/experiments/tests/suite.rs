@@ -3,8 +3,9 @@
 //! configurations in one folder.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+use gracht_experiments::Shard;
 use gracht_experiments::suite::{
-    RunRow, SuiteConfig, load_rows, rescore, run_suite, trajectory_path,
+    RunRow, SuiteConfig, load_rows, merge, rescore, run_suite, run_suite_shard, trajectory_path,
 };
 use gracht_world::log::read_csv;
 use std::path::Path;
@@ -192,4 +193,115 @@ fn bad_suite_configs_are_errors() {
     let mut c = tiny();
     c.regions = "everywhere".into();
     assert!(c.validate().unwrap_err().to_string().contains("everywhere"));
+}
+
+fn run_shard(dir: &Path, cfg: &SuiteConfig, shard: &str) -> gracht_experiments::suite::SuiteReport {
+    let shard: Shard = shard.parse().unwrap();
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| run_suite_shard(dir, cfg, shard, &|_| {}))
+        .unwrap()
+}
+
+fn bytes(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn shards_merge_into_the_unsharded_suite() {
+    let mut cfg = tiny();
+    cfg.experiments = 3; // 6 episodes over 3 shards: 2 each
+    let whole = tempfile::tempdir().unwrap();
+    run(whole.path(), &cfg, 2);
+
+    let base = tempfile::tempdir().unwrap();
+    let shard_dir = |i: usize| base.path().join(format!("shard-{i}"));
+    for i in 0..3 {
+        let r = run_shard(&shard_dir(i), &cfg, &format!("{i}/3"));
+        assert_eq!((r.planned, r.ran), (2, 2));
+        assert!(
+            !shard_dir(i).join("table.md").exists(),
+            "a shard writes no table"
+        );
+        assert!(shard_dir(i).join("shard.json").exists());
+    }
+    let dirs: Vec<_> = (0..3).map(shard_dir).collect();
+
+    // A missing shard is reported (with the episodes it holds), and nothing is written.
+    let out = base.path().join("merged");
+    let e = merge(&out, &dirs[..2]).unwrap_err().to_string();
+    assert!(
+        e.contains("4 of 6 episodes")
+            && e.contains("shards 2/3 not given")
+            && e.contains("(shard 2/3: not given)"),
+        "{e}"
+    );
+    assert!(!out.exists());
+
+    // A killed shard (one episode unfinished) is reported, resumes, and then merges.
+    let lost = dirs[1]
+        .join("rows")
+        .join("open-crossing-002.ia-mppi-comm.json");
+    assert!(lost.exists());
+    std::fs::remove_file(&lost).unwrap();
+    let e = merge(&out, &dirs).unwrap_err().to_string();
+    assert!(
+        e.contains("open-crossing-002.ia-mppi-comm (shard 1/3") && e.contains("not finished"),
+        "{e}"
+    );
+    let r = run_shard(&dirs[1], &cfg, "1/3");
+    assert_eq!((r.ran, r.skipped), (1, 1));
+    // …and a shard folder refuses another shard.
+    let e = run_suite_shard(&dirs[1], &cfg, "0/3".parse().unwrap(), &|_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("shard 1/3") && e.contains("not shard 0/3"),
+        "{e}"
+    );
+
+    // The union is the unsharded suite, byte for byte.
+    let (_, rows) = merge(&out, &dirs).unwrap();
+    assert_eq!(rows.len(), 6);
+    for f in ["runs.csv", "table.md", "config.toml"] {
+        assert_eq!(
+            bytes(&out.join(f)),
+            bytes(&whole.path().join(f)),
+            "{f} differs"
+        );
+    }
+    for e in cfg.plan() {
+        for m in &cfg.methods {
+            let t = trajectory_path(&out, &e, m);
+            assert_eq!(bytes(&t), bytes(&trajectory_path(whole.path(), &e, m)));
+        }
+    }
+
+    // Shards of another configuration are refused, naming the folder and the key.
+    let mut other = cfg.clone();
+    other.planner.n_samples = 65;
+    let odd = base.path().join("odd");
+    run_shard(&odd, &other, "2/3");
+    let mut mixed = dirs[..2].to_vec();
+    mixed.push(odd.clone());
+    let e = merge(&base.path().join("m2"), &mixed)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("odd")
+            && (e.contains("planner.n_samples = 64 against 65")
+                || e.contains("planner.n_samples = 65 against 64")),
+        "{e}"
+    );
+    // …and so are shards of different counts.
+    let two = base.path().join("two");
+    let mut c2 = cfg.clone();
+    c2.experiments = 3;
+    run_shard(&two, &c2, "1/2");
+    let e = merge(&base.path().join("m3"), &[dirs[0].clone(), two])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("does not belong with shards of 3"), "{e}");
 }

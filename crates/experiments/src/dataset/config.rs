@@ -182,39 +182,4 @@ pub struct ExperimentSummary {
     pub parquet_sha256: Option<String>,
 }
 
-/// A shard `index/count` of the experiments.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Shard {
-    pub index: usize,
-    pub count: usize,
-}
-
-impl Shard {
-    pub const ALL: Shard = Shard { index: 0, count: 1 };
-
-    pub fn contains(&self, id: u64) -> bool {
-        id % self.count as u64 == self.index as u64
-    }
-}
-
-impl std::str::FromStr for Shard {
-    type Err = String;
-    /// `i/n` with 0 ≤ i < n.
-    fn from_str(s: &str) -> Result<Self, String> {
-        let (i, n) = s
-            .split_once('/')
-            .ok_or_else(|| format!("shard `{s}`: expected i/n, e.g. 0/4"))?;
-        let i: usize = i
-            .trim()
-            .parse()
-            .map_err(|_| format!("shard `{s}`: `{i}` is not a number"))?;
-        let n: usize = n
-            .trim()
-            .parse()
-            .map_err(|_| format!("shard `{s}`: `{n}` is not a number"))?;
-        if n == 0 || i >= n {
-            return Err(format!("shard `{s}`: need 0 ≤ i < n"));
-        }
-        Ok(Shard { index: i, count: n })
-    }
-}
+pub use crate::shard::Shard;

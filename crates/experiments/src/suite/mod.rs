@@ -16,24 +16,32 @@
 //!   an interrupted suite resumes by skipping the rows that exist, and loses none;
 //! - `trajectories/<map>-<index>.<method>.csv` — the episode's states at 10 Hz (the log format of
 //!   `gracht run`), for pictures and re-scoring;
-//! - `runs.csv` — every row of the selection (rewritten, atomically, after each episode);
-//! - `table.md` — the paper-style table, written when the selection is complete.
+//! - `runs.csv` — every row of the selection (rewritten, atomically, after each episode), only
+//!   what the configuration and seeds decide; `timings.csv` — the rows' planner and wall times;
+//! - `table.md` — the paper-style table, written when the selection is complete;
+//! - `shard.json` — in the folder of a shard (`--shard i/n`), which one: a shard runs the
+//!   episodes (experiment × method, in plan order) whose number `k` has `k mod n = i`, and
+//!   [`merge`] joins the shard folders into the folder an unsharded run would have written
+//!   (`runs.csv`, `table.md`, rows and trajectories byte for byte).
 
 mod config;
+mod merge;
 mod rescore;
 mod rows;
 mod table;
 
 pub use config::{SuiteConfig, SuiteExperiment};
 pub use gracht_world::map_code;
+pub use merge::merge;
 pub use rescore::{rescore, rescore_rules};
-pub use rows::{CSV_HEADER, RunRow, load_rows, read_config, trajectory_path};
+pub use rows::{CSV_HEADER, RunRow, TIMINGS_HEADER, load_rows, read_config, trajectory_path};
 pub use table::{Aggregate, aggregate, common_successes, table_markdown};
 
-use rows::{claim, row_path, write_csv};
+use rows::{claim, claim_shard, row_path, write_csv};
 
 use crate::error::ExperimentError;
 use crate::methods::{Method, run_method};
+use crate::shard::Shard;
 use crate::util::SeededExperiment;
 use gracht_world::files::write_atomic;
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder, write_csv as write_trajectory_csv};
@@ -112,6 +120,18 @@ pub fn run_suite(
     cfg: &SuiteConfig,
     progress: &(dyn Fn(&RunRow) + Sync),
 ) -> Result<SuiteReport, ExperimentError> {
+    run_suite_shard(dir, cfg, Shard::ALL, progress)
+}
+
+/// [`run_suite`] for one shard of the episodes (see the module's documentation): the folder
+/// gets the shard's rows, `runs.csv` of them and `shard.json`; no `table.md` (a shard's table
+/// would be a partial one) unless the shard is the whole suite.
+pub fn run_suite_shard(
+    dir: &Path,
+    cfg: &SuiteConfig,
+    shard: Shard,
+    progress: &(dyn Fn(&RunRow) + Sync),
+) -> Result<SuiteReport, ExperimentError> {
     cfg.validate()?;
     // Rows of another configuration in a folder without config.toml (deleted, and K changed) are
     // refused before anything is written or sailed; with config.toml, `claim` compares it.
@@ -119,6 +139,7 @@ pub fn run_suite(
         load_rows(dir, cfg)?;
     }
     claim(dir, cfg)?;
+    claim_shard(dir, shard)?;
     let methods: Vec<Method> = cfg
         .methods
         .iter()
@@ -128,6 +149,9 @@ pub fn run_suite(
     let jobs: Vec<(&SuiteExperiment, &Method)> = plan
         .iter()
         .flat_map(|e| methods.iter().map(move |m| (e, m)))
+        .enumerate()
+        .filter(|(k, _)| shard.contains(*k as u64))
+        .map(|(_, job)| job)
         .collect();
     let pending: Vec<(&SuiteExperiment, &Method)> = jobs
         .iter()
@@ -182,7 +206,9 @@ pub fn run_suite(
     }
     let rows = load_rows(dir, cfg)?;
     write_csv(dir, &rows)?;
-    write_atomic(&dir.join("table.md"), table_markdown(cfg, &rows).as_bytes())?;
+    if shard.is_all() {
+        write_atomic(&dir.join("table.md"), table_markdown(cfg, &rows).as_bytes())?;
+    }
     Ok(SuiteReport {
         planned: jobs.len(),
         skipped: jobs.len() - pending.len(),

@@ -52,7 +52,14 @@ impl RunRow {
 }
 
 /// The header of `runs.csv`; per-vessel lists are `;`-separated.
-pub const CSV_HEADER: &str = "experiment,map,index,seed,method,outcome,sim_time_s,n_vessels,rule_violations,head_on_violations,crossing_violations,encounter_violations,goal_de_m,distance_m,time_s,planner_failures,planner_ms,wall_s";
+///
+/// Everything in it follows from the configuration and the seeds: the same for any thread count,
+/// machine or sharding (the timings, which do not, are in `timings.csv`: [`TIMINGS_HEADER`]).
+pub const CSV_HEADER: &str = "experiment,map,index,seed,method,outcome,sim_time_s,n_vessels,rule_violations,head_on_violations,crossing_violations,encounter_violations,goal_de_m,distance_m,time_s,planner_failures";
+
+/// The header of `timings.csv`: per row, the mean planner time per step and the episode's wall
+/// time (they depend on the machine and its load).
+pub const TIMINGS_HEADER: &str = "experiment,method,planner_ms,wall_s";
 
 pub(super) fn csv_line(r: &RunRow) -> String {
     let list = |v: &[f64]| {
@@ -62,7 +69,7 @@ pub(super) fn csv_line(r: &RunRow) -> String {
             .join(";")
     };
     format!(
-        "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{},{:.2},{:.1}",
+        "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{}",
         r.experiment,
         r.map,
         r.index,
@@ -79,8 +86,6 @@ pub(super) fn csv_line(r: &RunRow) -> String {
         list(&r.distance_m),
         list(&r.time_s),
         r.planner_failures,
-        r.planner_ms,
-        r.wall_s
     )
 }
 
@@ -120,6 +125,68 @@ pub(super) fn claim(dir: &Path, cfg: &SuiteConfig) -> Result<(), ExperimentError
     )
 }
 
+/// The shard a suite folder holds (`shard.json`; none: the whole suite).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct ShardFile {
+    pub index: usize,
+    pub count: usize,
+}
+
+/// Reads `shard.json` of a suite folder (the whole suite when there is none).
+pub(super) fn read_shard(dir: &Path) -> Result<Shard, ExperimentError> {
+    let path = dir.join("shard.json");
+    if !path.exists() {
+        return Ok(Shard::ALL);
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| ExperimentError::io(&path, e))?;
+    let f: ShardFile =
+        serde_json::from_str(&text).map_err(|e| ExperimentError::dataset(&path, e.to_string()))?;
+    if f.count == 0 || f.index >= f.count {
+        return Err(ExperimentError::dataset(
+            &path,
+            format!(
+                "shard {}/{} is not a shard (need 0 ≤ index < count)",
+                f.index, f.count
+            ),
+        ));
+    }
+    Ok(Shard {
+        index: f.index,
+        count: f.count,
+    })
+}
+
+/// Records the shard a folder runs, or checks that a resumed folder ran the same one.
+pub(super) fn claim_shard(dir: &Path, shard: Shard) -> Result<(), ExperimentError> {
+    let old = read_shard(dir)?;
+    let has_rows = std::fs::read_dir(dir.join("rows"))
+        .map(|mut d| d.next().is_some())
+        .unwrap_or(false);
+    if old != shard && (has_rows || !old.is_all()) {
+        return Err(ExperimentError::dataset(
+            &dir.join("shard.json"),
+            format!(
+                "this folder holds {} of the suite, not shard {shard}: resume it with the same --shard, or use a new folder",
+                if old.is_all() {
+                    "the whole".to_string()
+                } else {
+                    format!("shard {old}")
+                }
+            ),
+        ));
+    }
+    if shard.is_all() {
+        return Ok(());
+    }
+    let json = serde_json::to_string_pretty(&ShardFile {
+        index: shard.index,
+        count: shard.count,
+    })
+    .map_err(|e| ExperimentError::Invalid(format!("cannot serialise the shard: {e}")))?;
+    Ok(write_atomic(&dir.join("shard.json"), json.as_bytes())?)
+}
+
 /// The rows of the selection that exist in `dir`, in plan order (experiment, then method).
 pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, ExperimentError> {
     let hash = cfg.experiments_hash();
@@ -149,12 +216,20 @@ pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, Experimen
     Ok(rows)
 }
 
+/// Writes `runs.csv` and `timings.csv`.
 pub(super) fn write_csv(dir: &Path, rows: &[RunRow]) -> Result<(), ExperimentError> {
     let mut s = String::from(CSV_HEADER);
     s.push('\n');
+    let mut t = String::from(TIMINGS_HEADER);
+    t.push('\n');
     for r in rows {
         s.push_str(&csv_line(r));
         s.push('\n');
+        t.push_str(&format!(
+            "{},{},{:.2},{:.1}\n",
+            r.experiment, r.method, r.planner_ms, r.wall_s
+        ));
     }
-    Ok(write_atomic(&dir.join("runs.csv"), s.as_bytes())?)
+    write_atomic(&dir.join("runs.csv"), s.as_bytes())?;
+    Ok(write_atomic(&dir.join("timings.csv"), t.as_bytes())?)
 }
