@@ -50,6 +50,10 @@ pub struct PlannerBench {
     /// Map (the Prinsengracht junction fixture puts every pair in range of the pair terms).
     #[arg(long, default_value = "prinsengracht")]
     pub map: String,
+    /// Which copy of the hot loops to run: auto (AVX-512 where the CPU has it), avx2 or avx512
+    /// (the plans are bit-identical either way; `GRACHT_SIMD=avx2` does the same for any command).
+    #[arg(long, default_value = "auto")]
+    pub simd: String,
     /// Timed iterations.
     #[arg(long, default_value_t = 30)]
     pub iterations: usize,
@@ -110,6 +114,17 @@ fn planner(b: PlannerBench) -> Result<()> {
     if b.iterations == 0 || b.vessels == 0 {
         bail!("--iterations and --vessels must be at least 1");
     }
+    let level = match b.simd.as_str() {
+        "auto" => gracht_mppi::simd::level(),
+        "avx2" => gracht_mppi::simd::set_level(gracht_mppi::simd::Level::Avx2),
+        "avx512" => {
+            if !gracht_mppi::simd::avx512_available() {
+                bail!("--simd avx512: this CPU has no AVX-512 (F, VL, BW, DQ)");
+            }
+            gracht_mppi::simd::set_level(gracht_mppi::simd::Level::Avx512)
+        }
+        other => bail!("--simd `{other}`: expected auto, avx2 or avx512"),
+    };
     let mut cfg = RunConfig::load(b.config.as_deref())?;
     cfg.planner.n_samples = b.samples;
     cfg.planner.n_steps = b.steps;
@@ -155,7 +170,7 @@ fn planner(b: PlannerBench) -> Result<()> {
     let sampled = if b.decoupled { 1 } else { b.vessels };
     let rate = (b.samples * b.steps * sampled) as f64 / (total * 1e-3);
     crate::say!(
-        "{} planner on {} (K = {}, T = {}, N = {}, threads = {}): {:.2} ms per iteration (median of {}, fastest {:.2}; noise {:.2}, rollout {:.2}, update {:.2}); {:.1} M joint sample-steps/s",
+        "{} planner on {} (K = {}, T = {}, N = {}, threads = {}, {}): {:.2} ms per iteration (median of {}, fastest {:.2}; noise {:.2}, rollout {:.2}, update {:.2}); {:.1} M joint sample-steps/s",
         if b.decoupled {
             "decoupled MPPI"
         } else {
@@ -170,6 +185,7 @@ fn planner(b: PlannerBench) -> Result<()> {
         } else {
             b.threads.to_string()
         },
+        level.name(),
         total,
         b.iterations,
         fastest,

@@ -15,56 +15,58 @@ pub fn step_lanes(m: &ModelF32, st: &mut Lanes, u: &InputLanes, dt: f32) {
     step_first_lanes(m, st, u, dt, st.x.len());
 }
 
-/// [`step_lanes`] for the first `n` lanes only (the first `n / lanes` agents): the agents after
-/// them are moved by someone else (the fixed, forecast vessels of decoupled planning).
-pub fn step_first_lanes(m: &ModelF32, st: &mut Lanes, u: &InputLanes, dt: f32, n: usize) {
-    let n = n.min(st.x.len());
-    let (inv11, inv22, inv33) = (1.0 / m.m11, 1.0 / m.m22, 1.0 / m.m33);
-    let dm = m.m22 - m.m11;
-    let (x, y, psi, cs, sn) = (
-        &mut st.x[..n],
-        &mut st.y[..n],
-        &mut st.psi[..n],
-        &mut st.cos[..n],
-        &mut st.sin[..n],
-    );
-    let (vx, vy, r, surge_out, sway_out) = (
-        &mut st.vx[..n],
-        &mut st.vy[..n],
-        &mut st.r[..n],
-        &mut st.surge[..n],
-        &mut st.sway[..n],
-    );
-    let (u1, u2, u3, u4) = (&u[0][..n], &u[1][..n], &u[2][..n], &u[3][..n]);
-    for k in 0..n {
-        let (c, s) = (cs[k], sn[k]);
-        // NED body frame: surge forward, sway to starboard, yaw rate clockwise. The previous step
-        // (or `Lanes::reset`) left the body velocities in the current heading: surge = ĥ·v,
-        // sway (port-positive) = ĥ⊥·v.
-        let su = surge_out[k];
-        let sw = -sway_out[k];
-        let rr = -r[k];
-        let tau_u = u1[k] + u2[k];
-        let tau_v = u3[k] + u4[k];
-        let tau_r = m.half_aa * (u1[k] - u2[k]) + m.half_bb * (u3[k] - u4[k]);
-        let su_n = su + dt * (tau_u + m.m22 * sw * rr - m.d11 * su) * inv11;
-        let sw_n = sw + dt * (tau_v - m.m11 * su * rr - m.d22 * sw) * inv22;
-        let rr_n = rr + dt * (tau_r - dm * su * sw - m.d33 * rr) * inv33;
-        let ve = su_n * c + sw_n * s;
-        let vn = su_n * s - sw_n * c;
-        x[k] += dt * ve;
-        y[k] += dt * vn;
-        vx[k] = ve;
-        vy[k] = vn;
-        r[k] = -rr_n;
-        let p = psi[k] - dt * rr_n;
-        psi[k] = p;
-        let (s2, c2) = sin_cos(p);
-        cs[k] = c2;
-        sn[k] = s2;
-        // Body velocities in the new heading, for the cost terms (port-positive sway).
-        surge_out[k] = c2 * ve + s2 * vn;
-        sway_out[k] = -s2 * ve + c2 * vn;
+crate::simd::simd_fn! {
+    /// [`step_lanes`] for the first `n` lanes only (the first `n / lanes` agents): the agents after
+    /// them are moved by someone else (the fixed, forecast vessels of decoupled planning).
+    pub fn step_first_lanes(m: &ModelF32, st: &mut Lanes, u: &InputLanes, dt: f32, n: usize) {
+        let n = n.min(st.x.len());
+        let (inv11, inv22, inv33) = (1.0 / m.m11, 1.0 / m.m22, 1.0 / m.m33);
+        let dm = m.m22 - m.m11;
+        let (x, y, psi, cs, sn) = (
+            &mut st.x[..n],
+            &mut st.y[..n],
+            &mut st.psi[..n],
+            &mut st.cos[..n],
+            &mut st.sin[..n],
+        );
+        let (vx, vy, r, surge_out, sway_out) = (
+            &mut st.vx[..n],
+            &mut st.vy[..n],
+            &mut st.r[..n],
+            &mut st.surge[..n],
+            &mut st.sway[..n],
+        );
+        let (u1, u2, u3, u4) = (&u[0][..n], &u[1][..n], &u[2][..n], &u[3][..n]);
+        for k in 0..n {
+            let (c, s) = (cs[k], sn[k]);
+            // NED body frame: surge forward, sway to starboard, yaw rate clockwise. The previous step
+            // (or `Lanes::reset`) left the body velocities in the current heading: surge = ĥ·v,
+            // sway (port-positive) = ĥ⊥·v.
+            let su = surge_out[k];
+            let sw = -sway_out[k];
+            let rr = -r[k];
+            let tau_u = u1[k] + u2[k];
+            let tau_v = u3[k] + u4[k];
+            let tau_r = m.half_aa * (u1[k] - u2[k]) + m.half_bb * (u3[k] - u4[k]);
+            let su_n = su + dt * (tau_u + m.m22 * sw * rr - m.d11 * su) * inv11;
+            let sw_n = sw + dt * (tau_v - m.m11 * su * rr - m.d22 * sw) * inv22;
+            let rr_n = rr + dt * (tau_r - dm * su * sw - m.d33 * rr) * inv33;
+            let ve = su_n * c + sw_n * s;
+            let vn = su_n * s - sw_n * c;
+            x[k] += dt * ve;
+            y[k] += dt * vn;
+            vx[k] = ve;
+            vy[k] = vn;
+            r[k] = -rr_n;
+            let p = psi[k] - dt * rr_n;
+            psi[k] = p;
+            let (s2, c2) = sin_cos(p);
+            cs[k] = c2;
+            sn[k] = s2;
+            // Body velocities in the new heading, for the cost terms (port-positive sway).
+            surge_out[k] = c2 * ve + s2 * vn;
+            sway_out[k] = -s2 * ve + c2 * vn;
+        }
     }
 }
 

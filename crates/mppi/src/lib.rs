@@ -31,6 +31,7 @@ pub mod navigator;
 pub mod noise;
 pub mod optimizer;
 pub mod rules;
+pub mod simd;
 pub mod system;
 
 pub use centralized::CentralizedController;

@@ -31,6 +31,31 @@ pub fn fill_lanes<R: Rng>(
             b2[i * MAX_LANES + l] = (r >> 32) as u32;
         }
     }
+    gaussians(b1, b2, sigma, out, stride, lanes);
+}
+
+crate::simd::simd_fn! {
+    /// Box–Muller over the lanes of `fill_lanes`: pair i's bits (`b1`, `b2`, 16 lanes per pair)
+    /// into values i and i + ⌈n/2⌉, scaled by σ.
+    fn gaussians(b1: &[u32], b2: &[u32], sigma: &[f32], out: &mut [f32], stride: usize, lanes: usize) {
+        gaussians_body(b1, b2, sigma, out, stride, lanes);
+    }
+}
+
+#[inline(always)]
+fn gaussians_body(
+    b1: &[u32],
+    b2: &[u32],
+    sigma: &[f32],
+    out: &mut [f32],
+    stride: usize,
+    lanes: usize,
+) {
+    const MAX_LANES: usize = 16;
+    // (≤ 16 lanes, so that `hi[l]` needs no bounds check and the loops vectorise.)
+    let lanes = lanes.min(MAX_LANES);
+    let n = sigma.len();
+    let half = n.div_ceil(2);
     for i in 0..half {
         let (x1, x2) = (
             &b1[i * MAX_LANES..i * MAX_LANES + lanes],

@@ -520,18 +520,7 @@ impl Planner {
             sc.lanes.reset(starts);
             cost.fill(0.0);
             for t in 0..n_steps {
-                let q = t / interval;
-                let alpha = (t % interval) as f32 / interval as f32;
-                for ch in 0..nc {
-                    let base = prior[t * nc + ch];
-                    let n0 = &sc.noise[(q * nc + ch) * b..(q * nc + ch + 1) * b];
-                    let n1 = &sc.noise[((q + 1) * nc + ch) * b..((q + 1) * nc + ch + 1) * b];
-                    let (a, c) = (ch / 4, ch % 4);
-                    let dst = &mut sc.inputs[c][a * b..(a + 1) * b];
-                    for l in 0..b {
-                        dst[l] = sampled_input(base, n0[l], n1[l], alpha, max_u);
-                    }
-                }
+                sample_inputs(&mut sc.inputs, &sc.noise, prior, t, interval, nc, b, max_u);
                 shared.advance(sc, t, |ctx| {
                     for term in terms.iter() {
                         term.add(ctx, cost);
@@ -783,6 +772,35 @@ impl NoiseSource<'_> {
         sc.rngs.clear();
         sc.rngs.push(self.rng(k));
         fill_lanes(&mut sc.rngs, self.sigma, &mut sc.noise, 1, &mut sc.bits);
+    }
+}
+
+crate::simd::simd_fn! {
+    /// The block's inputs at step `t`: for every channel (4 per agent) and lane, the prior plus
+    /// the noise interpolated between the step's two knots, clamped (see [`sampled_input`]).
+    #[allow(clippy::too_many_arguments)]
+    fn sample_inputs(
+        inputs: &mut InputLanes,
+        noise: &[f32],
+        prior: &[f32],
+        t: usize,
+        interval: usize,
+        nc: usize,
+        b: usize,
+        max_u: f32,
+    ) {
+        let q = t / interval;
+        let alpha = (t % interval) as f32 / interval as f32;
+        for ch in 0..nc {
+            let base = prior[t * nc + ch];
+            let n0 = &noise[(q * nc + ch) * b..(q * nc + ch + 1) * b];
+            let n1 = &noise[((q + 1) * nc + ch) * b..((q + 1) * nc + ch + 1) * b];
+            let (a, c) = (ch / 4, ch % 4);
+            let dst = &mut inputs[c][a * b..(a + 1) * b];
+            for l in 0..b {
+                dst[l] = sampled_input(base, n0[l], n1[l], alpha, max_u);
+            }
+        }
     }
 }
 

@@ -12,6 +12,14 @@ impl CostTerm for CollisionCost {
         "collision"
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        add_lanes(ctx, cost);
+    }
+}
+
+crate::simd::simd_fn! {
+    /// The term's cost at one step for every lane (see the module's documentation), compiled
+    /// for AVX2 and AVX-512 (`crate::simd`).
+    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
         let margin = ctx.config.collision_margin_m as f32;
         let hit = ctx.config.collision as f32;
         let w = ctx.config.proximity as f32;

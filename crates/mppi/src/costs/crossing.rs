@@ -23,6 +23,14 @@ impl CostTerm for CrossingCost {
         "crossing"
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        add_lanes(ctx, cost);
+    }
+}
+
+crate::simd::simd_fn! {
+    /// The term's cost at one step for every lane (see the module's documentation), compiled
+    /// for AVX2 and AVX-512 (`crate::simd`).
+    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = ctx.config.crossing as f32;
         let ahead_m = ctx.config.crossing_ahead_m as f32;
         let inv_ahead = 1.0 / ahead_m;

@@ -18,6 +18,14 @@ impl CostTerm for HeadOnCost {
         "head_on"
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        add_lanes(ctx, cost);
+    }
+}
+
+crate::simd::simd_fn! {
+    /// The term's cost at one step for every lane (see the module's documentation), compiled
+    /// for AVX2 and AVX-512 (`crate::simd`).
+    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = ctx.config.head_on as f32;
         let radius = ctx.config.head_on_radius_m as f32;
         let inv_radius = 1.0 / radius;

@@ -11,6 +11,14 @@ impl CostTerm for HeadingCost {
         "heading"
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        add_lanes(ctx, cost);
+    }
+}
+
+crate::simd::simd_fn! {
+    /// The term's cost at one step for every lane (see the module's documentation), compiled
+    /// for AVX2 and AVX-512 (`crate::simd`).
+    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = ctx.config.heading as f32;
         let dmin = ctx.config.heading_min_distance_m as f32;
         for (a, info) in ctx.system.agents[..ctx.system.n_free].iter().enumerate() {

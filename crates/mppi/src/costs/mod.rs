@@ -99,69 +99,71 @@ pub fn all_terms(config: &CostConfig) -> Vec<Box<dyn CostTerm>> {
     v
 }
 
-/// Fills the pair intermediates for the current state.
-pub fn compute_pairs(system: &SystemInfo, st: &Lanes, out: &mut PairLanes) {
-    let n = st.lanes;
-    let fp = system.footprint;
-    let reach2 = 2.0 * fp.reach();
-    for (p, &(i, j)) in system.pairs.iter().enumerate() {
-        let (ri, rj, rp) = (i * n..(i + 1) * n, j * n..(j + 1) * n, p * n..(p + 1) * n);
-        let (xi, yi, ci, si) = (
-            &st.x[ri.clone()],
-            &st.y[ri.clone()],
-            &st.cos[ri.clone()],
-            &st.sin[ri],
-        );
-        let (xj, yj, cj, sj) = (
-            &st.x[rj.clone()],
-            &st.y[rj.clone()],
-            &st.cos[rj.clone()],
-            &st.sin[rj],
-        );
-        let (odx, ody, odist, ogap) = (
-            &mut out.dx[rp.clone()],
-            &mut out.dy[rp.clone()],
-            &mut out.dist[rp.clone()],
-            &mut out.gap[rp],
-        );
-        // Re-sliced to exactly n: the loops then have no bounds checks and vectorise.
-        let (xi, yi, ci, si) = (&xi[..n], &yi[..n], &ci[..n], &si[..n]);
-        let (xj, yj, cj, sj) = (&xj[..n], &yj[..n], &cj[..n], &sj[..n]);
-        let (odx, ody, odist, ogap) = (
-            &mut odx[..n],
-            &mut ody[..n],
-            &mut odist[..n],
-            &mut ogap[..n],
-        );
-        let mut any_close = false;
-        for l in 0..n {
-            let dx = xj[l] - xi[l];
-            let dy = yj[l] - yi[l];
-            let d = (dx * dx + dy * dy).sqrt();
-            odx[l] = dx;
-            ody[l] = dy;
-            odist[l] = d;
-            ogap[l] = d - reach2;
-            any_close |= d - reach2 < 2.0 * fp.offset;
-        }
-        if !any_close {
-            continue;
-        }
-        // Where the bounding circles come close, the exact gap between the two three-circle
-        // footprints: the smallest of the nine circle-centre distances, minus two radii.
-        // Branch-free over all lanes of the pair.
-        for l in 0..n {
-            let (ax, ay) = (fp.offset * ci[l], fp.offset * si[l]);
-            let (bx, by) = (fp.offset * cj[l], fp.offset * sj[l]);
-            let mut best = f32::INFINITY;
-            for a in [-1.0f32, 0.0, 1.0] {
-                for b in [-1.0f32, 0.0, 1.0] {
-                    let ex = odx[l] + b * bx - a * ax;
-                    let ey = ody[l] + b * by - a * ay;
-                    best = best.min(ex * ex + ey * ey);
-                }
+crate::simd::simd_fn! {
+    /// Fills the pair intermediates for the current state.
+    pub fn compute_pairs(system: &SystemInfo, st: &Lanes, out: &mut PairLanes) {
+        let n = st.lanes;
+        let fp = system.footprint;
+        let reach2 = 2.0 * fp.reach();
+        for (p, &(i, j)) in system.pairs.iter().enumerate() {
+            let (ri, rj, rp) = (i * n..(i + 1) * n, j * n..(j + 1) * n, p * n..(p + 1) * n);
+            let (xi, yi, ci, si) = (
+                &st.x[ri.clone()],
+                &st.y[ri.clone()],
+                &st.cos[ri.clone()],
+                &st.sin[ri],
+            );
+            let (xj, yj, cj, sj) = (
+                &st.x[rj.clone()],
+                &st.y[rj.clone()],
+                &st.cos[rj.clone()],
+                &st.sin[rj],
+            );
+            let (odx, ody, odist, ogap) = (
+                &mut out.dx[rp.clone()],
+                &mut out.dy[rp.clone()],
+                &mut out.dist[rp.clone()],
+                &mut out.gap[rp],
+            );
+            // Re-sliced to exactly n: the loops then have no bounds checks and vectorise.
+            let (xi, yi, ci, si) = (&xi[..n], &yi[..n], &ci[..n], &si[..n]);
+            let (xj, yj, cj, sj) = (&xj[..n], &yj[..n], &cj[..n], &sj[..n]);
+            let (odx, ody, odist, ogap) = (
+                &mut odx[..n],
+                &mut ody[..n],
+                &mut odist[..n],
+                &mut ogap[..n],
+            );
+            let mut any_close = false;
+            for l in 0..n {
+                let dx = xj[l] - xi[l];
+                let dy = yj[l] - yi[l];
+                let d = (dx * dx + dy * dy).sqrt();
+                odx[l] = dx;
+                ody[l] = dy;
+                odist[l] = d;
+                ogap[l] = d - reach2;
+                any_close |= d - reach2 < 2.0 * fp.offset;
             }
-            ogap[l] = best.sqrt() - 2.0 * fp.radius;
+            if !any_close {
+                continue;
+            }
+            // Where the bounding circles come close, the exact gap between the two three-circle
+            // footprints: the smallest of the nine circle-centre distances, minus two radii.
+            // Branch-free over all lanes of the pair.
+            for l in 0..n {
+                let (ax, ay) = (fp.offset * ci[l], fp.offset * si[l]);
+                let (bx, by) = (fp.offset * cj[l], fp.offset * sj[l]);
+                let mut best = f32::INFINITY;
+                for a in [-1.0f32, 0.0, 1.0] {
+                    for b in [-1.0f32, 0.0, 1.0] {
+                        let ex = odx[l] + b * bx - a * ax;
+                        let ey = ody[l] + b * by - a * ay;
+                        best = best.min(ex * ex + ey * ey);
+                    }
+                }
+                ogap[l] = best.sqrt() - 2.0 * fp.radius;
+            }
         }
     }
 }

@@ -11,6 +11,14 @@ impl CostTerm for SpeedCost {
         "speed"
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        add_lanes(ctx, cost);
+    }
+}
+
+crate::simd::simd_fn! {
+    /// The term's cost at one step for every lane (see the module's documentation), compiled
+    /// for AVX2 and AVX-512 (`crate::simd`).
+    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = ctx.config.speed as f32;
         let limit = ctx.system.v_ref + ctx.config.speed_margin_mps as f32;
         for a in 0..ctx.system.n_free {

@@ -12,6 +12,14 @@ impl CostTerm for StandOnCost {
         "stand_on"
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        add_lanes(ctx, cost);
+    }
+}
+
+crate::simd::simd_fn! {
+    /// The term's cost at one step for every lane (see the module's documentation), compiled
+    /// for AVX2 and AVX-512 (`crate::simd`).
+    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = 2.0 * ctx.config.stand_on as f32;
         // A vessel standing on in several crossings keeps its course once.
         let mut seen = [usize::MAX; 16];

@@ -12,6 +12,14 @@ impl CostTerm for StaticObstacleCost {
         "static_obstacle"
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        add_lanes(ctx, cost);
+    }
+}
+
+crate::simd::simd_fn! {
+    /// The term's cost at one step for every lane (see the module's documentation), compiled
+    /// for AVX2 and AVX-512 (`crate::simd`).
+    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
         let fp = ctx.system.footprint;
         let margin = ctx.config.static_margin_m as f32;
         let hit = ctx.config.static_collision as f32;

@@ -20,6 +20,14 @@ impl CostTerm for TrackingCost {
         "tracking"
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        add_lanes(ctx, cost);
+    }
+}
+
+crate::simd::simd_fn! {
+    /// The term's cost at one step for every lane (see the module's documentation), compiled
+    /// for AVX2 and AVX-512 (`crate::simd`).
+    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
         let k = ctx.config.tracking as f32;
         for (a, info) in ctx.system.agents[..ctx.system.n_free].iter().enumerate() {
             let r = ctx.agent(a);

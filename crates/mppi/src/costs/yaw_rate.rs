@@ -10,6 +10,14 @@ impl CostTerm for YawRateCost {
         "yaw_rate"
     }
     fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
+        add_lanes(ctx, cost);
+    }
+}
+
+crate::simd::simd_fn! {
+    /// The term's cost at one step for every lane (see the module's documentation), compiled
+    /// for AVX2 and AVX-512 (`crate::simd`).
+    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = ctx.config.yaw_rate as f32;
         for a in 0..ctx.system.n_free {
             let r = &ctx.state.r[ctx.agent(a)];
