@@ -28,6 +28,10 @@ crate::simd::simd_fn! {
             let gap = &ctx.pairs.gap[ctx.pair(p)];
             // Same length as `cost`, so the loop has no bounds checks and vectorises.
             let gap = &gap[..cost.len()];
+            // No lane of the block within reach: the pair adds nothing.
+            if gap.iter().all(|&g| g >= margin && g >= reach) {
+                continue;
+            }
             for l in 0..cost.len() {
                 let g = gap[l];
                 if g < margin {

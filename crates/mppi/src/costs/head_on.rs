@@ -56,6 +56,11 @@ crate::simd::simd_fn! {
             let (ci, si, cj, sj) = (&ci[..n], &si[..n], &cj[..n], &sj[..n]);
             let (vxi, vyi, vxj, vyj) = (&vxi[..n], &vyi[..n], &vxj[..n], &vyj[..n]);
             let (dx, dy, d) = (&dx[..n], &dy[..n], &d[..n]);
+            // No lane of the block within range: the pair adds nothing (the loop below would add
+            // 0 · w · (1 − d/r) = ±0 to every lane, which leaves the costs as they are).
+            if d.iter().all(|&x| x >= radius) {
+                continue;
+            }
             for l in 0..n {
                 // Masks with `&` and arithmetic instead of `&&`/`if`: no branches, so the loop
                 // vectorises.
