@@ -29,7 +29,10 @@ crate::simd::simd_fn! {
             // Same length as `cost`, so the loop has no bounds checks and vectorises.
             let gap = &gap[..cost.len()];
             // No lane of the block within reach: the pair adds nothing.
-            if gap.iter().all(|&g| g >= margin && g >= reach) {
+            if !gap
+                .iter()
+                .fold(false, |any, &g| any | !(g >= margin) | !(g >= reach))
+            {
                 continue;
             }
             for l in 0..cost.len() {

@@ -58,7 +58,9 @@ crate::simd::simd_fn! {
             let (dx, dy, d) = (&dx[..n], &dy[..n], &d[..n]);
             // No lane of the block within range: the pair adds nothing (the loop below would add
             // 0 · w · (1 − d/r) = ±0 to every lane, which leaves the costs as they are).
-            if d.iter().all(|&x| x >= radius) {
+            // (A branch-free OR over the lanes: it vectorises, where an early-exit `all` would
+            // cost more than it saves when the pair is in range.)
+            if !d.iter().fold(false, |any, &x| any | !(x >= radius)) {
                 continue;
             }
             for l in 0..n {
