@@ -28,10 +28,11 @@ crate::simd::simd_fn! {
             let gap = &ctx.pairs.gap[ctx.pair(p)];
             // Same length as `cost`, so the loop has no bounds checks and vectorises.
             let gap = &gap[..cost.len()];
-            // No lane of the block within reach: the pair adds nothing.
+            // No lane of the block within reach: the pair adds nothing (a NaN gap adds nothing
+            // either). A branch-free OR over the lanes, which vectorises.
             if !gap
                 .iter()
-                .fold(false, |any, &g| any | !(g >= margin) | !(g >= reach))
+                .fold(false, |any, &g| any | (g < margin) | (g < reach))
             {
                 continue;
             }

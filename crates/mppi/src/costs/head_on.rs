@@ -57,10 +57,13 @@ crate::simd::simd_fn! {
             let (vxi, vyi, vxj, vyj) = (&vxi[..n], &vyi[..n], &vxj[..n], &vyj[..n]);
             let (dx, dy, d) = (&dx[..n], &dy[..n], &d[..n]);
             // No lane of the block within range: the pair adds nothing (the loop below would add
-            // 0 · w · (1 − d/r) = ±0 to every lane, which leaves the costs as they are).
-            // (A branch-free OR over the lanes: it vectorises, where an early-exit `all` would
-            // cost more than it saves when the pair is in range.)
-            if !d.iter().fold(false, |any, &x| any | !(x >= radius)) {
+            // 0 · w · (1 − d/r) = ±0 to every lane, which leaves the costs as they are; a NaN
+            // distance would add NaN, so it is not skipped). A branch-free OR over the lanes: it
+            // vectorises, where an early-exit `all` costs more than it saves for pairs in range.
+            if !d
+                .iter()
+                .fold(false, |any, &x| any | (x < radius) | x.is_nan())
+            {
                 continue;
             }
             for l in 0..n {
