@@ -16,9 +16,10 @@ use std::time::Instant;
 pub struct SuiteArgs {
     /// high (HG, PG, BG × 20, Table I), low (five maps × 40, Table II) or decoupled (100 low
     /// experiments over the five maps, Table IV); or `merge`: join the shard folders given after
-    /// it into --out.
+    /// it into --out; or `report`: tables, paired comparisons and box plots of the finished suite
+    /// folders given after it, into --out.
     pub suite: String,
-    /// With `merge`: the shard folders (from `--shard i/n`).
+    /// With `merge`: the shard folders (from `--shard i/n`); with `report`: suite folders.
     pub shards: Vec<PathBuf>,
     /// Run only the episodes (experiment × method, in plan order) whose number k has
     /// k mod n = i, or `slurm`: the shard of this Slurm array task (SLURM_ARRAY_TASK_ID of
@@ -98,9 +99,12 @@ pub fn run(a: SuiteArgs) -> Result<()> {
     if a.suite == "merge" {
         return merge(&a);
     }
+    if a.suite == "report" {
+        return report(&a);
+    }
     if !a.shards.is_empty() {
         anyhow::bail!(
-            "unexpected argument `{}`: only `gracht suite merge --out DIR SHARD…` takes folders",
+            "unexpected argument `{}`: only `gracht suite merge|report --out DIR FOLDER…` take folders",
             a.shards[0].display()
         );
     }
@@ -207,6 +211,47 @@ fn merge(a: &SuiteArgs) -> Result<()> {
         rows.len(),
         a.out.display()
     )?;
+    Ok(())
+}
+
+/// `gracht suite report --out DIR SUITE…`: `report.md` (per suite folder: its table, the paired
+/// comparison of its methods, episodes and CPU time) and the box plots of each folder, rebuilt from
+/// the rows — nobody copies numbers by hand.
+fn report(a: &SuiteArgs) -> Result<()> {
+    if a.shards.is_empty() {
+        anyhow::bail!("gracht suite report --out DIR SUITE…: give the suite folders to report on");
+    }
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let mut md = String::from(
+        "# Suite report\n\nRebuilt by `gracht suite report` from the suite folders' rows.\n",
+    );
+    for (i, dir) in a.shards.iter().enumerate() {
+        let cfg = suite::read_config(dir)
+            .with_context(|| format!("{} is not a suite folder", dir.display()))?;
+        let rows = suite::load_rows(dir, &cfg)?;
+        let planned = cfg.plan().len() * cfg.methods.len();
+        let cpu_s: f64 = rows.iter().map(|r| r.wall_s).sum();
+        let sub = format!("{:02}-{}-seed{}", i + 1, cfg.suite, cfg.seed);
+        let plots = a.out.join(&sub);
+        std::fs::create_dir_all(&plots)
+            .with_context(|| format!("cannot create {}", plots.display()))?;
+        write_plots(&plots, &cfg, &rows)?;
+        md += &format!(
+            "\n## {} — `{}`\n\n{} of {} episodes finished; {:.2} CPU-hours of episodes ({:.0} s each on average, one core per episode). Box plots: `{sub}/distance.png`, `{sub}/time.png`.\n\n{}\n### Paired outcomes (the same experiments)\n\n{}",
+            cfg.suite,
+            dir.display(),
+            rows.len(),
+            planned,
+            cpu_s / 3600.0,
+            cpu_s / rows.len().max(1) as f64,
+            suite::table_markdown(&cfg, &rows),
+            suite::paired_markdown(&cfg, &rows)
+        );
+    }
+    gracht_world::files::write_atomic(&a.out.join("report.md"), md.as_bytes())?;
+    crate::say_raw!("{md}")?;
+    crate::say!("wrote {}", a.out.join("report.md").display())?;
     Ok(())
 }
 

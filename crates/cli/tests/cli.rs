@@ -1342,6 +1342,33 @@ fn suite_shards_from_slurm_merge_into_the_unsharded_suite() {
         );
     }
     assert!(merged.join("distance.png").exists());
+    // The report rebuilds the table and the paired comparison from the rows.
+    let rep = dir.path().join("report");
+    let o = gracht(&[
+        "suite",
+        "report",
+        "--out",
+        rep.to_str().unwrap(),
+        merged.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
+    let table = std::fs::read_to_string(whole.join("table.md")).unwrap();
+    assert!(md.contains(&table), "{md}");
+    assert!(
+        md.contains("| OC | MPPI-CVM | IA-MPPI-w/comm. | 1 |"),
+        "{md}"
+    );
+    assert!(rep.join("01-decoupled-seed1").join("time.png").exists());
+    let o = gracht(&[
+        "suite",
+        "report",
+        "--out",
+        rep.to_str().unwrap(),
+        "/nonexistent/suite",
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("not a suite folder"), "{}", stderr(&o));
     // One shard alone: the other is named as missing.
     let o = gracht(&[
         "suite",

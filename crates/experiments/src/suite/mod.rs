@@ -35,7 +35,9 @@ pub use gracht_world::map_code;
 pub use merge::merge;
 pub use rescore::{rescore, rescore_rules};
 pub use rows::{CSV_HEADER, RunRow, TIMINGS_HEADER, load_rows, read_config, trajectory_path};
-pub use table::{Aggregate, aggregate, common_successes, table_markdown};
+pub use table::{
+    Aggregate, Paired, aggregate, common_successes, paired, paired_markdown, table_markdown,
+};
 
 use rows::{claim, claim_shard, row_path, write_csv};
 

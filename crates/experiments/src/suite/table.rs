@@ -244,3 +244,82 @@ mod tests {
         assert!(table_markdown(&cfg, &rows[..5]).contains("Incomplete: 1 episodes"));
     }
 }
+
+/// Two methods on the same experiments: how often the outcome differed, and which way.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Paired {
+    pub map: String,
+    pub a: String,
+    pub b: String,
+    /// Experiments both methods finished.
+    pub both: usize,
+    /// `a` succeeded where `b` did not, and the other way round.
+    pub only_a: Vec<String>,
+    pub only_b: Vec<String>,
+}
+
+/// For every pair of the suite's methods and every map: the experiments where one succeeded and
+/// the other did not (the paired comparison of the paper's methods on the same experiments).
+pub fn paired(cfg: &SuiteConfig, rows: &[RunRow]) -> Vec<Paired> {
+    let mut out = Vec::new();
+    let outcome = |e: &str, m: &str| {
+        rows.iter()
+            .find(|r| r.experiment == e && r.method == m)
+            .map(|r| r.outcome)
+    };
+    for (i, a) in cfg.methods.iter().enumerate() {
+        for b in &cfg.methods[i + 1..] {
+            for map in &cfg.maps {
+                let mut p = Paired {
+                    map: map.clone(),
+                    a: a.clone(),
+                    b: b.clone(),
+                    both: 0,
+                    only_a: Vec::new(),
+                    only_b: Vec::new(),
+                };
+                for e in cfg.plan().iter().filter(|e| &e.map == map) {
+                    let key = e.key();
+                    let (Some(oa), Some(ob)) = (outcome(&key, a), outcome(&key, b)) else {
+                        continue;
+                    };
+                    p.both += 1;
+                    match (oa == OutcomeKind::Success, ob == OutcomeKind::Success) {
+                        (true, false) => p.only_a.push(key),
+                        (false, true) => p.only_b.push(key),
+                        _ => {}
+                    }
+                }
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+/// [`paired`] as markdown.
+pub fn paired_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
+    let mut s = String::from(
+        "| Map | A | B | Experiments | A succeeded, B not | B succeeded, A not |\n|---|---|---|---|---|---|\n",
+    );
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "0".to_string()
+        } else {
+            format!("{} ({})", v.len(), v.join(", "))
+        }
+    };
+    for p in paired(cfg, rows) {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} |",
+            map_code(&p.map),
+            method_label(&p.a),
+            method_label(&p.b),
+            p.both,
+            list(&p.only_a),
+            list(&p.only_b)
+        );
+    }
+    s
+}
