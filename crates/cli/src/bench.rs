@@ -12,6 +12,9 @@ use std::path::PathBuf;
 pub enum BenchCommand {
     /// Milliseconds per IA-MPPI iteration (median after warm-up) and joint sample-steps per second.
     Planner(PlannerBench),
+    /// Milliseconds per simulator step of a decentralized episode: every vessel's planner and
+    /// the step's forecasts (the first steps of a seeded four-vessel encounter).
+    Step(StepBench),
     /// Milliseconds per forecast of the learned predictor (an ego's 3 neighbours in one forward
     /// pass, and one vessel alone) on one core, and per training step at batch 16.
     Predictor(PredictorBench),
@@ -73,7 +76,126 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
     match cmd {
         BenchCommand::Planner(b) => planner(b),
         BenchCommand::Predictor(b) => predictor(b),
+        BenchCommand::Step(b) => step(b),
     }
+}
+
+#[derive(Debug, Args)]
+pub struct StepBench {
+    /// The method: ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, mppi-cvm, mppi-lbm or centralized.
+    #[arg(long, default_value = "ia-mppi-cvm")]
+    pub method: String,
+    /// Map of the encounter.
+    #[arg(long, default_value = "prinsengracht")]
+    pub map: String,
+    /// Seed of the scenario (`high` regions, four vessels: every pair soon within range).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Simulator steps timed (after 5 untimed ones).
+    #[arg(long, default_value_t = 40)]
+    pub steps: usize,
+    /// K, samples per planner iteration.
+    #[arg(long, default_value_t = 4500)]
+    pub samples: usize,
+    /// Threads of each planner (1 = the whole step on one core).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Which copy of the hot loops to run: auto, avx2 or avx512.
+    #[arg(long, default_value = "auto")]
+    pub simd: String,
+}
+
+fn simd_level(name: &str) -> Result<gracht_mppi::simd::Level> {
+    use gracht_mppi::simd::{Level, avx512_available, level, set_level};
+    Ok(match name {
+        "auto" => level(),
+        "avx2" => set_level(Level::Avx2),
+        "avx512" => {
+            if !avx512_available() {
+                bail!("--simd avx512: this CPU has no AVX-512 (F, VL, BW, DQ)");
+            }
+            set_level(Level::Avx512)
+        }
+        other => bail!("--simd `{other}`: expected auto, avx2 or avx512"),
+    })
+}
+
+fn step(b: StepBench) -> Result<()> {
+    use gracht_experiments::{EpisodeSetup, Method};
+    use gracht_world::{RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, sample_scenario};
+    use std::time::Instant;
+    if b.steps == 0 {
+        bail!("--steps must be at least 1");
+    }
+    let level = simd_level(&b.simd)?;
+    let mut cfg = RunConfig::load(None)?;
+    cfg.planner.n_samples = b.samples;
+    cfg.planner.n_threads = b.threads;
+    cfg.planner.seed = b.seed;
+    cfg.planner.validate().map_err(anyhow::Error::msg)?;
+    const WARMUP: usize = 5;
+    // The episode ends (as a timeout) after the steps to time.
+    cfg.sim.min_timeout_s = (b.steps + WARMUP + 1) as f64 * cfg.sim.dt_s;
+    cfg.sim.timeout_route_factor = 1e-3;
+    cfg.sim.stall_timeout_s = 1e4;
+    let predictors = crate::config::predictor_options(None, &[&b.method])?;
+    let method = Method::parse_with(&b.method, &predictors)?;
+    let map = std::sync::Arc::new(resolve_map(&b.map, None)?);
+    let params = VesselParams::preset(&map.vessel)?;
+    let rp = RoutePlanner::new(&map, RouteConfig::for_beam(params.beam_m));
+    let req = ScenarioRequest::new(4, RegionTag::High, b.seed, &params);
+    let scenario = sample_scenario(&map, &rp, &params, &req)?;
+    let setup = EpisodeSetup {
+        map: map.clone(),
+        params: &params,
+        sim: &cfg.sim,
+        planner: &cfg.planner,
+        cost: &cfg.cost,
+        scenario: &scenario,
+    };
+    let mut stamps = vec![Instant::now()];
+    let (result, _) = gracht_experiments::run_method(
+        &setup,
+        &method,
+        gracht_world::log::TrajectoryRecorder::new(0, 0.0, 0),
+        |_, _| stamps.push(Instant::now()),
+    )?;
+    let mut step_ms: Vec<f64> = stamps
+        .windows(2)
+        .skip(WARMUP)
+        .take(b.steps)
+        .map(|w| (w[1] - w[0]).as_secs_f64() * 1e3)
+        .collect();
+    let mut planner_ms: Vec<f64> = result
+        .planner_ms
+        .iter()
+        .skip(WARMUP)
+        .take(b.steps)
+        .copied()
+        .collect();
+    if step_ms.is_empty() || planner_ms.is_empty() {
+        bail!(
+            "the episode ended before the timed steps (every vessel arrived): try another --seed"
+        );
+    }
+    step_ms.sort_by(f64::total_cmp);
+    planner_ms.sort_by(f64::total_cmp);
+    let vessels = scenario.vessels.len();
+    crate::say!(
+        "{} step on {} (seed {}, {vessels} vessels, K = {}, T = {}, planner threads = {}, {}): {:.1} ms per simulator step (median of {}; fastest {:.1}), of which planners {:.1} ms",
+        b.method,
+        map.name,
+        b.seed,
+        b.samples,
+        cfg.planner.n_steps,
+        b.threads,
+        level.name(),
+        step_ms[step_ms.len() / 2],
+        step_ms.len(),
+        step_ms[0],
+        planner_ms[planner_ms.len() / 2],
+    )?;
+    Ok(())
 }
 
 fn predictor(b: PredictorBench) -> Result<()> {
@@ -114,17 +236,7 @@ fn planner(b: PlannerBench) -> Result<()> {
     if b.iterations == 0 || b.vessels == 0 {
         bail!("--iterations and --vessels must be at least 1");
     }
-    let level = match b.simd.as_str() {
-        "auto" => gracht_mppi::simd::level(),
-        "avx2" => gracht_mppi::simd::set_level(gracht_mppi::simd::Level::Avx2),
-        "avx512" => {
-            if !gracht_mppi::simd::avx512_available() {
-                bail!("--simd avx512: this CPU has no AVX-512 (F, VL, BW, DQ)");
-            }
-            gracht_mppi::simd::set_level(gracht_mppi::simd::Level::Avx512)
-        }
-        other => bail!("--simd `{other}`: expected auto, avx2 or avx512"),
-    };
+    let level = simd_level(&b.simd)?;
     let mut cfg = RunConfig::load(b.config.as_deref())?;
     cfg.planner.n_samples = b.samples;
     cfg.planner.n_steps = b.steps;

@@ -354,6 +354,32 @@ fn bench_planner_prints_ms_per_iteration() {
         "{}",
         stdout(&o)
     );
+    // The whole decentralized step: every vessel's planner and the forecasts.
+    let o = gracht(&[
+        "bench",
+        "step",
+        "--samples",
+        "64",
+        "--steps",
+        "3",
+        "--simd",
+        "avx2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).starts_with("ia-mppi-cvm step on prinsengracht")
+            && stdout(&o).contains("median of 3;")
+            && stdout(&o).contains("avx2"),
+        "{}",
+        stdout(&o)
+    );
+    let o = gracht(&["bench", "step", "--simd", "sse"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("expected auto, avx2 or avx512"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
