@@ -13,6 +13,33 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
 
+/// The route planner of `map` for hulls of `beam_m`, built once per map and beam and shared by
+/// every experiment of a dataset or suite (building its lanes takes ≈ 0.35 s on the largest map,
+/// `cargo bench -p gracht-world --bench world -- routes`; an experiment of the dataset ≈ 2.4 s).
+/// The planner is a pure function of the map and the beam, so sharing it changes nothing.
+fn route_planner(map: &Arc<Map>, beam_m: f64) -> Arc<RoutePlanner> {
+    type Cache = Vec<(Arc<Map>, u64, Arc<RoutePlanner>)>;
+    static CACHE: std::sync::Mutex<Cache> = std::sync::Mutex::new(Vec::new());
+    let find = |c: &Cache| {
+        c.iter()
+            .find(|(m, b, _)| Arc::ptr_eq(m, map) && *b == beam_m.to_bits())
+            .map(|(_, _, rp)| rp.clone())
+    };
+    if let Some(rp) = CACHE.lock().ok().as_deref().and_then(find) {
+        return rp;
+    }
+    let rp = Arc::new(RoutePlanner::new(map, RouteConfig::for_beam(beam_m)));
+    if let Ok(mut c) = CACHE.lock() {
+        // The maps of a few suites or datasets at most; the entries keep their maps alive, so a
+        // pointer is never reused for another map while it is a key.
+        if c.len() >= 16 {
+            c.remove(0);
+        }
+        c.push((map.clone(), beam_m.to_bits(), rp.clone()));
+    }
+    rp
+}
+
 /// A seeded experiment: its map (from those loaded), vessel parameters, sampled scenario and the
 /// planner configuration seeded with the experiment's seed.
 #[derive(Clone, Debug)]
@@ -37,7 +64,7 @@ impl SeededExperiment {
             .get(map_name)
             .ok_or_else(|| ExperimentError::Invalid(format!("map {map_name} not loaded")))?;
         let params = VesselParams::preset(vessel)?;
-        let rp = RoutePlanner::new(map, RouteConfig::for_beam(params.beam_m));
+        let rp = route_planner(map, params.beam_m);
         let scenario = sample_scenario(
             map,
             &rp,
