@@ -4,11 +4,11 @@
 //! step with its own T_H future velocities as target.
 
 use crate::error::PredictError;
-use crate::features::{self, FeatureConfig, GridTrack, Neighbour};
+use crate::features::{self, FeatureConfig, GridTrack, Neighbour, Rotation};
 use gracht_world::log::TrajectoryRecord;
 use gracht_world::{Map, Vec2};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::sync::Arc;
 
 /// Reads a trajectory file in the dataset format: Parquet (`.parquet`) or the CSV log (`.csv`).
@@ -74,6 +74,10 @@ pub struct Normalisation {
     pub velocity_scale_mps: f64,
 }
 
+/// A map patch: map name, patch cell (see [`features::patch_cell`]) and heading bin (0 in the
+/// world frame).
+pub type PatchKey = (String, (i64, i64), u16);
+
 /// One vessel's track on the grid with its per-step features.
 #[derive(Clone, Debug)]
 pub struct TrackData {
@@ -81,18 +85,24 @@ pub struct TrackData {
     pub vessel_id: u32,
     pub map: String,
     pub track: GridTrack,
-    /// `[len, 2]` scaled backward-difference velocities (step 0 has none: zero).
+    /// `[len, 2]` scaled backward-difference velocities (step 0 has none: zero), world frame.
     pub vel: Vec<f32>,
-    /// `[len, 5N]` interaction vectors.
+    /// `[len, 5N]` interaction vectors, world frame.
     pub inter: Vec<f32>,
-    /// `[len, E]` map embeddings of the patch at each position (empty until embedded).
-    pub emb: Vec<f32>,
+    /// Per step, the heading of the backward-difference velocity (`None` when slower than
+    /// `heading_min_speed_mps`), rad.
+    pub heading: Vec<Option<f64>>,
 }
 
-/// Tracks of a dataset, grouped by experiment and vessel, resampled onto the grid.
+/// Tracks of a dataset, grouped by experiment and vessel, resampled onto the grid, with the
+/// map embeddings their windows need.
 #[derive(Clone, Debug, Default)]
 pub struct Tracks {
     pub tracks: Vec<TrackData>,
+    /// `[keys, E]` map embeddings (filled by [`Tracks::embed`]).
+    pub emb_table: Vec<f32>,
+    /// The row of `emb_table` of each patch.
+    pub emb_index: HashMap<PatchKey, u32>,
 }
 
 /// Groups records by (experiment, vessel), sorts them by time and resamples each onto the grid.
@@ -139,11 +149,14 @@ pub fn tracks_from_records(
                 track,
                 vel: Vec::new(),
                 inter: Vec::new(),
-                emb: Vec::new(),
+                heading: Vec::new(),
             });
         }
     }
-    Ok(Tracks { tracks })
+    Ok(Tracks {
+        tracks,
+        ..Default::default()
+    })
 }
 
 /// A window: track index and the local index of its last observed step.
@@ -165,6 +178,8 @@ pub struct Batch {
     pub inter: Vec<f32>,
     /// `[B, T_O, T_H, 2]`: for each observed step, its next T_H scaled velocities.
     pub target: Vec<f32>,
+    /// Each window's rotation (world → the window's frame; every vector above is in it).
+    pub rotations: Vec<Rotation>,
 }
 
 impl Tracks {
@@ -209,12 +224,14 @@ impl Tracks {
                 let len = t.track.len();
                 let mut vel = vec![0.0f32; len * 2];
                 let mut inter = vec![0.0f32; len * dim];
+                let mut heading = vec![None; len];
                 for j in 0..len {
                     let k = t.track.k0 + j as i64;
                     let p = t.track.positions[j];
                     let ego_v = t.track.velocity(k, dt).unwrap_or(Vec2::new(0.0, 0.0));
                     vel[2 * j] = (ego_v.x / v) as f32;
                     vel[2 * j + 1] = (ego_v.y / v) as f32;
+                    heading[j] = cfg.heading_of(ego_v);
                     others.clear();
                     for &o in idx {
                         let ot = &self.tracks[o];
@@ -235,6 +252,7 @@ impl Tracks {
                 let t = &mut self.tracks[i];
                 t.vel = vel;
                 t.inter = inter;
+                t.heading = heading;
             }
         }
     }
@@ -288,8 +306,31 @@ impl Tracks {
         Ok(())
     }
 
-    /// Assembles the batch of `windows` (features and embeddings must be computed).
-    pub fn batch(&self, cfg: &FeatureConfig, emb_dim: usize, windows: &[WindowRef]) -> Batch {
+    /// The rotation of a window (see [`FeatureConfig::rotation`]; features must be computed).
+    pub fn rotation(&self, cfg: &FeatureConfig, w: &WindowRef) -> Rotation {
+        let t = &self.tracks[w.track as usize];
+        let first = w.end as usize + 1 - cfg.obs_steps;
+        cfg.rotation(t.heading[first..=w.end as usize].iter().copied())
+    }
+
+    /// The patch of step `s` of track `track` in a window of rotation `rot`.
+    fn patch_key(&self, cfg: &FeatureConfig, track: usize, s: usize, rot: &Rotation) -> PatchKey {
+        let t = &self.tracks[track];
+        (
+            t.map.clone(),
+            features::patch_cell(t.track.positions[s], cfg),
+            rot.bin,
+        )
+    }
+
+    /// Assembles the batch of `windows`, each in its own frame (features and the windows'
+    /// embeddings must be computed).
+    pub fn batch(
+        &self,
+        cfg: &FeatureConfig,
+        emb_dim: usize,
+        windows: &[WindowRef],
+    ) -> Result<Batch, PredictError> {
         let (to, th, id) = (cfg.obs_steps, cfg.pred_steps, cfg.interaction_dim());
         let b = windows.len();
         let mut out = Batch {
@@ -298,20 +339,39 @@ impl Tracks {
             emb: Vec::with_capacity(b * to * emb_dim),
             inter: Vec::with_capacity(b * to * id),
             target: Vec::with_capacity(b * to * th * 2),
+            rotations: Vec::with_capacity(b),
         };
         for w in windows {
-            let t = &self.tracks[w.track as usize];
+            let ti = w.track as usize;
+            let t = &self.tracks[ti];
+            let rot = self.rotation(cfg, w);
+            out.rotations.push(rot);
             let first = w.end as usize + 1 - to;
             for s in first..=w.end as usize {
+                let at = out.vel.len();
                 out.vel.extend_from_slice(&t.vel[2 * s..2 * s + 2]);
-                out.emb
-                    .extend_from_slice(&t.emb[s * emb_dim..(s + 1) * emb_dim]);
+                rot.pairs_to_local(&mut out.vel[at..]);
+                if emb_dim > 0 {
+                    let key = self.patch_key(cfg, ti, s, &rot);
+                    let row = *self.emb_index.get(&key).ok_or_else(|| {
+                        PredictError::Data(format!(
+                            "no map embedding for step {s} of vessel {} of experiment {} (the windows were not embedded)",
+                            t.vessel_id, t.experiment_id
+                        ))
+                    })? as usize;
+                    out.emb
+                        .extend_from_slice(&self.emb_table[row * emb_dim..(row + 1) * emb_dim]);
+                }
+                let at = out.inter.len();
                 out.inter.extend_from_slice(&t.inter[s * id..(s + 1) * id]);
+                cfg.rotate_interaction(&rot, &mut out.inter[at..]);
+                let at = out.target.len();
                 out.target
                     .extend_from_slice(&t.vel[2 * (s + 1)..2 * (s + th + 1)]);
+                rot.pairs_to_local(&mut out.target[at..]);
             }
         }
-        out
+        Ok(out)
     }
 }
 
@@ -344,74 +404,92 @@ pub fn embed_patches(
 }
 
 impl Tracks {
-    /// Fills every track's map embeddings: one patch per distinct patch cell (see
-    /// [`features::patch_cell`]), embedded once.
+    /// The patches `windows` need, distinct, in first-seen order. In the world frame every
+    /// position of every track (patches do not depend on the window); in a heading frame each
+    /// observed step of each window in the window's heading bin.
+    pub fn patch_keys(&self, cfg: &FeatureConfig, windows: &[WindowRef]) -> Vec<PatchKey> {
+        let mut seen = HashSet::new();
+        let mut out = Vec::new();
+        match cfg.frame {
+            features::Frame::World => {
+                for (ti, t) in self.tracks.iter().enumerate() {
+                    for s in 0..t.track.len() {
+                        let key = self.patch_key(cfg, ti, s, &Rotation::IDENTITY);
+                        if seen.insert(key.clone()) {
+                            out.push(key);
+                        }
+                    }
+                }
+            }
+            features::Frame::Heading => {
+                for w in windows {
+                    let rot = self.rotation(cfg, w);
+                    let first = w.end as usize + 1 - cfg.obs_steps;
+                    for s in first..=w.end as usize {
+                        let key = self.patch_key(cfg, w.track as usize, s, &rot);
+                        if seen.insert(key.clone()) {
+                            out.push(key);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Embeds the patches `windows` need that are not embedded yet ([`Tracks::patch_keys`]),
+    /// 1024 at a time.
     pub fn embed(
         &mut self,
         encoder: &crate::model::MapEncoder,
         maps: &BTreeMap<String, Arc<Map>>,
         cfg: &FeatureConfig,
         emb_dim: usize,
+        windows: &[WindowRef],
         device: &burn::tensor::Device,
     ) -> Result<(), PredictError> {
         self.check_maps(maps)?;
-        let mut index: BTreeMap<(String, i64, i64), usize> = BTreeMap::new();
-        let mut order: Vec<(String, (i64, i64))> = Vec::new();
-        for t in &self.tracks {
-            for p in &t.track.positions {
-                let c = features::patch_cell(*p, cfg);
-                let key = (t.map.clone(), c.0, c.1);
-                if let std::collections::btree_map::Entry::Vacant(v) = index.entry(key) {
-                    v.insert(order.len());
-                    order.push((t.map.clone(), c));
-                }
-            }
-        }
-        let mut emb = vec![0.0f32; order.len() * emb_dim];
+        let missing: Vec<PatchKey> = self
+            .patch_keys(cfg, windows)
+            .into_iter()
+            .filter(|k| !self.emb_index.contains_key(k))
+            .collect();
         let mut buf = Vec::new();
-        let chunk = 1024;
-        for (ci, part) in order.chunks(chunk).enumerate() {
+        for part in missing.chunks(1024) {
             let mut patches = Vec::with_capacity(part.len() * cfg.patch_len());
-            for (map, c) in part {
-                let m = maps
-                    .get(map)
-                    .ok_or_else(|| PredictError::Data(format!("map `{map}` is not loaded")))?;
-                features::patch(
-                    m,
-                    features::patch_centre(*c, cfg),
-                    cfg.patch_cells,
-                    cfg.patch_size_m,
-                    &mut buf,
-                );
-                patches.extend_from_slice(&buf);
+            for key in part {
+                patches.extend_from_slice(patch_of(maps, cfg, key, &mut buf)?);
             }
             let e = embed_patches(encoder, &patches, cfg.patch_cells, device);
-            emb[ci * chunk * emb_dim..ci * chunk * emb_dim + e.len()].copy_from_slice(&e);
-        }
-        for t in &mut self.tracks {
-            let mut v = Vec::with_capacity(t.track.len() * emb_dim);
-            for p in &t.track.positions {
-                let c = features::patch_cell(*p, cfg);
-                let i = index[&(t.map.clone(), c.0, c.1)];
-                v.extend_from_slice(&emb[i * emb_dim..(i + 1) * emb_dim]);
+            let base = self.emb_table.len() / emb_dim.max(1);
+            self.emb_table.extend_from_slice(&e);
+            for (i, key) in part.iter().enumerate() {
+                self.emb_index.insert(key.clone(), (base + i) as u32);
             }
-            t.emb = v;
         }
         Ok(())
     }
+}
 
-    /// Patch cells `(map, cell)` of the tracks, distinct, in first-seen order.
-    pub fn patch_cells(&self, cfg: &FeatureConfig) -> Vec<(String, (i64, i64))> {
-        let mut seen = std::collections::BTreeSet::new();
-        let mut out = Vec::new();
-        for t in &self.tracks {
-            for p in &t.track.positions {
-                let c = features::patch_cell(*p, cfg);
-                if seen.insert((t.map.clone(), c)) {
-                    out.push((t.map.clone(), c));
-                }
-            }
-        }
-        out
-    }
+/// The occupancy patch of a key (see [`features::patch`]), in `buf`.
+pub fn patch_of<'a>(
+    maps: &BTreeMap<String, Arc<Map>>,
+    cfg: &FeatureConfig,
+    key: &PatchKey,
+    buf: &'a mut Vec<f32>,
+) -> Result<&'a [f32], PredictError> {
+    let (map, cell, bin) = key;
+    let m = maps
+        .get(map)
+        .ok_or_else(|| PredictError::Data(format!("map `{map}` is not loaded")))?;
+    let rot = Rotation::of_bin(*bin, cfg.heading_bins);
+    features::patch(
+        m,
+        features::patch_centre(*cell, cfg),
+        &rot,
+        cfg.patch_cells,
+        cfg.patch_size_m,
+        buf,
+    );
+    Ok(buf)
 }

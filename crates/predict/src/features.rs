@@ -1,6 +1,6 @@
 //! What the model sees, computed from tracks on the 0.4 s grid: resampling, backward-difference
 //! velocities, the occupancy patch around a vessel and the interaction vector of its nearest
-//! neighbours. Shared by training windows ([`crate::data`]) and inference ([`crate::inference`]),
+//! neighbours, in world axes or turned to the vessel's heading ([`Frame`]). Shared by training windows ([`crate::data`]) and inference ([`crate::inference`]),
 //! so both see exactly the same definitions.
 
 use crate::error::PredictError;
@@ -20,7 +20,8 @@ pub struct FeatureConfig {
     pub pred_steps: usize,
     /// Cells per side of the occupancy patch.
     pub patch_cells: usize,
-    /// Side of the patch, m (world-aligned, centred on the vessel).
+    /// Side of the patch, m (centred on the vessel; world-aligned, or turned to the window's
+    /// heading in the heading frame).
     pub patch_size_m: f64,
     /// Neighbours in the interaction vector, nearest first (N).
     pub neighbours: usize,
@@ -30,6 +31,16 @@ pub struct FeatureConfig {
     pub neighbour_max_range_m: f64,
     /// A gap between two samples of a track longer than this splits the track, s.
     pub max_gap_s: f64,
+    /// The frame of a window (default `world`, the paper's; model folders without the key are
+    /// world-frame models).
+    #[serde(default)]
+    pub frame: Frame,
+    /// Heading frame: course angles are rounded to this many bins (the map patches of a bin are
+    /// computed and embedded once).
+    pub heading_bins: usize,
+    /// Heading frame: a step slower than this has no heading of its own; a window takes the
+    /// latest heading among its observed steps (none: world axes), m/s.
+    pub heading_min_speed_mps: f64,
 }
 
 impl Default for FeatureConfig {
@@ -44,12 +55,129 @@ impl Default for FeatureConfig {
             neighbour_position_scale_m: 10.0,
             neighbour_max_range_m: 50.0,
             max_gap_s: 2.0,
+            frame: Frame::World,
+            heading_bins: 32,
+            heading_min_speed_mps: 0.2,
         }
     }
 }
 
 /// Values per neighbour slot: Δx, Δy, Δvx, Δvy (scaled).
 pub const NEIGHBOUR_FEATURES: usize = 4;
+
+/// The frame the model sees a window in.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Frame {
+    /// World axes (the paper's): velocities, neighbours and the map patch as they are.
+    #[default]
+    World,
+    /// The vessel's own heading: every vector of a window (observed and future velocities, the
+    /// neighbours' relative positions and velocities) and its map patches are rotated so that
+    /// the vessel's current course points along +x. The model cannot learn a map's compass
+    /// directions, only what lies ahead, to port and to starboard.
+    Heading,
+}
+
+/// A window's rotation: world → the window's frame. The identity for [`Frame::World`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rotation {
+    /// Heading bin (0 for the identity); the angle is `bin · 2π / bins`.
+    pub bin: u16,
+    pub cos: f64,
+    pub sin: f64,
+}
+
+impl Rotation {
+    pub const IDENTITY: Rotation = Rotation {
+        bin: 0,
+        cos: 1.0,
+        sin: 0.0,
+    };
+
+    /// The rotation by the heading bin nearest `angle` (rad).
+    pub fn quantised(angle: f64, bins: usize) -> Rotation {
+        let bins = bins.max(1);
+        let step = std::f64::consts::TAU / bins as f64;
+        Self::of_bin(
+            ((angle / step).round() as i64).rem_euclid(bins as i64) as u16,
+            bins,
+        )
+    }
+
+    /// The rotation of heading bin `bin` of `bins`.
+    pub fn of_bin(bin: u16, bins: usize) -> Rotation {
+        let step = std::f64::consts::TAU / bins.max(1) as f64;
+        if bin == 0 {
+            return Rotation::IDENTITY;
+        }
+        let a = bin as f64 * step;
+        Rotation {
+            bin,
+            cos: a.cos(),
+            sin: a.sin(),
+        }
+    }
+
+    pub fn is_identity(&self) -> bool {
+        self.bin == 0
+    }
+
+    /// A world vector in the window's frame (rotated by −angle).
+    pub fn to_local(&self, x: f64, y: f64) -> (f64, f64) {
+        (self.cos * x + self.sin * y, -self.sin * x + self.cos * y)
+    }
+
+    /// A vector of the window's frame in world axes (rotated by +angle).
+    pub fn to_world(&self, x: f64, y: f64) -> (f64, f64) {
+        (self.cos * x - self.sin * y, self.sin * x + self.cos * y)
+    }
+
+    /// Rotates scaled `[x, y]` pairs in place into the window's frame.
+    pub fn pairs_to_local(&self, v: &mut [f32]) {
+        if self.is_identity() {
+            return;
+        }
+        for p in v.chunks_exact_mut(2) {
+            let (x, y) = self.to_local(p[0] as f64, p[1] as f64);
+            p[0] = x as f32;
+            p[1] = y as f32;
+        }
+    }
+}
+
+impl FeatureConfig {
+    /// The rotation of a window from the headings of its observed steps (oldest first; `None`
+    /// where the vessel moved slower than `heading_min_speed_mps`): the latest heading, quantised
+    /// to `heading_bins`; the identity in the world frame or when the vessel did not move.
+    pub fn rotation(&self, headings: impl DoubleEndedIterator<Item = Option<f64>>) -> Rotation {
+        match self.frame {
+            Frame::World => Rotation::IDENTITY,
+            Frame::Heading => headings
+                .rev()
+                .flatten()
+                .next()
+                .map(|a| Rotation::quantised(a, self.heading_bins))
+                .unwrap_or(Rotation::IDENTITY),
+        }
+    }
+
+    /// The heading of a velocity (world frame, m/s), `None` below `heading_min_speed_mps`.
+    pub fn heading_of(&self, v: Vec2) -> Option<f64> {
+        (v.is_finite() && v.norm() >= self.heading_min_speed_mps && v.norm() > 0.0)
+            .then(|| v.y.atan2(v.x))
+    }
+
+    /// Rotates an interaction vector (see [`interaction`]) into the window's frame: each slot's
+    /// relative position and relative velocity; the masks stay.
+    pub fn rotate_interaction(&self, rot: &Rotation, inter: &mut [f32]) {
+        if rot.is_identity() {
+            return;
+        }
+        let n = self.neighbours;
+        rot.pairs_to_local(&mut inter[..n * NEIGHBOUR_FEATURES]);
+    }
+}
 
 impl FeatureConfig {
     pub fn validate(&self) -> Result<(), PredictError> {
@@ -68,6 +196,18 @@ impl FeatureConfig {
         )?;
         pos("features.neighbour_max_range_m", self.neighbour_max_range_m)?;
         pos("features.max_gap_s", self.max_gap_s)?;
+        if !(self.heading_min_speed_mps.is_finite() && self.heading_min_speed_mps >= 0.0) {
+            return Err(PredictError::config(
+                "features.heading_min_speed_mps",
+                format!("must be ≥ 0, got {}", self.heading_min_speed_mps),
+            ));
+        }
+        if self.heading_bins == 0 || self.heading_bins > u16::MAX as usize {
+            return Err(PredictError::config(
+                "features.heading_bins",
+                format!("must be in 1..=65535, got {}", self.heading_bins),
+            ));
+        }
         if self.obs_steps == 0 || self.pred_steps == 0 {
             return Err(PredictError::config(
                 "features.obs_steps/pred_steps",
@@ -195,11 +335,20 @@ pub fn resample(times: &[f64], pos: &[Vec2], dt: f64, max_gap: f64) -> Vec<GridT
     out
 }
 
-/// The occupancy patch centred on `center`: `cells × cells` values in [0, 1] (1 = occupied,
-/// outside the map = occupied), row-major with row 0 the northern edge and column 0 the western
-/// edge (an image of the map, world-aligned). Each cell is the mean of 2 × 2 samples of the map's
-/// occupancy grid.
-pub fn patch(map: &Map, center: Vec2, cells: usize, size_m: f64, out: &mut Vec<f32>) {
+/// The occupancy patch centred on `center` in the frame of `rot`: `cells × cells` values in
+/// [0, 1] (1 = occupied, outside the map = occupied), row-major. In the world frame (the
+/// identity) row 0 is the northern edge and column 0 the western edge (an image of the map);
+/// in a heading frame row 0 is the port edge and column 0 the edge astern (the same image with
+/// the course pointing right). Each cell is the mean of 2 × 2 samples of the map's occupancy
+/// grid.
+pub fn patch(
+    map: &Map,
+    center: Vec2,
+    rot: &Rotation,
+    cells: usize,
+    size_m: f64,
+    out: &mut Vec<f32>,
+) {
     out.clear();
     out.reserve(cells * cells);
     let cell = size_m / cells as f64;
@@ -221,14 +370,31 @@ pub fn patch(map: &Map, center: Vec2, cells: usize, size_m: f64, out: &mut Vec<f
             0.0
         }
     };
+    const SUB: [(f64, f64); 4] = [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)];
+    if rot.is_identity() {
+        for r in 0..cells {
+            // Row 0 is north.
+            let y_top = center.y + half - r as f64 * cell;
+            for c in 0..cells {
+                let x_left = center.x - half + c as f64 * cell;
+                let mut s = 0.0;
+                for (dx, dy) in SUB {
+                    s += occ(x_left + dx * cell, y_top - dy * cell);
+                }
+                out.push(s * 0.25);
+            }
+        }
+        return;
+    }
     for r in 0..cells {
-        // Row 0 is north.
-        let y_top = center.y + half - r as f64 * cell;
         for c in 0..cells {
-            let x_left = center.x - half + c as f64 * cell;
             let mut s = 0.0;
-            for (dx, dy) in [(0.25, 0.25), (0.75, 0.25), (0.25, 0.75), (0.75, 0.75)] {
-                s += occ(x_left + dx * cell, y_top - dy * cell);
+            for (dx, dy) in SUB {
+                // Along the course (u) and to port (w), then into world axes.
+                let u = -half + (c as f64 + dx) * cell;
+                let w = half - (r as f64 + dy) * cell;
+                let (x, y) = rot.to_world(u, w);
+                s += occ(center.x + x, center.y + y);
             }
             out.push(s * 0.25);
         }

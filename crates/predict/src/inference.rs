@@ -4,13 +4,15 @@
 //! grid ending at its current time (before the first sample: the first state's velocity held
 //! backwards), giving T_O backward-difference velocities, T_O patch cells and T_O interaction
 //! vectors, exactly as the training windows; the model's deterministic forecast (z = μ_q) of the
-//! last observed step is integrated from the current position. Map embeddings are cached per
-//! (map, patch cell), so a planner asking every 0.1 s mostly hits the cache.
+//! last observed step is integrated from the current position. A heading-frame model sees the
+//! window rotated to the vessel's latest course (`features.frame`) and its forecast is rotated
+//! back. Map embeddings are cached per (map, patch cell, heading bin), so a planner asking every
+//! 0.1 s mostly hits the cache.
 
 use crate::data::Normalisation;
 use crate::error::{PredictError, parse_json, read_bytes, read_text};
 use crate::fast::FastLbm;
-use crate::features::{self, Neighbour};
+use crate::features::{self, Neighbour, Rotation};
 use crate::model::{Init, Lbm, MapAutoencoder, MapEncoder};
 use crate::training::{
     CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE, TrainingConfig, load_module_bytes,
@@ -25,6 +27,9 @@ use std::sync::Mutex;
 /// Cached map embeddings at most (then the cache starts over).
 const CACHE_LIMIT: usize = 200_000;
 
+/// A cached embedding: map source, patch cell, heading bin.
+type CacheKey = (String, i64, i64, u16);
+
 /// A loaded model.
 #[derive(Debug)]
 pub struct LbmPredictor {
@@ -35,7 +40,7 @@ pub struct LbmPredictor {
     model: Lbm,
     fast: FastLbm,
     device: Device,
-    cache: Mutex<HashMap<(String, i64, i64), Vec<f32>>>,
+    cache: Mutex<HashMap<CacheKey, Vec<f32>>>,
 }
 
 /// The contents of a model folder's files.
@@ -54,13 +59,15 @@ pub struct ModelFiles {
 /// The model inputs of one vessel at its current time.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AgentInputs {
-    /// `[T_O, 2]` scaled velocities, oldest first.
+    /// `[T_O, 2]` scaled velocities, oldest first, in the window's frame.
     pub vel: Vec<f32>,
     /// The T_O patch cells.
     pub cells: Vec<(i64, i64)>,
-    /// `[T_O, 5N]`
+    /// `[T_O, 5N]`, in the window's frame.
     pub inter: Vec<f32>,
     pub current: Vec2,
+    /// World → the window's frame (the identity for world-frame models).
+    pub rotation: Rotation,
 }
 
 /// A forecast with its uncertainty.
@@ -218,16 +225,21 @@ impl LbmPredictor {
                 )
             })
             .collect();
+        let ev: Vec<Vec2> = (1..=to)
+            .map(|m| (ego[m] - ego[m - 1]) * (1.0 / dt))
+            .collect();
+        let rotation = fc.rotation(ev.iter().map(|v| fc.heading_of(*v)));
         let mut out = AgentInputs {
             vel: Vec::with_capacity(to * 2),
             cells: Vec::with_capacity(to),
             inter: Vec::with_capacity(to * fc.interaction_dim()),
             current: now.position(),
+            rotation,
         };
         let mut buf = Vec::new();
         let mut nb = Vec::new();
         for m in 1..=to {
-            let ev = (ego[m] - ego[m - 1]) * (1.0 / dt);
+            let ev = ev[m - 1];
             out.vel.push((ev.x / v) as f32);
             out.vel.push((ev.y / v) as f32);
             out.cells.push(features::patch_cell(ego[m], fc));
@@ -242,25 +254,27 @@ impl LbmPredictor {
                 }
             }
             features::interaction(fc, v, ego[m], ev, &mut nb, &mut buf);
+            fc.rotate_interaction(&rotation, &mut buf);
             out.inter.extend_from_slice(&buf);
         }
+        rotation.pairs_to_local(&mut out.vel);
         Ok(out)
     }
 
-    /// The embeddings of `cells` on `scene`'s map (`[len, E]`), computing the missing ones in
-    /// one encoder pass.
+    /// The embeddings of `cells` (patch cell, heading bin) on `scene`'s map (`[len, E]`),
+    /// computing the missing ones in one encoder pass.
     fn embeddings(
         &self,
         scene: &PredictionScene<'_>,
-        cells: &[(i64, i64)],
+        cells: &[((i64, i64), u16)],
     ) -> Result<Vec<f32>, PredictError> {
         let fc = &self.config.features;
         let e = self.config.model.autoencoder.embedding;
-        let key = |c: &(i64, i64)| (scene.map.source.clone(), c.0, c.1);
+        let key = |c: &((i64, i64), u16)| (scene.map.source.clone(), c.0.0, c.0.1, c.1);
         let mut cache = self.cache.lock().map_err(|_| {
             PredictError::Scene("the embedding cache was poisoned by a panic".into())
         })?;
-        let mut missing: Vec<(i64, i64)> = cells
+        let mut missing: Vec<((i64, i64), u16)> = cells
             .iter()
             .filter(|c| !cache.contains_key(&key(c)))
             .copied()
@@ -273,10 +287,11 @@ impl LbmPredictor {
             }
             let mut patches = Vec::with_capacity(missing.len() * fc.patch_len());
             let mut buf = Vec::new();
-            for c in &missing {
+            for (c, bin) in &missing {
                 features::patch(
                     scene.map,
                     features::patch_centre(*c, fc),
+                    &Rotation::of_bin(*bin, fc.heading_bins),
                     fc.patch_cells,
                     fc.patch_size_m,
                     &mut buf,
@@ -319,9 +334,9 @@ impl LbmPredictor {
             .iter()
             .map(|&i| self.agent_inputs(scene, i))
             .collect::<Result<_, _>>()?;
-        let cells: Vec<(i64, i64)> = inputs
+        let cells: Vec<((i64, i64), u16)> = inputs
             .iter()
-            .flat_map(|a| a.cells.iter().copied())
+            .flat_map(|a| a.cells.iter().map(|c| (*c, a.rotation.bin)))
             .collect();
         let emb = self.embeddings(scene, &cells)?;
         let b = inputs.len();
@@ -342,16 +357,25 @@ impl LbmPredictor {
                     velocity: Vec::with_capacity(th),
                     velocity_sigma: Vec::with_capacity(th),
                 };
+                let rot = &inp.rotation;
                 for k in 0..th {
                     let i = (a * th + k) * 4;
-                    let vel = Vec2::new(out[i] as f64 * v, out[i + 1] as f64 * v);
+                    let (vx, vy) = rot.to_world(out[i] as f64 * v, out[i + 1] as f64 * v);
+                    let vel = Vec2::new(vx, vy);
                     p = p + vel * fc.dt_s;
                     d.positions.push(p);
                     d.velocity.push(vel);
-                    d.velocity_sigma.push(Vec2::new(
-                        (out[i + 2] as f64).exp() * v,
-                        (out[i + 3] as f64).exp() * v,
-                    ));
+                    // The marginal σ of each world axis of the rotated diagonal Gaussian.
+                    let (sx, sy) = ((out[i + 2] as f64).exp() * v, (out[i + 3] as f64).exp() * v);
+                    d.velocity_sigma.push(if rot.is_identity() {
+                        Vec2::new(sx, sy)
+                    } else {
+                        let (c2, s2) = (rot.cos * rot.cos, rot.sin * rot.sin);
+                        Vec2::new(
+                            (c2 * sx * sx + s2 * sy * sy).sqrt(),
+                            (s2 * sx * sx + c2 * sy * sy).sqrt(),
+                        )
+                    });
                 }
                 d
             })

@@ -77,8 +77,15 @@ pub fn evaluate(
     let mut tracks = data::tracks_from_records(records, fc, experiments)?;
     tracks.check_maps(maps)?;
     tracks.compute_features(fc, &predictor.normalisation);
-    tracks.embed(predictor.encoder(), maps, fc, emb_dim, predictor.device())?;
     let windows = tracks.windows(fc, stride);
+    tracks.embed(
+        predictor.encoder(),
+        maps,
+        fc,
+        emb_dim,
+        &windows,
+        predictor.device(),
+    )?;
     if windows.is_empty() {
         return Err(PredictError::Data(format!(
             "no evaluation windows: every track is shorter than {:.1} s",
@@ -92,7 +99,7 @@ pub fn evaluate(
     let mut by_map: BTreeMap<String, (Errors, Errors)> = BTreeMap::new();
     let cvm = ConstantVelocity { dt_s: fc.dt_s };
     for chunk in windows.chunks(64) {
-        let b = tracks.batch(fc, emb_dim, chunk);
+        let b = tracks.batch(fc, emb_dim, chunk)?;
         let (vel, emb, inter, _) = batch_tensors(&b, fc, emb_dim, predictor.device());
         let out = predictor.model().forward(vel, emb, inter, None);
         let mean: Vec<f32> = out
@@ -107,9 +114,11 @@ pub fn evaluate(
             let p0 = t.track.positions[e];
             let mut p = p0;
             let mut lbm_err = Vec::with_capacity(th);
+            let rot = &b.rotations[w];
             for k in 0..th {
                 let i = (w * th + k) * 2;
-                p = p + Vec2::new(mean[i] as f64 * v, mean[i + 1] as f64 * v) * fc.dt_s;
+                let (vx, vy) = rot.to_world(mean[i] as f64 * v, mean[i + 1] as f64 * v);
+                p = p + Vec2::new(vx, vy) * fc.dt_s;
                 lbm_err.push(p.distance(t.track.positions[e + 1 + k]));
             }
             let k_now = t.track.k0 + e as i64;

@@ -17,7 +17,7 @@
 
 use crate::data::{Batch, Normalisation, Tracks, WindowRef};
 use crate::error::{PredictError, read_json, splitmix, write_atomic, write_json};
-use crate::features::{self, FeatureConfig};
+use crate::features::FeatureConfig;
 use crate::loss;
 use crate::model::{Init, Lbm, MapAutoencoder, MapEncoder, ModelConfig, SequentialIds};
 use burn::module::{Module, ModuleVisitor, Param};
@@ -465,12 +465,13 @@ fn rmsprop(cfg: &TrainingConfig) -> ModuleOptimizer {
 pub fn train_autoencoder(
     cfg: &TrainingConfig,
     tracks: &Tracks,
+    windows: &[WindowRef],
     maps: &BTreeMap<String, Arc<Map>>,
     device: &Device,
 ) -> Result<(MapEncoder, f64), PredictError> {
     let fc = &cfg.features;
     let at = &cfg.autoencoder_training;
-    let mut cells = tracks.patch_cells(fc);
+    let mut cells = tracks.patch_keys(fc, windows);
     if cells.is_empty() {
         return Err(PredictError::Data(
             "no training positions for the map autoencoder".into(),
@@ -481,18 +482,8 @@ pub fn train_autoencoder(
     cells.truncate(at.max_patches.max(1));
     let mut patches = Vec::with_capacity(cells.len() * fc.patch_len());
     let mut buf = Vec::new();
-    for (m, c) in &cells {
-        let map = maps
-            .get(m)
-            .ok_or_else(|| PredictError::Data(format!("map `{m}` is not loaded")))?;
-        features::patch(
-            map,
-            features::patch_centre(*c, fc),
-            fc.patch_cells,
-            fc.patch_size_m,
-            &mut buf,
-        );
-        patches.extend_from_slice(&buf);
+    for key in &cells {
+        patches.extend_from_slice(crate::data::patch_of(maps, fc, key, &mut buf)?);
     }
     let mut init = Init::new(splitmix(cfg.seed ^ 0xA0E), device);
     let mut ae = MapAutoencoder::new(&mut init, &cfg.model.autoencoder, fc.patch_cells)
@@ -529,13 +520,13 @@ pub fn validate(
     cfg: &TrainingConfig,
     norm: &Normalisation,
     device: &Device,
-) -> (f64, f64, f64) {
+) -> Result<(f64, f64, f64), PredictError> {
     let fc = &cfg.features;
     let emb_dim = cfg.model.autoencoder.embedding;
     let (mut nll, mut ade, mut fde, mut n) = (0.0, 0.0, 0.0, 0usize);
     let scale = norm.velocity_scale_mps * fc.dt_s;
     for chunk in windows.chunks(64) {
-        let b = tracks.batch(fc, emb_dim, chunk);
+        let b = tracks.batch(fc, emb_dim, chunk)?;
         let (vel, emb, inter, target) = batch_tensors(&b, fc, emb_dim, device);
         let out = model.forward(vel, emb, inter, None);
         let t = fc.obs_steps;
@@ -566,7 +557,7 @@ pub fn validate(
         n += chunk.len();
     }
     let n = n.max(1) as f64;
-    (nll / n, ade / n, fde / n)
+    Ok((nll / n, ade / n, fde / n))
 }
 
 fn evenly_spaced(mut w: Vec<WindowRef>, max: usize) -> Vec<WindowRef> {
@@ -717,7 +708,7 @@ pub fn train(
     let enc_path = dir.join(ENCODER_FILE);
     if !enc_path.exists() {
         progress(&report(Phase::Autoencoder, 0));
-        let (enc, _mse) = train_autoencoder(cfg, &data.train, &data.maps, &device)?;
+        let (enc, _mse) = train_autoencoder(cfg, &data.train, &train_windows, &data.maps, &device)?;
         save_module(&enc, &enc_path)?;
     }
     let encoder = load_module(
@@ -731,9 +722,9 @@ pub fn train(
     )?;
     progress(&report(Phase::Embedding, 0));
     data.train
-        .embed(&encoder, &data.maps, fc, emb_dim, &plain)?;
+        .embed(&encoder, &data.maps, fc, emb_dim, &train_windows, &plain)?;
     data.validation
-        .embed(&encoder, &data.maps, fc, emb_dim, &plain)?;
+        .embed(&encoder, &data.maps, fc, emb_dim, &val_windows, &plain)?;
 
     // The predictor and its optimizer, or the checkpoint's.
     let mut init = Init::new(cfg.seed, &device);
@@ -802,7 +793,7 @@ pub fn train(
             .iter()
             .map(|&i| train_windows[i])
             .collect();
-        let b = data.train.batch(fc, emb_dim, &batch);
+        let b = data.train.batch(fc, emb_dim, &batch)?;
         let (vel, emb, inter, target) = batch_tensors(&b, fc, emb_dim, &device);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(splitmix(
             cfg.seed ^ 0x5EED_0000_0000 ^ splitmix(step as u64),
@@ -851,7 +842,8 @@ pub fn train(
         let mut stop = false;
         if state.step % cfg.eval_every == 0 || state.step == cfg.max_steps {
             let valid = model.valid();
-            let (vn, va, vf) = validate(&valid, &data.validation, &val_windows, cfg, &norm, &plain);
+            let (vn, va, vf) =
+                validate(&valid, &data.validation, &val_windows, cfg, &norm, &plain)?;
             row.val_nll = Some(vn);
             row.val_ade_m = Some(va);
             row.val_fde_m = Some(vf);

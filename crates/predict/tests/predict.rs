@@ -72,7 +72,7 @@ fn windows_from_1hz_equal_windows_from_10hz() {
         }
     }
     // Targets of a window are its next T_H velocities.
-    let batch = a.batch(&cfg, 0, &wa[..2]);
+    let batch = a.batch(&cfg, 0, &wa[..2]).unwrap();
     assert_eq!(batch.vel.len(), 2 * 14 * 2);
     assert_eq!(batch.target.len(), 2 * 14 * 24 * 2);
     assert_eq!(batch.inter.len(), 2 * 14 * 15);
