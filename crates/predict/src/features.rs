@@ -1,7 +1,8 @@
 //! What the model sees, computed from tracks on the 0.4 s grid: resampling, backward-difference
 //! velocities, the occupancy patch around a vessel and the interaction vector of its nearest
-//! neighbours, in world axes or turned to the vessel's heading ([`Frame`]). Shared by training windows ([`crate::data`]) and inference ([`crate::inference`]),
-//! so both see exactly the same definitions.
+//! neighbours, in world axes or turned to the vessel's heading ([`Frame`]). Shared by training
+//! windows ([`crate::data`]) and inference ([`crate::inference`]), so both see exactly the same
+//! definitions.
 
 use crate::error::PredictError;
 use gracht_world::{Map, Vec2};
