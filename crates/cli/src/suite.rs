@@ -60,6 +60,12 @@ pub struct SuiteArgs {
     /// logs (after a change to the rule definitions) and rewrite runs.csv, table.md and the plots.
     #[arg(long)]
     pub rescore: bool,
+    /// Before running, take the finished episodes of a kept `runs.csv` (and the `timings.csv`
+    /// next to it) into --out, so that a suite whose folder is gone resumes from the tables that
+    /// were kept (e.g. `docs/suite-high-s1/runs.csv`) instead of sailing them again. The file must
+    /// come from a suite of the same configuration; its experiment seeds are checked.
+    #[arg(long, value_name = "RUNS_CSV")]
+    pub import: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -130,6 +136,22 @@ pub fn run(a: SuiteArgs) -> Result<()> {
         )?;
         crate::say!("rescored {} rows in {}", rows.len(), a.out.display())?;
         return Ok(());
+    }
+    if let Some(csv) = &a.import {
+        if !a.shard.is_all() {
+            anyhow::bail!(
+                "--import takes rows into a whole suite's folder, not a shard's: import, run, then shard what is left"
+            );
+        }
+        let r = suite::import_csv(&a.out, &cfg, csv)?;
+        crate::say!(
+            "imported {} finished episodes from {} into {} ({} already there, {} outside this selection)",
+            r.imported,
+            csv.display(),
+            a.out.display(),
+            r.kept,
+            r.outside
+        )?;
     }
     let all = cfg.plan().len() * cfg.methods.len();
     let total = (0..all as u64).filter(|k| a.shard.contains(*k)).count();

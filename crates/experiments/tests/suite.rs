@@ -5,7 +5,8 @@
 
 use gracht_experiments::Shard;
 use gracht_experiments::suite::{
-    RunRow, SuiteConfig, load_rows, merge, rescore, run_suite, run_suite_shard, trajectory_path,
+    RunRow, SuiteConfig, import_csv, load_rows, merge, rescore, run_suite, run_suite_shard,
+    trajectory_path,
 };
 use gracht_world::log::read_csv;
 use std::path::Path;
@@ -304,4 +305,63 @@ fn shards_merge_into_the_unsharded_suite() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("does not belong with shards of 3"), "{e}");
+}
+
+/// A suite folder that is gone resumes from its kept runs.csv: the imported rows are not sailed
+/// again, a run with one more method sails only that method, and runs.csv ends byte-identical to
+/// a suite run in one go. A runs.csv of another seed, or a broken line, is refused naming the
+/// file and line, and nothing is written.
+#[test]
+fn a_suite_resumes_from_a_kept_runs_csv() {
+    let one = SuiteConfig {
+        methods: vec!["ia-mppi-comm".into()],
+        ..tiny()
+    };
+    let a = tempfile::tempdir().unwrap();
+    run(a.path(), &one, 2);
+    let kept = tempfile::tempdir().unwrap();
+    for f in ["runs.csv", "timings.csv"] {
+        std::fs::copy(a.path().join(f), kept.path().join(f)).unwrap();
+    }
+    // Both methods, starting from the kept table of the first.
+    let both = tiny();
+    let b = tempfile::tempdir().unwrap();
+    let r = import_csv(b.path(), &both, &kept.path().join("runs.csv")).unwrap();
+    assert_eq!((r.imported, r.kept, r.outside), (2, 0, 0));
+    let report = run(b.path(), &both, 2);
+    assert_eq!((report.ran, report.skipped), (2, 2));
+    let c = tempfile::tempdir().unwrap();
+    run(c.path(), &both, 2);
+    assert_eq!(
+        std::fs::read(b.path().join("runs.csv")).unwrap(),
+        std::fs::read(c.path().join("runs.csv")).unwrap()
+    );
+    // Imported again: kept, not overwritten; the timings came along.
+    let again = import_csv(b.path(), &both, &kept.path().join("runs.csv")).unwrap();
+    assert_eq!((again.imported, again.kept), (0, 2));
+    let rows = load_rows(b.path(), &both).unwrap();
+    assert!(rows.iter().all(|r| r.wall_s > 0.0), "{rows:?}");
+
+    // Another seed: refused, naming the file and the line; nothing written.
+    let other = SuiteConfig {
+        seed: 99,
+        ..both.clone()
+    };
+    let d = tempfile::tempdir().unwrap();
+    let err = import_csv(d.path(), &other, &kept.path().join("runs.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("runs.csv") && err.contains("line 2"), "{err}");
+    assert!(!d.path().join("config.toml").exists());
+    // A broken line.
+    let text = std::fs::read_to_string(kept.path().join("runs.csv")).unwrap();
+    let broken = text
+        .replacen(",success,", ",sunk,", 1)
+        .replacen(",collision,", ",sunk,", 1)
+        .replacen(",deadlock,", ",sunk,", 1);
+    std::fs::write(kept.path().join("runs.csv"), broken).unwrap();
+    let err = import_csv(d.path(), &both, &kept.path().join("runs.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("line 2") && err.contains("outcome"), "{err}");
 }

@@ -19,12 +19,14 @@
 //! - `runs.csv` — every row of the selection (rewritten, atomically, after each episode), only
 //!   what the configuration and seeds decide; `timings.csv` — the rows' planner and wall times;
 //! - `table.md` — the paper-style table, written when the selection is complete;
+//! - a folder that is gone resumes from its kept `runs.csv` (`--import`, [`import_csv`]);
 //! - `shard.json` — in the folder of a shard (`--shard i/n`), which one: a shard runs the
 //!   episodes (experiment × method, in plan order) whose number `k` has `k mod n = i`, and
 //!   [`merge`] joins the shard folders into the folder an unsharded run would have written
 //!   (`runs.csv`, `table.md`, rows and trajectories byte for byte).
 
 mod config;
+mod import;
 mod merge;
 mod rescore;
 mod rows;
@@ -32,6 +34,7 @@ mod table;
 
 pub use config::{SuiteConfig, SuiteExperiment};
 pub use gracht_world::map_code;
+pub use import::{ImportReport, import_csv};
 pub use merge::merge;
 pub use rescore::{rescore, rescore_rules};
 pub use rows::{CSV_HEADER, RunRow, TIMINGS_HEADER, load_rows, read_config, trajectory_path};

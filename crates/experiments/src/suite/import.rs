@@ -1,0 +1,224 @@
+//! Rows back from a `runs.csv`: a suite whose folder is gone (another machine, a cleaned scratch
+//! disk) resumes from the `runs.csv` (and `timings.csv`) that were kept — the ones committed to
+//! `docs/` — without sailing those episodes again.
+
+use super::*;
+use crate::error::ExperimentError;
+use gracht_world::OutcomeKind;
+use gracht_world::files::write_atomic;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// What [`import_csv`] did.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ImportReport {
+    /// Rows written into the folder.
+    pub imported: usize,
+    /// Rows the folder already had (kept as they are).
+    pub kept: usize,
+    /// Rows of methods or experiments outside this selection (left out).
+    pub outside: usize,
+}
+
+/// Writes the rows of `csv` (a suite's `runs.csv`; its `timings.csv`, when next to it, gives the
+/// timings, else they read 0) into the suite folder `dir` as finished episodes of `cfg`, claiming
+/// the folder first like a run. A row whose experiment seed differs from this suite's, or a line
+/// that does not parse, is an error naming the file and line, and nothing is written. What a
+/// `runs.csv` holds is only checked against the experiments' seeds: it must come from a suite of
+/// the same configuration (vessel, simulator, planner, cost, model); imported rows have no
+/// trajectory log, so `--rescore` cannot recount them.
+pub fn import_csv(
+    dir: &Path,
+    cfg: &SuiteConfig,
+    csv: &Path,
+) -> Result<ImportReport, ExperimentError> {
+    cfg.validate()?;
+    let text = std::fs::read_to_string(csv).map_err(|e| ExperimentError::io(csv, e))?;
+    let mut lines = text.lines();
+    if lines.next().map(str::trim_end) != Some(CSV_HEADER) {
+        return Err(ExperimentError::dataset(
+            csv,
+            format!("line 1: not a suite runs.csv (the header must be `{CSV_HEADER}`)"),
+        ));
+    }
+    let timings = read_timings(&csv.with_file_name("timings.csv"))?;
+    let plan: HashMap<String, SuiteExperiment> =
+        cfg.plan().into_iter().map(|e| (e.key(), e)).collect();
+    let hash = cfg.experiments_hash();
+    let mut rows = Vec::new();
+    let mut report = ImportReport::default();
+    for (i, line) in lines.enumerate() {
+        let at = |msg: String| ExperimentError::dataset(csv, format!("line {}: {msg}", i + 2));
+        if line.trim().is_empty() {
+            continue;
+        }
+        let mut row = parse_line(line).map_err(at)?;
+        let Some(e) = plan.get(&row.experiment) else {
+            report.outside += 1;
+            continue;
+        };
+        if !cfg.methods.contains(&row.method) {
+            report.outside += 1;
+            continue;
+        }
+        if row.seed != e.seed || row.map != e.map || row.index != e.index {
+            return Err(at(format!(
+                "experiment {} has seed {} here and {} in this suite: the file is of another suite, seed or regions",
+                row.experiment, row.seed, e.seed
+            )));
+        }
+        if row.n_vessels != cfg.n_vessels {
+            return Err(at(format!(
+                "experiment {} has {} vessels here and {} in this suite",
+                row.experiment, row.n_vessels, cfg.n_vessels
+            )));
+        }
+        if let Some((ms, wall)) = timings.get(&(row.experiment.clone(), row.method.clone())) {
+            row.planner_ms = *ms;
+            row.wall_s = *wall;
+        }
+        row.config_hash = Some(hash.clone());
+        rows.push((e.clone(), row));
+    }
+    claim(dir, cfg)?;
+    for (e, row) in rows {
+        let p = row_path(dir, &e, &row.method);
+        if p.exists() {
+            report.kept += 1;
+            continue;
+        }
+        let json = serde_json::to_string_pretty(&row)
+            .map_err(|err| ExperimentError::Invalid(format!("cannot serialise the row: {err}")))?;
+        write_atomic(&p, json.as_bytes())?;
+        report.imported += 1;
+    }
+    write_csv(dir, &load_rows(dir, cfg)?)?;
+    Ok(report)
+}
+
+/// `(experiment, method)` → `(planner_ms, wall_s)`.
+type Timings = HashMap<(String, String), (f64, f64)>;
+
+fn read_timings(path: &Path) -> Result<Timings, ExperimentError> {
+    let mut out = HashMap::new();
+    if !path.exists() {
+        return Ok(out);
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::io(path, e))?;
+    let mut lines = text.lines();
+    if lines.next().map(str::trim_end) != Some(TIMINGS_HEADER) {
+        return Err(ExperimentError::dataset(
+            path,
+            format!("line 1: the header must be `{TIMINGS_HEADER}`"),
+        ));
+    }
+    for (i, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.trim_end().split(',').collect();
+        let num = |s: &str| s.parse::<f64>().ok().filter(|v| v.is_finite());
+        match f.as_slice() {
+            [e, m, ms, wall] => match (num(ms), num(wall)) {
+                (Some(ms), Some(wall)) => {
+                    out.insert((e.to_string(), m.to_string()), (ms, wall));
+                }
+                _ => {
+                    return Err(ExperimentError::dataset(
+                        path,
+                        format!("line {}: planner_ms and wall_s must be numbers", i + 2),
+                    ));
+                }
+            },
+            _ => {
+                return Err(ExperimentError::dataset(
+                    path,
+                    format!("line {}: expected 4 fields, found {}", i + 2, f.len()),
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// One line of `runs.csv` (the inverse of `csv_line`; timings 0, no hash).
+fn parse_line(line: &str) -> Result<RunRow, String> {
+    let f: Vec<&str> = line.trim_end().split(',').collect();
+    let n = CSV_HEADER.split(',').count();
+    if f.len() != n {
+        return Err(format!("expected {n} fields, found {}", f.len()));
+    }
+    let name = |k: usize| CSV_HEADER.split(',').nth(k).unwrap_or("?");
+    let uint = |k: usize| -> Result<usize, String> {
+        f[k].parse()
+            .map_err(|_| format!("`{}` must be a whole number, got `{}`", name(k), f[k]))
+    };
+    let real = |k: usize| -> Result<f64, String> {
+        f[k].parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("`{}` must be a number, got `{}`", name(k), f[k]))
+    };
+    let list = |k: usize| -> Result<Vec<f64>, String> {
+        if f[k].is_empty() {
+            return Ok(Vec::new());
+        }
+        f[k].split(';')
+            .map(|x| {
+                x.parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| format!("`{}`: `{x}` is not a number", name(k)))
+            })
+            .collect()
+    };
+    let outcome = match f[5] {
+        "success" => OutcomeKind::Success,
+        "collision" => OutcomeKind::Collision,
+        "deadlock" => OutcomeKind::Deadlock,
+        o => {
+            return Err(format!(
+                "`outcome` must be success, collision or deadlock, got `{o}`"
+            ));
+        }
+    };
+    let row = RunRow {
+        experiment: f[0].to_string(),
+        map: f[1].to_string(),
+        index: uint(2)?,
+        seed: f[3]
+            .parse()
+            .map_err(|_| format!("`seed` must be a whole number, got `{}`", f[3]))?,
+        method: f[4].to_string(),
+        outcome,
+        sim_time_s: real(6)?,
+        n_vessels: uint(7)?,
+        head_on_violations: uint(9)?,
+        crossing_violations: uint(10)?,
+        encounter_violations: uint(11)?,
+        goal_de_m: if f[12].is_empty() {
+            None
+        } else {
+            Some(real(12)?)
+        },
+        distance_m: list(13)?,
+        time_s: list(14)?,
+        planner_failures: uint(15)?,
+        planner_ms: 0.0,
+        wall_s: 0.0,
+        config_hash: None,
+    };
+    if uint(8)? != row.rule_violations() {
+        return Err(format!(
+            "`rule_violations` ({}) is not head_on + crossing ({} + {})",
+            f[8], row.head_on_violations, row.crossing_violations
+        ));
+    }
+    if row.distance_m.len() != row.n_vessels || row.time_s.len() != row.n_vessels {
+        return Err(format!(
+            "`distance_m` and `time_s` must list {} vessels",
+            row.n_vessels
+        ));
+    }
+    Ok(row)
+}
