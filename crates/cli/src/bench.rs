@@ -215,11 +215,16 @@ fn predictor(b: PredictorBench) -> Result<()> {
         let map = resolve_map("open-crossing", None)?;
         let t = bench::forecast_ms(&p, &map, 20, b.calls)?;
         crate::say!(
-            "lbm ({}): {:.3} ms per ego forecast of 3 neighbours (one forward pass), {:.3} ms per single-vessel forecast; {} thread(s)",
+            "lbm ({}): {:.3} ms per ego forecast of 3 neighbours (one forward pass), {:.3} ms per single-vessel forecast; {} thread(s); of the 3-neighbour forecast: inputs {:.3} ms, network {:.3} ms, map patches and their embeddings (the rest) {:.3} ms; a cache miss: patch {:.3} ms + encoder {:.3} ms",
             dir.display(),
             t.batched_3_ms,
             t.single_ms,
-            b.threads.max(1)
+            b.threads.max(1),
+            t.inputs_ms,
+            t.network_ms,
+            (t.batched_3_ms - t.inputs_ms - t.network_ms).max(0.0),
+            t.patch_ms,
+            t.encode_ms
         )?;
         if b.train_steps > 0 {
             let ms = bench::train_step_ms(&p.config, 3, b.train_steps);

@@ -151,6 +151,11 @@ pub struct ForecastTiming {
     pub inputs_ms: f64,
     /// Of the batched call: the network alone (plain-Rust forward of 3 windows), ms.
     pub network_ms: f64,
+    /// One map patch cut from the occupancy grid (in the model's frame, turned for a heading
+    /// model), ms.
+    pub patch_ms: f64,
+    /// One patch through the map encoder (alone, as a cache miss does), ms.
+    pub encode_ms: f64,
 }
 
 /// Times `predictor` on synthetic arcs in `map` (the embedding cache warm after `warmup` calls).
@@ -234,10 +239,32 @@ pub fn forecast_ms(
         std::hint::black_box(fast.forward(3, t, &v, &emb, &i));
     }
     let network_ms = t0.elapsed().as_secs_f64() * 1e3 / calls.max(1) as f64;
+    let rot = match fc.frame {
+        crate::features::Frame::World => crate::features::Rotation::IDENTITY,
+        crate::features::Frame::Heading => {
+            crate::features::Rotation::quantised(0.7, fc.heading_bins)
+        }
+    };
+    let centre = map.bounds().center();
+    let mut buf = Vec::new();
+    let t0 = Instant::now();
+    for _ in 0..calls {
+        crate::features::patch(map, centre, &rot, fc.patch_cells, fc.patch_size_m, &mut buf);
+        std::hint::black_box(&buf);
+    }
+    let patch_ms = t0.elapsed().as_secs_f64() * 1e3 / calls.max(1) as f64;
+    let t0 = Instant::now();
+    let fast_encoder = crate::fast::FastEncoder::new(predictor.encoder());
+    for _ in 0..calls {
+        std::hint::black_box(fast_encoder.forward(&buf, fc.patch_cells));
+    }
+    let encode_ms = t0.elapsed().as_secs_f64() * 1e3 / calls.max(1) as f64;
     Ok(ForecastTiming {
         batched_3_ms,
         single_ms,
         inputs_ms,
         network_ms,
+        patch_ms,
+        encode_ms,
     })
 }

@@ -36,6 +36,23 @@ fn panel_rows<const NR: usize>(x: &[f32], di: usize, r0: usize, panel: &[f32]) -
 }
 
 impl Dense {
+    /// From a row-major weight matrix `w` `[d_in, d_out]` and its bias.
+    fn from_rows(w: &[f32], b: Vec<f32>, d_in: usize, d_out: usize) -> Self {
+        let panels = d_out.div_ceil(L);
+        let mut packed = vec![0.0f32; panels * d_in * L];
+        for k in 0..d_in {
+            for j in 0..d_out {
+                packed[((j / L) * d_in + k) * L + j % L] = w[k * d_out + j];
+            }
+        }
+        Self {
+            packed,
+            b,
+            d_in,
+            d_out,
+        }
+    }
+
     fn from(l: &Linear) -> Self {
         let w = l.weight.val();
         let [d_in, d_out] = w.dims();
@@ -262,6 +279,168 @@ impl FastLbm {
                     *v = v.clamp(LOG_SIGMA_MIN as f32, LOG_SIGMA_MAX as f32);
                 }
             }
+        }
+        out
+    }
+}
+
+/// A stride-2 convolution with ReLU as a matrix product: each output position's receptive field
+/// (im2col, zero padding) times the kernel matrix `[(ky, kx, c_in), c_out]`, through the same
+/// packed kernel as the dense layers. Activations are channel-last `[h, w, c]`.
+#[derive(Clone, Debug)]
+struct Conv {
+    dense: Dense,
+    c_in: usize,
+    k: usize,
+    pad: usize,
+}
+
+impl Conv {
+    fn from(c: &burn::nn::conv::Conv2d, pad: usize) -> Self {
+        let w = c.weight.val();
+        let [c_out, c_in, k, _] = w.dims();
+        let src: Vec<f32> = w.into_data().iter::<f32>().collect();
+        let mut rows = vec![0.0f32; src.len()];
+        for co in 0..c_out {
+            for ci in 0..c_in {
+                for ky in 0..k {
+                    for kx in 0..k {
+                        rows[((ky * k + kx) * c_in + ci) * c_out + co] =
+                            src[((co * c_in + ci) * k + ky) * k + kx];
+                    }
+                }
+            }
+        }
+        let b = match &c.bias {
+            Some(b) => b.val().into_data().iter::<f32>().collect(),
+            None => vec![0.0; c_out],
+        };
+        Self {
+            dense: Dense::from_rows(&rows, b, k * k * c_in, c_out),
+            c_in,
+            k,
+            pad,
+        }
+    }
+
+    /// `x` `[h, w, c_in]` → `out` `[oh, ow, c_out]` (ReLU applied); returns `(oh, ow)`.
+    fn forward(
+        &self,
+        x: &[f32],
+        h: usize,
+        w: usize,
+        cols: &mut Vec<f32>,
+        out: &mut Vec<f32>,
+    ) -> (usize, usize) {
+        let (k, p, ci_n) = (self.k, self.pad, self.c_in);
+        let oh = (h + 2 * p - k) / 2 + 1;
+        let ow = (w + 2 * p - k) / 2 + 1;
+        let width = k * k * ci_n;
+        cols.clear();
+        cols.resize(oh * ow * width, 0.0);
+        for oy in 0..oh {
+            for ox in 0..ow {
+                let row = &mut cols[(oy * ow + ox) * width..(oy * ow + ox + 1) * width];
+                for ky in 0..k {
+                    let iy = (2 * oy + ky) as isize - p as isize;
+                    if iy < 0 || iy >= h as isize {
+                        continue;
+                    }
+                    for kx in 0..k {
+                        let ix = (2 * ox + kx) as isize - p as isize;
+                        if ix < 0 || ix >= w as isize {
+                            continue;
+                        }
+                        let src = (iy as usize * w + ix as usize) * ci_n;
+                        let dst = (ky * k + kx) * ci_n;
+                        row[dst..dst + ci_n].copy_from_slice(&x[src..src + ci_n]);
+                    }
+                }
+            }
+        }
+        // Receptive fields of open water (all zero) give the bias: only the others are
+        // multiplied (patches are mostly water), packed together, then scattered back.
+        let co_n = self.dense.d_out;
+        let live: Vec<usize> = (0..oh * ow)
+            .filter(|r| cols[r * width..(r + 1) * width].iter().any(|v| *v != 0.0))
+            .collect();
+        out.clear();
+        for _ in 0..oh * ow {
+            out.extend(self.dense.b.iter().map(|b| b.max(0.0)));
+        }
+        if !live.is_empty() {
+            if live.len() < oh * ow {
+                for (j, r) in live.iter().enumerate() {
+                    cols.copy_within(r * width..(r + 1) * width, j * width);
+                }
+            }
+            let mut prod = vec![0.0f32; live.len() * co_n];
+            self.dense.apply(
+                &cols[..live.len() * width],
+                live.len(),
+                &mut prod,
+                false,
+                true,
+            );
+            relu(&mut prod);
+            for (j, r) in live.iter().enumerate() {
+                out[r * co_n..(r + 1) * co_n].copy_from_slice(&prod[j * co_n..(j + 1) * co_n]);
+            }
+        }
+        (oh, ow)
+    }
+}
+
+/// The map encoder ([`MapEncoder`](crate::model::MapEncoder)) in plain Rust: a cache miss of the
+/// predictor embeds one patch at a time, where burn's per-operation dispatch costs more than the
+/// arithmetic. Agrees with burn to ~1e-5 (tested).
+#[derive(Clone, Debug)]
+pub struct FastEncoder {
+    convs: [Conv; 3],
+    fc: Dense,
+}
+
+impl FastEncoder {
+    pub fn new(e: &crate::model::MapEncoder) -> Self {
+        let [p1, p2, p3] = crate::model::ENCODER_PADDING;
+        Self {
+            convs: [
+                Conv::from(&e.conv1, p1),
+                Conv::from(&e.conv2, p2),
+                Conv::from(&e.conv3, p3),
+            ],
+            fc: Dense::from(&e.fc),
+        }
+    }
+
+    /// `n` patches `[n, P·P]` → `[n, E]`.
+    pub fn forward(&self, patches: &[f32], cells: usize) -> Vec<f32> {
+        let per = cells * cells;
+        let n = patches.len() / per.max(1);
+        let e = self.fc.d_out;
+        let mut out = vec![0.0f32; n * e];
+        let (mut a, mut b, mut cols, mut flat) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (i, x) in patches.chunks_exact(per).enumerate() {
+            let (mut h, mut w) = (cells, cells);
+            a.clear();
+            a.extend_from_slice(x);
+            for c in &self.convs {
+                (h, w) = c.forward(&a, h, w, &mut cols, &mut b);
+                std::mem::swap(&mut a, &mut b);
+            }
+            // Channel-last → burn's `[c, h, w]` flattening.
+            let c = self.convs[2].dense.d_out;
+            flat.clear();
+            flat.resize(c * h * w, 0.0);
+            for y in 0..h {
+                for xx in 0..w {
+                    for ch in 0..c {
+                        flat[(ch * h + y) * w + xx] = a[(y * w + xx) * c + ch];
+                    }
+                }
+            }
+            self.fc
+                .apply(&flat, 1, &mut out[i * e..(i + 1) * e], false, true);
         }
         out
     }

@@ -11,7 +11,7 @@
 
 use crate::data::Normalisation;
 use crate::error::{PredictError, parse_json, read_bytes, read_text};
-use crate::fast::FastLbm;
+use crate::fast::{FastEncoder, FastLbm};
 use crate::features::{self, Neighbour, Rotation};
 use crate::model::{Init, Lbm, MapAutoencoder, MapEncoder};
 use crate::training::{
@@ -39,6 +39,7 @@ pub struct LbmPredictor {
     encoder: MapEncoder,
     model: Lbm,
     fast: FastLbm,
+    fast_encoder: FastEncoder,
     device: Device,
     cache: Mutex<HashMap<CacheKey, Vec<f32>>>,
 }
@@ -144,6 +145,7 @@ impl LbmPredictor {
             &dir.join(MODEL_FILE),
         )?;
         let fast = FastLbm::new(&model);
+        let fast_encoder = FastEncoder::new(&encoder);
         Ok(Self {
             config,
             normalisation,
@@ -151,6 +153,7 @@ impl LbmPredictor {
             encoder,
             model,
             fast,
+            fast_encoder,
             device,
             cache: Mutex::new(HashMap::new()),
         })
@@ -298,8 +301,7 @@ impl LbmPredictor {
                 );
                 patches.extend_from_slice(&buf);
             }
-            let emb =
-                crate::data::embed_patches(&self.encoder, &patches, fc.patch_cells, &self.device);
+            let emb = self.fast_encoder.forward(&patches, fc.patch_cells);
             for (i, c) in missing.iter().enumerate() {
                 cache.insert(key(c), emb[i * e..(i + 1) * e].to_vec());
             }

@@ -367,6 +367,9 @@ pub struct MapAutoencoder {
     pub code_channels: usize,
 }
 
+/// Padding of the encoder's three stride-2 convolutions (kernels 5, 3, 3).
+pub const ENCODER_PADDING: [usize; 3] = [2, 1, 0];
+
 /// Side of the last feature map for a `p × p` patch (p/4 odd): 60 → 7.
 pub fn code_side(patch_cells: usize) -> usize {
     (patch_cells / 4 - 1) / 2
@@ -379,9 +382,9 @@ impl MapAutoencoder {
         let flat = f3 * side * side;
         Self {
             encoder: MapEncoder {
-                conv1: init.conv(1, f1, 5, 2),
-                conv2: init.conv(f1, f2, 3, 1),
-                conv3: init.conv(f2, f3, 3, 0),
+                conv1: init.conv(1, f1, 5, ENCODER_PADDING[0]),
+                conv2: init.conv(f1, f2, 3, ENCODER_PADDING[1]),
+                conv3: init.conv(f2, f3, 3, ENCODER_PADDING[2]),
                 fc: init.linear(flat, cfg.embedding, true),
             },
             fc: init.linear(cfg.embedding, flat, true),

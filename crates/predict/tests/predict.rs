@@ -5,7 +5,7 @@
 use burn::tensor::{Device, Tensor, TensorData};
 use gracht_predict::data::{self, Tracks};
 use gracht_predict::features::FeatureConfig;
-use gracht_predict::model::{Init, Lbm, ModelConfig};
+use gracht_predict::model::{Init, Lbm, MapAutoencoder, ModelConfig};
 use gracht_predict::training::{self, TrainingConfig, TrainingData};
 use gracht_predict::{LbmPredictor, loss, metrics, synthetic};
 use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
@@ -456,4 +456,48 @@ fn the_shipped_model_loads_and_forecasts() {
     let f = p.predict(&scene, 0, 9.6).unwrap();
     assert_eq!(f.positions.len(), 24);
     assert!(f.positions.iter().all(|q| q.is_finite()));
+}
+
+/// The plain-Rust map encoder of inference agrees with burn's on real patches (the shipped
+/// encoder on patches of every shipped map, world and heading frames) and on random ones.
+#[test]
+fn the_plain_rust_encoder_matches_burn() {
+    use gracht_predict::features::{self, Rotation};
+    let d = Device::flex();
+    let p = gracht_predict::shipped::load().unwrap();
+    let fc = &p.config.features;
+    let mut patches = Vec::new();
+    let mut buf = Vec::new();
+    for name in gracht_world::shipped_names() {
+        let map = load_shipped(name, None).unwrap();
+        let b = map.bounds();
+        for k in 0..6 {
+            let f = k as f64 / 6.0;
+            let at = gracht_world::Vec2::new(
+                b.min.x + f * (b.max.x - b.min.x),
+                b.min.y + (1.0 - f) * (b.max.y - b.min.y),
+            );
+            let rot = Rotation::quantised(k as f64, 32);
+            features::patch(&map, at, &rot, fc.patch_cells, fc.patch_size_m, &mut buf);
+            patches.extend_from_slice(&buf);
+        }
+    }
+    let fast =
+        gracht_predict::fast::FastEncoder::new(p.encoder()).forward(&patches, fc.patch_cells);
+    let slow = data::embed_patches(p.encoder(), &patches, fc.patch_cells, &d);
+    assert_eq!(fast.len(), slow.len());
+    for (a, b) in fast.iter().zip(&slow) {
+        assert!((a - b).abs() < 1e-4 * (1.0 + b.abs()), "{a} vs {b}");
+    }
+    // Grey patches (no zero to skip) through a freshly initialised tiny encoder.
+    let tiny =
+        MapAutoencoder::new(&mut Init::new(3, &d), &ModelConfig::tiny().autoencoder, 20).encoder;
+    let grey: Vec<f32> = (0..4 * 400)
+        .map(|i| ((i * 7919) % 101) as f32 / 100.0)
+        .collect();
+    let fast = gracht_predict::fast::FastEncoder::new(&tiny).forward(&grey, 20);
+    let slow = data::embed_patches(&tiny, &grey, 20, &d);
+    for (a, b) in fast.iter().zip(&slow) {
+        assert!((a - b).abs() < 1e-4 * (1.0 + b.abs()), "{a} vs {b}");
+    }
 }
