@@ -10,7 +10,7 @@ use gracht_viz::{RenderOptions, Replay, render_map, write_replay_html};
 use gracht_world::files::write_atomic;
 use gracht_world::run_folder::files;
 use gracht_world::{
-    RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, VesselParams, resolve_map,
+    RegionTag, RouteConfig, RoutePlanner, ScenarioFile, ScenarioRequest, VesselParams, resolve_map,
     sample_scenario,
 };
 use std::path::{Path, PathBuf};
@@ -18,12 +18,22 @@ use std::sync::Arc;
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// Map: a shipped name or code (prinsengracht, PG, …) or a .toml / map_server .yaml file.
+    /// Map: a shipped name or code (prinsengracht, PG, …) or a .toml / map_server .yaml file
+    /// (with --scenario: default the scenario file's `map`).
     #[arg(long)]
-    pub map: String,
-    /// Number of vessels (1–4 in the paper's experiments).
-    #[arg(long, default_value_t = 4)]
-    pub vessels: usize,
+    pub map: Option<String>,
+    /// Number of vessels (1–4 in the paper's experiments) [default: 4].
+    #[arg(long)]
+    pub vessels: Option<usize>,
+    /// Sail the vessels of a scenario file (TOML: `map`, `vessel`, `[[vessels]]` with `start`,
+    /// `goal`, optional `heading_deg`) instead of sampling them from the map's regions; any map
+    /// can host it, one without regions too. See `gracht_world::scenario_file`.
+    #[arg(long, value_name = "FILE.toml")]
+    pub scenario: Option<PathBuf>,
+    /// Write the scenario sailed (sampled or from --scenario) as a scenario file, to sail it
+    /// again exactly with --scenario.
+    #[arg(long, value_name = "FILE.toml")]
+    pub save_scenario: Option<PathBuf>,
     /// Start/goal regions to sample from.
     #[arg(long, default_value = "high", value_parser = parse_tag)]
     pub regions: RegionTag,
@@ -80,22 +90,71 @@ pub fn run(args: RunArgs) -> Result<()> {
         cfg.planner.n_threads = n;
     }
     cfg.planner.validate().context("command line")?;
-    if args.vessels == 0 {
+    if args.vessels == Some(0) {
         bail!("--vessels must be at least 1");
     }
+    let file = match &args.scenario {
+        Some(p) => {
+            if args.vessels.is_some() {
+                bail!(
+                    "--vessels: the scenario file {} lists the vessels",
+                    p.display()
+                );
+            }
+            Some(ScenarioFile::read(p)?)
+        }
+        None => None,
+    };
+    // The map: --map, else the scenario file's (a path in it is relative to the file).
+    let map_source = match (&args.map, file.as_ref().and_then(|f| f.map.as_ref())) {
+        (Some(m), _) => m.clone(),
+        (None, Some(m)) => {
+            let base = args
+                .scenario
+                .as_ref()
+                .and_then(|p| p.parent())
+                .unwrap_or(Path::new(""));
+            if gracht_world::shipped::find_shipped(m).is_some() || Path::new(m).is_absolute() {
+                m.clone()
+            } else {
+                base.join(m).display().to_string()
+            }
+        }
+        (None, None) => match &args.scenario {
+            Some(p) => bail!(
+                "no map: give --map, or `map = \"…\"` in the scenario file {}",
+                p.display()
+            ),
+            None => bail!("--map is required (a shipped map name or code, or a map file)"),
+        },
+    };
     let predictors = crate::config::predictor_options(args.model.as_deref(), &[&args.method])?;
     let method = Method::parse_with(&args.method, &predictors)?;
 
-    let map = Arc::new(resolve_map(&args.map, None)?);
-    let vessel_name = if cfg.vessel.is_empty() {
-        map.vessel.clone()
-    } else {
-        cfg.vessel.clone()
+    let map = Arc::new(resolve_map(&map_source, None)?);
+    let vessel_name = match file.as_ref().and_then(|f| f.vessel.clone()) {
+        Some(v) => v,
+        None if cfg.vessel.is_empty() => map.vessel.clone(),
+        None => cfg.vessel.clone(),
     };
     let params = VesselParams::preset(&vessel_name)?;
     let rp = RoutePlanner::new(&map, RouteConfig::for_beam(params.beam_m));
-    let req = ScenarioRequest::new(args.vessels, args.regions, seed, &params);
-    let scenario = sample_scenario(&map, &rp, &params, &req)?;
+    let scenario = match (&file, &args.scenario) {
+        (Some(f), Some(p)) => f.scenario(&p.display().to_string(), &map, &rp, &params)?,
+        _ => {
+            let req = ScenarioRequest::new(args.vessels.unwrap_or(4), args.regions, seed, &params);
+            sample_scenario(&map, &rp, &params, &req)?
+        }
+    };
+    if let Some(p) = &args.save_scenario {
+        let text = ScenarioFile::from_scenario(
+            &scenario,
+            Some(map_source.clone()),
+            Some(vessel_name.clone()),
+        )
+        .to_toml()?;
+        write_atomic(p, text.as_bytes())?;
+    }
     // The run is written into a staging folder beside --out and moved into place when complete:
     // a run that fails or is killed leaves --out as it was.
     let stage = OutputFolder::claim(&args.out, args.force)?;
@@ -121,11 +180,11 @@ pub fn run(args: RunArgs) -> Result<()> {
     let info = RunInfo {
         // A map file is recorded by its absolute path: the replay resolves relative paths
         // against the run folder, wherever it is opened from.
-        map_source: match gracht_world::shipped::find_shipped(&args.map) {
-            Some(_) => args.map.clone(),
-            None => std::fs::canonicalize(&args.map)
+        map_source: match gracht_world::shipped::find_shipped(&map_source) {
+            Some(_) => map_source.clone(),
+            None => std::fs::canonicalize(&map_source)
                 .map(|p| p.display().to_string())
-                .unwrap_or_else(|_| args.map.clone()),
+                .unwrap_or_else(|_| map_source.clone()),
         },
         regions: args.regions,
         seed,
@@ -162,11 +221,14 @@ pub fn run(args: RunArgs) -> Result<()> {
 
     let s = &run.summary;
     crate::say!(
-        "{} ({}), {} vessels, {} regions, seed {}: {}; planner {:.1} ms/step (median), {:.1} s wall; wrote {}",
+        "{} ({}), {} vessels, {}, seed {}: {}; planner {:.1} ms/step (median), {:.1} s wall; wrote {}",
         map.name,
         map.code,
-        args.vessels,
-        args.regions.as_str(),
+        scenario.vessels.len(),
+        match &args.scenario {
+            Some(p) => format!("scenario {}", p.display()),
+            None => format!("{} regions", args.regions.as_str()),
+        },
         seed,
         s.outcome,
         s.planner_ms_per_step.median,

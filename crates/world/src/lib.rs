@@ -22,6 +22,7 @@ pub mod predict;
 pub mod route;
 pub mod run_folder;
 pub mod scenario;
+pub mod scenario_file;
 pub mod seed;
 pub mod shipped;
 pub mod sim;
@@ -34,6 +35,7 @@ pub use map::{Map, Region, RegionTag};
 pub use predict::{AgentHistory, ConstantVelocity, Forecast, PredictionScene, Predictor};
 pub use route::{Route, RouteConfig, RouteFollower, RoutePlanner};
 pub use scenario::{Scenario, ScenarioRequest, ScenarioVessel, sample_scenario};
+pub use scenario_file::ScenarioFile;
 pub use shipped::{load_shipped, map_code, resolve_map, resolve_map_in, shipped_names};
 pub use sim::{
     AgentId, Contact, DeadlockReason, Outcome, OutcomeKind, SimConfig, SimVessel, VesselStatus,
