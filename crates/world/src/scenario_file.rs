@@ -196,6 +196,8 @@ impl ScenarioFile {
             });
             routes.push(route);
         }
+        // Not sampled: no regions and no seed decided it (the tag and seed fields of a sampled
+        // scenario; nothing downstream reads them from a scenario file's).
         Ok(Scenario {
             map: map.name.clone(),
             tag: RegionTag::Low,
