@@ -61,19 +61,7 @@ impl Dense {
             None => vec![0.0; d_out],
         };
         let w: Vec<f32> = w.into_data().iter::<f32>().collect();
-        let panels = d_out.div_ceil(L);
-        let mut packed = vec![0.0f32; panels * d_in * L];
-        for k in 0..d_in {
-            for j in 0..d_out {
-                packed[((j / L) * d_in + k) * L + j % L] = w[k * d_out + j];
-            }
-        }
-        Self {
-            packed,
-            b,
-            d_in,
-            d_out,
-        }
+        Self::from_rows(&w, b, d_in, d_out)
     }
 
     /// `out[r] (+)= x[r]·W (+ b)` for `rows` rows; `add_bias` adds b, `accumulate` keeps `out`.
