@@ -215,11 +215,17 @@ mod tests {
     use crate::route::RouteConfig;
     use crate::scenario::{ScenarioRequest, sample_scenario};
 
-    #[test]
-    fn a_sampled_scenario_saved_and_loaded_is_the_same() {
+    /// The straight test canal, its vessel and route planner.
+    fn fixture() -> (Map, VesselParams, RoutePlanner) {
         let map = straight();
         let p = VesselParams::preset("roboat-full").unwrap();
         let rp = RoutePlanner::new(&map, RouteConfig::for_beam(p.beam_m));
+        (map, p, rp)
+    }
+
+    #[test]
+    fn a_sampled_scenario_saved_and_loaded_is_the_same() {
+        let (map, p, rp) = fixture();
         let s = sample_scenario(
             &map,
             &rp,
@@ -242,9 +248,7 @@ mod tests {
 
     #[test]
     fn bad_vessels_are_errors_naming_the_file_and_vessel() {
-        let map = straight();
-        let p = VesselParams::preset("roboat-full").unwrap();
-        let rp = RoutePlanner::new(&map, RouteConfig::for_beam(p.beam_m));
+        let (map, p, rp) = fixture();
         let s = sample_scenario(
             &map,
             &rp,

@@ -35,12 +35,7 @@ pub fn import_csv(
     cfg.validate()?;
     let text = std::fs::read_to_string(csv).map_err(|e| ExperimentError::io(csv, e))?;
     let mut lines = text.lines();
-    if lines.next().map(str::trim_end) != Some(CSV_HEADER) {
-        return Err(ExperimentError::dataset(
-            csv,
-            format!("line 1: not a suite runs.csv (the header must be `{CSV_HEADER}`)"),
-        ));
-    }
+    check_header(csv, lines.next(), CSV_HEADER)?;
     let timings = read_timings(&csv.with_file_name("timings.csv"))?;
     let plan: HashMap<String, SuiteExperiment> =
         cfg.plan().into_iter().map(|e| (e.key(), e)).collect();
@@ -96,6 +91,17 @@ pub fn import_csv(
     Ok(report)
 }
 
+/// The first line of a suite CSV must be its header.
+fn check_header(path: &Path, first: Option<&str>, header: &str) -> Result<(), ExperimentError> {
+    if first.map(str::trim_end) == Some(header) {
+        return Ok(());
+    }
+    Err(ExperimentError::dataset(
+        path,
+        format!("line 1: not a suite table of this kind (the header must be `{header}`)"),
+    ))
+}
+
 /// `(experiment, method)` → `(planner_ms, wall_s)`.
 type Timings = HashMap<(String, String), (f64, f64)>;
 
@@ -106,12 +112,7 @@ fn read_timings(path: &Path) -> Result<Timings, ExperimentError> {
     }
     let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::io(path, e))?;
     let mut lines = text.lines();
-    if lines.next().map(str::trim_end) != Some(TIMINGS_HEADER) {
-        return Err(ExperimentError::dataset(
-            path,
-            format!("line 1: the header must be `{TIMINGS_HEADER}`"),
-        ));
-    }
+    check_header(path, lines.next(), TIMINGS_HEADER)?;
     for (i, line) in lines.enumerate() {
         if line.trim().is_empty() {
             continue;
