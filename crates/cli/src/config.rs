@@ -87,8 +87,12 @@ pub fn predictor_options(
     model: Option<&std::path::Path>,
     methods: &[&str],
 ) -> anyhow::Result<gracht_experiments::methods::PredictorOptions> {
+    let uses_lbm = methods.iter().any(|m| m.ends_with("-lbm"));
     let Some(dir) = model else {
-        return Ok(Default::default());
+        return Ok(gracht_experiments::methods::PredictorOptions {
+            lbm_model: None,
+            lbm_weights: uses_lbm.then(gracht_predict::shipped::shipped_weights_id),
+        });
     };
     if !methods.iter().any(|m| m.ends_with("-lbm")) {
         anyhow::bail!(
@@ -99,8 +103,11 @@ pub fn predictor_options(
     }
     let abs = std::fs::canonicalize(dir)
         .with_context(|| format!("--model {}: no such model folder", dir.display()))?;
+    let id = gracht_predict::shipped::folder_weights_id(&abs)
+        .with_context(|| format!("--model {}", dir.display()))?;
     Ok(gracht_experiments::methods::PredictorOptions {
         lbm_model: Some(abs),
+        lbm_weights: Some(id),
     })
 }
 

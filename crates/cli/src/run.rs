@@ -140,7 +140,11 @@ pub fn run(args: RunArgs) -> Result<()> {
     let params = VesselParams::preset(&vessel_name)?;
     let rp = RoutePlanner::new(&map, RouteConfig::for_beam(params.beam_m));
     let scenario = match (&file, &args.scenario) {
-        (Some(f), Some(p)) => f.scenario(&p.display().to_string(), &map, &rp, &params)?,
+        (Some(f), Some(p)) => {
+            let base = p.parent().unwrap_or(Path::new(""));
+            let mut read = gracht_experiments::traffic::track_reader(base);
+            f.scenario(&p.display().to_string(), &map, &rp, &params, &mut read)?
+        }
         _ => {
             let req = ScenarioRequest::new(args.vessels.unwrap_or(4), args.regions, seed, &params);
             sample_scenario(&map, &rp, &params, &req)?

@@ -1,11 +1,17 @@
-//! One episode with the centralized IA-MPPI planner, recorded in the dataset format.
+//! One episode, centralized or decentralized, recorded in the dataset format; in mixed traffic
+//! the vessels that are not autonomous are driven by their behaviour (`gracht_world::traffic`).
 
 use crate::error::ExperimentError;
 use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep, Navigator, StepForecasts};
 use gracht_mppi::{CentralizedController, CostConfig, Plan, Planner, PlannerConfig};
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder};
 use gracht_world::predict::AgentHistory;
-use gracht_world::{Map, Outcome, Scenario, SimConfig, Thrust, VesselParams, World};
+use gracht_world::traffic::{Driver, Seen};
+use gracht_world::{
+    AgentId, Map, Outcome, Scenario, SimConfig, Thrust, VesselParams, VesselState, VesselStatus,
+    World,
+};
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 /// Everything an episode is made of.
@@ -31,6 +37,9 @@ pub struct EpisodeResult {
     pub planner_ms: Vec<f64>,
     /// Steps at which planning failed (the vessels then coasted with thrusters off).
     pub failures: usize,
+    /// Mixed traffic: each autonomous vessel's closest approach (centre to centre) to each vessel
+    /// that is not autonomous, m, over the frames both were sailing: `(autonomous, other, m)`.
+    pub closest_approach: Vec<(AgentId, AgentId, f64)>,
 }
 
 /// What one control step produced, for the episode loop.
@@ -57,6 +66,16 @@ fn drive<S>(
         s.sim_vessels(setup.params),
         s.routes.clone(),
     )?;
+    // The vessels that steer themselves (mixed traffic), by vessel index.
+    let mut drivers: Vec<Option<Driver>> = s
+        .vessels
+        .iter()
+        .zip(&s.routes)
+        .map(|(v, r)| Driver::new(&v.behaviour, r, setup.params))
+        .collect();
+    let mixed = drivers.iter().any(Option::is_some);
+    let mut closest: BTreeMap<(AgentId, AgentId), f64> = BTreeMap::new();
+    let mut placed: Vec<Option<VesselState>> = Vec::new();
     recorder.record(&world);
     let mut planner_ms = Vec::new();
     let mut failures = 0;
@@ -64,7 +83,52 @@ fn drive<S>(
         let c = control(&world)?;
         failures += c.failures;
         planner_ms.push(c.ms);
-        let out = world.step(&c.inputs)?;
+        if mixed {
+            placed.clear();
+            for (i, d) in drivers.iter_mut().enumerate() {
+                let v = &world.vessels[i];
+                placed.push(match d {
+                    Some(d) if v.is_active() => {
+                        let others: Vec<Seen> = world
+                            .vessels
+                            .iter()
+                            .enumerate()
+                            .filter(|(j, o)| *j != i && o.is_active())
+                            .map(|(_, o)| Seen {
+                                state: o.state,
+                                length_m: o.params.length_m,
+                            })
+                            .collect();
+                        Some(d.next(
+                            &world.map,
+                            &v.state,
+                            world.time_s,
+                            world.config.dt_s,
+                            &others,
+                        ))
+                    }
+                    _ => None,
+                });
+            }
+        }
+        let out = world.step_mixed(&c.inputs, &placed)?;
+        if mixed {
+            // Sailing this frame: active, or leaving the scene at this very step.
+            let now = world.time_s;
+            let sailing = |v: &gracht_world::SimVessel| match v.status {
+                VesselStatus::Done { time_s } => time_s == now,
+                _ => true,
+            };
+            for a in world.vessels.iter().filter(|v| v.kind.is_autonomous()) {
+                for o in world.vessels.iter().filter(|v| !v.kind.is_autonomous()) {
+                    if sailing(a) && sailing(o) {
+                        let d = a.state.position().distance(o.state.position());
+                        let e = closest.entry((a.id, o.id)).or_insert(f64::INFINITY);
+                        *e = e.min(d);
+                    }
+                }
+            }
+        }
         recorder.record(&world);
         on_step(&world, &c.detail);
         if let Some(o) = out {
@@ -77,6 +141,7 @@ fn drive<S>(
         records: recorder.records,
         planner_ms,
         failures,
+        closest_approach: closest.into_iter().map(|((a, o), d)| (a, o, d)).collect(),
     })
 }
 
@@ -88,6 +153,11 @@ pub fn run_centralized(
     recorder: TrajectoryRecorder,
     on_step: impl FnMut(&World, &Plan),
 ) -> Result<EpisodeResult, ExperimentError> {
+    if setup.scenario.is_mixed() {
+        return Err(ExperimentError::Invalid(
+            "the centralized planner steers every vessel: a scenario with vessels that are not autonomous needs a decentralized method (ia-mppi-cvm, ia-mppi-lbm, mppi-lbm, …)".into(),
+        ));
+    }
     let planner = Planner::for_map(
         setup.planner.clone(),
         setup.cost.clone(),
@@ -125,7 +195,12 @@ pub fn run_decentralized(
     on_step: impl FnMut(&World, &[NavStep]),
 ) -> Result<EpisodeResult, ExperimentError> {
     let mut navigators = Vec::with_capacity(setup.scenario.vessels.len());
-    for v in &setup.scenario.vessels {
+    for v in setup
+        .scenario
+        .vessels
+        .iter()
+        .filter(|v| v.behaviour.kind().is_autonomous())
+    {
         // Each vessel samples its own noise.
         let cfg = PlannerConfig {
             seed: setup.planner.seed ^ (0x9E37_79B9 * (v.id as u64 + 1)),

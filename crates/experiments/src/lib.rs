@@ -14,6 +14,7 @@ pub mod metrics;
 pub mod record;
 pub mod shard;
 pub mod suite;
+pub mod traffic;
 mod util;
 
 pub use episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralized};

@@ -18,6 +18,7 @@ use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep};
 use gracht_predict::LbmPredictor;
 use gracht_world::log::TrajectoryRecorder;
 use gracht_world::predict::Predictor;
+use gracht_world::traffic::VesselKind;
 use gracht_world::{AgentId, ConstantVelocity, VesselState, VesselStatus, World};
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex};
@@ -109,6 +110,11 @@ pub struct PredictorOptions {
     /// A model folder written by `gracht predictor train`, instead of the shipped model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lbm_model: Option<std::path::PathBuf>,
+    /// The weights the `-lbm` methods use ([`gracht_predict::shipped::weights_id`]), recorded
+    /// when one is selected: a suite refuses to resume with other weights, also when both were
+    /// "the shipped model" of two builds. Never read for loading.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lbm_weights: Option<String>,
 }
 
 /// Loaded learned models, by folder (`None`: the shipped one): an episode, a suite or a method
@@ -222,6 +228,10 @@ pub struct EpisodeMetrics {
     pub distance_m: Vec<f64>,
     /// Per vessel: time to its goal, or the episode's length when it did not get there, s.
     pub time_s: Vec<f64>,
+    /// Per vessel: who steered it. In mixed traffic the violation pairs above are those the
+    /// autonomous vessels committed (the first of a pair autonomous); the encounter counts are
+    /// of every vessel.
+    pub kinds: Vec<VesselKind>,
 }
 
 impl EpisodeMetrics {
@@ -295,7 +305,20 @@ pub fn run_method(
                 _ => end,
             })
             .collect(),
+        kinds: result.world.vessels.iter().map(|v| v.kind).collect(),
     };
+    let mut metrics = metrics;
+    if setup.scenario.is_mixed() {
+        let autonomous = |id: AgentId| {
+            result
+                .world
+                .vessels
+                .iter()
+                .any(|v| v.id == id && v.kind.is_autonomous())
+        };
+        metrics.head_on_pairs.retain(|(a, _)| autonomous(*a));
+        metrics.crossing_pairs.retain(|(a, _)| autonomous(*a));
+    }
     Ok((result, metrics))
 }
 

@@ -118,6 +118,13 @@ pub fn record_run(
             },
             distance_m: v.distance_m,
             route_length_m: route.length(),
+            kind: v.kind,
+            closest_approach_m: result
+                .closest_approach
+                .iter()
+                .filter(|(a, _, _)| *a == v.id)
+                .map(|(_, o, d)| (*o, *d))
+                .collect(),
         })
         .collect();
     let summary = RunSummary {

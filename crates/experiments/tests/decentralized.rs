@@ -32,6 +32,7 @@ fn head_on_scenario(resolution_m: f64) -> (Arc<Map>, VesselParams, Scenario) {
             goal: *g,
             start_region: String::new(),
             goal_region: String::new(),
+            behaviour: Default::default(),
         });
         routes.push(route);
     }
@@ -191,6 +192,7 @@ fn each_vessel_is_forecast_once_per_step_for_all_navigators() {
         goal: g,
         start_region: String::new(),
         goal_region: String::new(),
+        behaviour: Default::default(),
     });
     scenario.routes.push(rp.plan(s, g).unwrap());
     let planner = PlannerConfig {

@@ -9,7 +9,7 @@ use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states, route_
 use crate::optimizer::{MovingObstacle, Plan, Planner, select_system};
 use crate::system::PlanAgent;
 use gracht_world::predict::{AgentHistory, Forecast, PredictionScene, Predictor};
-use gracht_world::{AgentId, Thrust, Vec2, World};
+use gracht_world::{AgentId, ConstantVelocity, Thrust, Vec2, World};
 use std::sync::Arc;
 
 /// How a vessel learns the others' local goals.
@@ -162,6 +162,7 @@ impl Navigator {
         let (dt, n_steps) = (self.planner.config().dt_s, self.planner.config().n_steps);
         // Every other vessel: its estimated goal and, for decoupled planning, its forecast states.
         let mut tracks: Vec<(AgentId, Vec<gracht_world::VesselState>)> = Vec::new();
+        let fallback = GoalEstimator::Forecast(Arc::new(ConstantVelocity::default()));
         let mut failed: Option<PlanError> = None;
         let others: Vec<PlanAgent> = world
             .vessels
@@ -169,7 +170,13 @@ impl Navigator {
             .enumerate()
             .filter(|(i, v)| *i != k && v.is_active())
             .filter_map(|(i, v)| {
-                let goal = match &self.estimator {
+                // A vessel that is not autonomous cannot communicate: even with communication,
+                // its goal comes from a forecast (constant velocity).
+                let estimator = match &self.estimator {
+                    GoalEstimator::Communication if !v.kind.is_autonomous() => &fallback,
+                    e => e,
+                };
+                let goal = match estimator {
                     GoalEstimator::Communication => own(i),
                     GoalEstimator::Forecast(p) => {
                         let made = match shared.and_then(|s| s.get(p.name(), horizon_s, i)) {
@@ -206,7 +213,7 @@ impl Navigator {
                     id: v.id,
                     state: v.state,
                     goal,
-                    goal_estimated: matches!(self.estimator, GoalEstimator::Forecast(_)),
+                    goal_estimated: matches!(estimator, GoalEstimator::Forecast(_)),
                 })
             })
             .collect();

@@ -4,7 +4,7 @@
 //! step with its own T_H future velocities as target.
 
 use crate::error::PredictError;
-use crate::features::{self, FeatureConfig, GridTrack, Neighbour, Rotation};
+use crate::features::{self, FeatureConfig, GridTrack, Neighbour, Rotation, VelocitySource};
 use gracht_world::log::TrajectoryRecord;
 use gracht_world::{Map, Vec2};
 use serde::{Deserialize, Serialize};
@@ -89,9 +89,29 @@ pub struct TrackData {
     pub vel: Vec<f32>,
     /// `[len, 5N]` interaction vectors, world frame.
     pub inter: Vec<f32>,
-    /// Per step, the heading of the backward-difference velocity (`None` when slower than
+    /// Per step, the heading of the observed velocity (`None` when slower than
     /// `heading_min_speed_mps`), rad.
     pub heading: Vec<Option<f64>>,
+    /// The recorded velocity at each grid step (`vx`, `vy` interpolated like the positions;
+    /// aligned with `track.positions`), world frame, m/s.
+    pub recorded: Vec<Vec2>,
+    /// `[len, 2]` scaled observed velocities when they are not `vel` (`features.velocity =
+    /// "recorded"`), world frame; empty otherwise.
+    pub obs_vel: Vec<f32>,
+}
+
+impl TrackData {
+    /// The observed velocity at global grid index `k`: recorded or backward difference
+    /// (needs `k − 1`) as `cfg.velocity` says.
+    pub fn observed_velocity(&self, k: i64, cfg: &FeatureConfig) -> Option<Vec2> {
+        match cfg.velocity {
+            VelocitySource::Difference => self.track.velocity(k, cfg.dt_s),
+            VelocitySource::Recorded => {
+                let j = k - self.track.k0;
+                (j >= 0).then(|| self.recorded.get(j as usize).copied())?
+            }
+        }
+    }
 }
 
 /// Tracks of a dataset, grouped by experiment and vessel, resampled onto the grid, with the
@@ -139,9 +159,34 @@ pub fn tracks_from_records(
                 rows[0].map, r.map
             )));
         }
+        if cfg.velocity == VelocitySource::Recorded
+            && let Some(r) = rows
+                .iter()
+                .find(|r| !(r.vx.is_finite() && r.vy.is_finite()))
+        {
+            return Err(PredictError::Data(format!(
+                "vessel {vessel_id} of experiment {experiment_id}: non-finite velocity (vx, vy) at t = {} (the model's features.velocity is `recorded`)",
+                r.timestamp
+            )));
+        }
         let times: Vec<f64> = rows.iter().map(|r| r.timestamp).collect();
         let pos: Vec<Vec2> = rows.iter().map(|r| Vec2::new(r.x, r.y)).collect();
-        for track in features::resample(&times, &pos, cfg.dt_s, cfg.max_gap_s) {
+        let vel: Vec<Vec2> = rows
+            .iter()
+            .map(|r| Vec2::new(r.vx, r.vy))
+            .map(|v| {
+                if v.is_finite() {
+                    v
+                } else {
+                    Vec2::new(0.0, 0.0)
+                }
+            })
+            .collect();
+        // The same timestamps give the same segments and grid steps.
+        let recorded = features::resample(&times, &vel, cfg.dt_s, cfg.max_gap_s);
+        let positions = features::resample(&times, &pos, cfg.dt_s, cfg.max_gap_s);
+        for (track, rec) in positions.into_iter().zip(recorded) {
+            debug_assert!(rec.k0 == track.k0 && rec.len() == track.len());
             tracks.push(TrackData {
                 experiment_id,
                 vessel_id,
@@ -150,6 +195,8 @@ pub fn tracks_from_records(
                 vel: Vec::new(),
                 inter: Vec::new(),
                 heading: Vec::new(),
+                recorded: rec.positions,
+                obs_vel: Vec::new(),
             });
         }
     }
@@ -222,15 +269,22 @@ impl Tracks {
             for &i in idx {
                 let t = &self.tracks[i];
                 let len = t.track.len();
+                let recorded = cfg.velocity == VelocitySource::Recorded;
                 let mut vel = vec![0.0f32; len * 2];
+                let mut obs_vel = vec![0.0f32; if recorded { len * 2 } else { 0 }];
                 let mut inter = vec![0.0f32; len * dim];
                 let mut heading = vec![None; len];
                 for j in 0..len {
                     let k = t.track.k0 + j as i64;
                     let p = t.track.positions[j];
-                    let ego_v = t.track.velocity(k, dt).unwrap_or(Vec2::new(0.0, 0.0));
-                    vel[2 * j] = (ego_v.x / v) as f32;
-                    vel[2 * j + 1] = (ego_v.y / v) as f32;
+                    let diff_v = t.track.velocity(k, dt).unwrap_or(Vec2::new(0.0, 0.0));
+                    vel[2 * j] = (diff_v.x / v) as f32;
+                    vel[2 * j + 1] = (diff_v.y / v) as f32;
+                    let ego_v = t.observed_velocity(k, cfg).unwrap_or(Vec2::new(0.0, 0.0));
+                    if recorded {
+                        obs_vel[2 * j] = (ego_v.x / v) as f32;
+                        obs_vel[2 * j + 1] = (ego_v.y / v) as f32;
+                    }
                     heading[j] = cfg.heading_of(ego_v);
                     others.clear();
                     for &o in idx {
@@ -238,7 +292,8 @@ impl Tracks {
                         if o == i || ot.vessel_id == t.vessel_id || ot.map != t.map {
                             continue;
                         }
-                        if let (Some(op), Some(ov)) = (ot.track.at(k), ot.track.velocity(k, dt)) {
+                        if let (Some(op), Some(ov)) = (ot.track.at(k), ot.observed_velocity(k, cfg))
+                        {
                             others.push(Neighbour {
                                 id: ot.vessel_id as u64,
                                 position: op,
@@ -251,6 +306,7 @@ impl Tracks {
                 }
                 let t = &mut self.tracks[i];
                 t.vel = vel;
+                t.obs_vel = obs_vel;
                 t.inter = inter;
                 t.heading = heading;
             }
@@ -349,7 +405,12 @@ impl Tracks {
             let first = w.end as usize + 1 - to;
             for s in first..=w.end as usize {
                 let at = out.vel.len();
-                out.vel.extend_from_slice(&t.vel[2 * s..2 * s + 2]);
+                let obs = if t.obs_vel.is_empty() {
+                    &t.vel
+                } else {
+                    &t.obs_vel
+                };
+                out.vel.extend_from_slice(&obs[2 * s..2 * s + 2]);
                 rot.pairs_to_local(&mut out.vel[at..]);
                 if emb_dim > 0 {
                     let key = self.patch_key(cfg, ti, s, &rot);

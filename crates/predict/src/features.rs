@@ -42,6 +42,11 @@ pub struct FeatureConfig {
     /// Heading frame: a step slower than this has no heading of its own; a window takes the
     /// latest heading among its observed steps (none: world axes), m/s.
     pub heading_min_speed_mps: f64,
+    /// Where the observed velocities come from (default `difference`, the paper's; model
+    /// folders without the key are difference models). The targets are always differences of
+    /// the future positions, so that integrating the forecast gives the positions.
+    #[serde(default)]
+    pub velocity: VelocitySource,
 }
 
 impl Default for FeatureConfig {
@@ -59,6 +64,7 @@ impl Default for FeatureConfig {
             frame: Frame::World,
             heading_bins: 32,
             heading_min_speed_mps: 0.2,
+            velocity: VelocitySource::Difference,
         }
     }
 }
@@ -78,6 +84,21 @@ pub enum Frame {
     /// the vessel's current course points along +x. The model cannot learn a map's compass
     /// directions, only what lies ahead, to port and to starboard.
     Heading,
+}
+
+/// The observed velocities a model sees: of the ego vessel (its inputs, its heading, the base of
+/// a residual head) and of its neighbours (the interaction vector).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocitySource {
+    /// Backward differences of the grid positions (the paper's): the mean velocity of the last
+    /// 0.4 s, which lags the vessel's own by about 0.2 s.
+    #[default]
+    Difference,
+    /// The recorded velocity at each grid instant (the dataset's `vx`, `vy`, interpolated like
+    /// the positions; at run time the planner's state), as the constant-velocity model uses it:
+    /// with a residual head the zero output is then exactly the CVM forecast.
+    Recorded,
 }
 
 /// A window's rotation: world → the window's frame. The identity for [`Frame::World`].

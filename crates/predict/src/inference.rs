@@ -12,7 +12,7 @@
 use crate::data::Normalisation;
 use crate::error::{PredictError, parse_json, read_bytes, read_text};
 use crate::fast::{FastEncoder, FastLbm};
-use crate::features::{self, Neighbour, Rotation};
+use crate::features::{self, Neighbour, Rotation, VelocitySource};
 use crate::model::{Init, Lbm, MapAutoencoder, MapEncoder};
 use crate::training::{
     CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE, TrainingConfig, load_module_bytes,
@@ -90,6 +90,17 @@ fn position_at(h: &AgentHistory, t: f64) -> Option<Vec2> {
     let times: Vec<f64> = h.states.iter().map(|(t, _)| *t).collect();
     let pos: Vec<Vec2> = h.states.iter().map(|(_, s)| s.position()).collect();
     features::interpolate(&times, &pos, t, f64::INFINITY)
+}
+
+/// The recorded velocity at `t` (interpolated between states; before the first, the first).
+fn velocity_at(h: &AgentHistory, t: f64) -> Option<Vec2> {
+    let (t0, s0) = h.states.first()?;
+    if t < *t0 {
+        return Some(s0.velocity());
+    }
+    let times: Vec<f64> = h.states.iter().map(|(t, _)| *t).collect();
+    let vel: Vec<Vec2> = h.states.iter().map(|(_, s)| s.velocity()).collect();
+    features::interpolate(&times, &vel, t, f64::INFINITY)
 }
 
 impl LbmPredictor {
@@ -202,7 +213,7 @@ impl LbmPredictor {
             .iter()
             .map(|&t| position_at(a, t).unwrap_or(now.position()))
             .collect();
-        let others: Vec<(u64, Vec<Option<Vec2>>)> = scene
+        let others: Vec<(u64, &AgentHistory, Vec<Option<Vec2>>)> = scene
             .agents
             .iter()
             .enumerate()
@@ -215,6 +226,7 @@ impl LbmPredictor {
                     .unwrap_or(f64::NEG_INFINITY);
                 (
                     o.id as u64,
+                    o,
                     times
                         .iter()
                         .map(|&t| {
@@ -228,8 +240,15 @@ impl LbmPredictor {
                 )
             })
             .collect();
+        let recorded = fc.velocity == VelocitySource::Recorded;
         let ev: Vec<Vec2> = (1..=to)
-            .map(|m| (ego[m] - ego[m - 1]) * (1.0 / dt))
+            .map(|m| {
+                if recorded {
+                    velocity_at(a, times[m]).unwrap_or(now.velocity())
+                } else {
+                    (ego[m] - ego[m - 1]) * (1.0 / dt)
+                }
+            })
             .collect();
         let rotation = fc.rotation(ev.iter().map(|v| fc.heading_of(*v)));
         let mut out = AgentInputs {
@@ -247,12 +266,17 @@ impl LbmPredictor {
             out.vel.push((ev.y / v) as f32);
             out.cells.push(features::patch_cell(ego[m], fc));
             nb.clear();
-            for (id, p) in &others {
-                if let (Some(p1), Some(p0)) = (p[m], p[m - 1]) {
+            for (id, h, p) in &others {
+                let velocity = match (p[m], p[m - 1]) {
+                    (Some(_), _) if recorded => velocity_at(h, times[m]),
+                    (Some(p1), Some(p0)) => Some((p1 - p0) * (1.0 / dt)),
+                    _ => None,
+                };
+                if let (Some(p1), Some(velocity)) = (p[m], velocity) {
                     nb.push(Neighbour {
                         id: *id,
                         position: p1,
-                        velocity: (p1 - p0) * (1.0 / dt),
+                        velocity,
                     });
                 }
             }

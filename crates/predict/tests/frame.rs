@@ -5,7 +5,7 @@
 
 use gracht_predict::LbmPredictor;
 use gracht_predict::data::{self, Tracks};
-use gracht_predict::features::{self, FeatureConfig, Frame, Rotation};
+use gracht_predict::features::{self, FeatureConfig, Frame, Rotation, VelocitySource};
 use gracht_predict::synthetic;
 use gracht_predict::training::{self, TrainingConfig, TrainingData};
 use gracht_world::log::TrajectoryRecord;
@@ -151,15 +151,22 @@ fn a_heading_patch_shows_what_lies_ahead() {
 }
 
 /// The inputs the predictor builds from a live scene equal the training window ending at the
-/// same instant, in both frames (the same velocities, neighbours, patches and rotation).
+/// same instant, in both frames and with both velocity sources (the same velocities, neighbours,
+/// patches and rotation).
 #[test]
 fn inference_inputs_equal_training_windows_in_both_frames() {
     let recs = synthetic::arcs(MAP, 1, 3, 30.0, 10.0, 9);
-    for frame in [Frame::World, Frame::Heading] {
+    for (frame, velocity) in [
+        (Frame::World, VelocitySource::Difference),
+        (Frame::Heading, VelocitySource::Difference),
+        (Frame::Heading, VelocitySource::Recorded),
+        (Frame::World, VelocitySource::Recorded),
+    ] {
         let cfg = TrainingConfig {
             max_steps: 2,
             features: FeatureConfig {
                 frame,
+                velocity,
                 ..Default::default()
             },
             ..TrainingConfig::smoke()
@@ -229,7 +236,29 @@ fn inference_inputs_equal_training_windows_in_both_frames() {
         for (a, e) in inp.inter.iter().zip(&b.inter) {
             assert!((a - e).abs() < 1e-4, "{frame:?}: {a} vs {e}");
         }
+        // What the last observed velocity is: the recorded one at the window's end, or the
+        // difference of the last two grid positions.
         let track = &tracks.tracks[w.track as usize];
+        let now = agents[agent].states.last().unwrap().1.velocity();
+        let e = w.end as usize;
+        let diff = (track.track.positions[e] - track.track.positions[e - 1]) * (1.0 / fc.dt_s);
+        let expect = match velocity {
+            VelocitySource::Recorded => now,
+            VelocitySource::Difference => diff,
+        };
+        let n = inp.vel.len();
+        let scale = p.normalisation.velocity_scale_mps;
+        let (x, y) = inp
+            .rotation
+            .to_world(inp.vel[n - 2] as f64 * scale, inp.vel[n - 1] as f64 * scale);
+        assert!(
+            (x - expect.x).abs() < 1e-4 && (y - expect.y).abs() < 1e-4,
+            "{velocity:?}: ({x}, {y}) vs {expect:?}"
+        );
+        assert!(
+            (now - diff).norm() > 1e-3,
+            "the two sources differ on an arc"
+        );
         let first = w.end as usize + 1 - fc.obs_steps;
         for (s, c) in inp.cells.iter().enumerate() {
             assert_eq!(

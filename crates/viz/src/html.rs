@@ -80,6 +80,7 @@ pub fn replay_json(map: &Map, replay: &Replay) -> Value {
             json!({
                 "id": v.id,
                 "label": v.label,
+                "autonomous": v.kind.is_autonomous(),
                 "colour": hex(style::vessel_colour(i)),
                 "length": v.length_m,
                 "beam": v.beam_m,

@@ -9,6 +9,7 @@ use crate::scene::{Scene, VesselTrack};
 use gracht_world::log::read_csv;
 pub use gracht_world::run_folder::{PlanFrame, PlansFile, VesselPlan};
 use gracht_world::run_folder::{RunSummary, files};
+use gracht_world::traffic::VesselKind;
 use gracht_world::{AgentId, Vec2, VesselParams, VesselState, VesselStatus};
 use std::path::{Path, PathBuf};
 
@@ -17,6 +18,8 @@ use std::path::{Path, PathBuf};
 pub struct ReplayVessel {
     pub id: AgentId,
     pub label: String,
+    /// Who steered it (mixed traffic: the label names it too).
+    pub kind: VesselKind,
     pub length_m: f64,
     pub beam_m: f64,
     pub start: Vec2,
@@ -54,6 +57,7 @@ impl Replay {
             .map_err(|e| VizError::invalid(&sp, e.to_string()))?;
         let cp = dir.join(files::TRAJECTORY);
         let records = read_csv(&cp).map_err(|e| VizError::reading(&cp, e))?;
+        let mixed = summary.vessels.iter().any(|v| !v.kind.is_autonomous());
         let mut vessels = Vec::new();
         for v in &summary.vessels {
             let states: Vec<(f64, VesselState)> = records
@@ -70,7 +74,12 @@ impl Replay {
             check_track(&cp, &summary, v, &states)?;
             vessels.push(ReplayVessel {
                 id: v.id,
-                label: format!("vessel {}", v.id),
+                label: if mixed {
+                    format!("vessel {} · {}", v.id, v.kind.label())
+                } else {
+                    format!("vessel {}", v.id)
+                },
+                kind: v.kind,
                 length_m: params.length_m,
                 beam_m: params.beam_m,
                 start: Vec2::new(v.start[0], v.start[1]),
@@ -139,6 +148,7 @@ impl Replay {
                         .map(|p| p.planned.iter().map(|q| Vec2::new(q[0], q[1])).collect())
                         .unwrap_or_default(),
                     local_goal: p.map(|p| Vec2::new(p.goal[0], p.goal[1])),
+                    autonomous: v.kind.is_autonomous(),
                 }
             })
             .collect();

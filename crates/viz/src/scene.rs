@@ -82,6 +82,9 @@ pub struct VesselTrack {
     pub planned: Vec<Vec2>,
     /// The local goal at the scene's time, if any.
     pub local_goal: Option<Vec2>,
+    /// Planned by the method (`true`), or non-cooperative traffic steered by its own behaviour
+    /// (mixed traffic): drawn with a dashed track and a hollow hull.
+    pub autonomous: bool,
 }
 
 impl VesselTrack {
@@ -103,6 +106,7 @@ impl VesselTrack {
             goal,
             planned: Vec::new(),
             local_goal: None,
+            autonomous: true,
         }
     }
 

@@ -392,6 +392,7 @@ fn hostile_map_text_cannot_break_the_html_replay() {
         vessels: vec![crate::replay::ReplayVessel {
             id: 0,
             label: "vessel 0".into(),
+            kind: Default::default(),
             length_m: p.length_m,
             beam_m: p.beam_m,
             start: Vec2::new(10.0, 20.0),

@@ -27,6 +27,7 @@ pub mod seed;
 pub mod shipped;
 pub mod sim;
 pub mod test_maps;
+pub mod traffic;
 pub mod vessel;
 
 pub use error::WorldError;

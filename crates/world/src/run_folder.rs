@@ -9,6 +9,7 @@
 
 use crate::error::WorldError;
 use crate::sim::{AgentId, Outcome, OutcomeKind, VesselStatus};
+use crate::traffic::VesselKind;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -141,6 +142,13 @@ pub struct VesselSummary {
     pub time_s: Option<f64>,
     pub distance_m: f64,
     pub route_length_m: f64,
+    /// Who steered it (absent in older summaries: autonomous).
+    #[serde(default, skip_serializing_if = "VesselKind::is_autonomous_ref")]
+    pub kind: VesselKind,
+    /// An autonomous vessel's closest approach (centre to centre) to each vessel that is not
+    /// autonomous, m: `[other id, distance]` (mixed traffic only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub closest_approach_m: Vec<(AgentId, f64)>,
 }
 
 /// The other files of the folder, by role.
@@ -303,6 +311,8 @@ mod tests {
                 time_s: Some(88.8),
                 distance_m: 50.0,
                 route_length_m: 49.0,
+                kind: VesselKind::Autonomous,
+                closest_approach_m: Vec::new(),
             }],
             files: RunFiles::default(),
         }

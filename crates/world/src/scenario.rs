@@ -11,6 +11,7 @@ use crate::geometry::Vec2;
 use crate::map::{Map, Region, RegionTag};
 use crate::route::{Route, RoutePlanner};
 use crate::sim::{AgentId, SimVessel};
+use crate::traffic::Behaviour;
 use crate::vessel::{VesselParams, VesselState};
 use rand::seq::SliceRandom;
 use rand::{Rng, RngExt, SeedableRng};
@@ -55,6 +56,9 @@ pub struct ScenarioVessel {
     pub goal: Vec2,
     pub start_region: String,
     pub goal_region: String,
+    /// Who steers it (default: the planners); not part of a sampled scenario's serialised form.
+    #[serde(skip)]
+    pub behaviour: Behaviour,
 }
 
 /// A sampled scenario with each vessel's route.
@@ -72,8 +76,18 @@ impl Scenario {
     pub fn sim_vessels(&self, params: &VesselParams) -> Vec<SimVessel> {
         self.vessels
             .iter()
-            .map(|v| SimVessel::new(v.id, params.clone(), v.start, v.goal))
+            .map(|v| SimVessel {
+                kind: v.behaviour.kind(),
+                ..SimVessel::new(v.id, params.clone(), v.start, v.goal)
+            })
             .collect()
+    }
+
+    /// Whether any vessel is not autonomous (mixed traffic).
+    pub fn is_mixed(&self) -> bool {
+        self.vessels
+            .iter()
+            .any(|v| !v.behaviour.kind().is_autonomous())
     }
 }
 
@@ -144,6 +158,7 @@ pub fn sample_scenario(
                         goal,
                         start_region: map.regions[start_idx].name.clone(),
                         goal_region: map.regions[goal_idx].name.clone(),
+                        behaviour: Default::default(),
                     });
                     routes.push(route);
                     placed = true;

@@ -19,13 +19,39 @@
 //! Every vessel starts at rest and follows the route the route planner gives from its start to its
 //! goal. A start hull on land or overlapping another's, a goal off the water, a goal without a
 //! route, or an unknown key is an error naming the file and the vessel.
+//!
+//! Mixed traffic (`gracht_world::traffic`): a vessel's `kind` is `autonomous` (the default,
+//! planned by the method), `stubborn`, `skipper` or `replay`:
+//!
+//! ```toml
+//! [[vessels]]
+//! kind = "stubborn"          # or "skipper": follows its route from start to goal
+//! start = [50.0, 12.0]
+//! goal = [20.0, 60.0]
+//! speed_mps = 0.8            # optional: preferred speed (default: the preset's reference speed)
+//! skipper = { reaction_s = 2.0, starboard_m = 1.5 }   # optional, skipper only
+//!
+//! [[vessels]]
+//! kind = "replay"            # sails a recorded track: start and goal come from it
+//! track = "traffic.csv"      # a trajectory file in the dataset schema (.csv or .parquet),
+//!                            # relative to this file
+//! track_experiment = 3       # optional when the file holds one experiment
+//! track_vessel = 1           # optional when that experiment holds one vessel
+//! track_start_s = 12.0       # optional: start this far into the track, s
+//! ```
+//!
+//! A replayed vessel's route (for its local goal, which the planners never see) is planned from
+//! the track's first to its last position, or is the straight line between them when there is
+//! none. Its start hull must be clear of land and of the other starts like any vessel's.
 
 use crate::error::WorldError;
 use crate::geometry::Vec2;
+use crate::log::TrajectoryRecord;
 use crate::map::{Map, RegionTag};
 use crate::route::RoutePlanner;
 use crate::scenario::{Scenario, ScenarioVessel};
 use crate::sim::AgentId;
+use crate::traffic::{Behaviour, ReplayTrack, SkipperConfig, VesselKind};
 use crate::vessel::{VesselParams, VesselState};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -48,19 +74,162 @@ pub struct ScenarioFile {
 }
 
 /// One vessel of a scenario file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FileVessel {
-    /// Start position, m.
-    pub start: [f64; 2],
+    /// Who steers it (default `autonomous`).
+    #[serde(default, skip_serializing_if = "VesselKind::is_autonomous_ref")]
+    pub kind: VesselKind,
+    /// Start position, m (a replayed vessel's comes from its track).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<[f64; 2]>,
     /// Heading at the start, degrees counter-clockwise from east.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heading_deg: Option<f64>,
     /// Heading at the start, rad (what `--save-scenario` writes: exact).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub heading_rad: Option<f64>,
-    /// Goal position, m.
-    pub goal: [f64; 2],
+    /// Goal position, m (a replayed vessel's comes from its track).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<[f64; 2]>,
+    /// Stubborn or skipper: preferred speed, m/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed_mps: Option<f64>,
+    /// Skipper: how it reacts (defaults: [`SkipperConfig`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub skipper: Option<SkipperConfig>,
+    /// Replay: the trajectory file (dataset schema), relative to the scenario file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub track: Option<String>,
+    /// Replay: the experiment of the track file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub track_experiment: Option<u64>,
+    /// Replay: the vessel of that experiment.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub track_vessel: Option<AgentId>,
+    /// Replay: where in the track to start, s after its first sample.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub track_start_s: Option<f64>,
+}
+
+impl FileVessel {
+    /// An autonomous vessel from `start` to `goal`.
+    pub fn autonomous(start: [f64; 2], goal: [f64; 2]) -> Self {
+        Self {
+            start: Some(start),
+            goal: Some(goal),
+            ..Default::default()
+        }
+    }
+}
+
+/// Where a replayed track comes from (kept so that `--save-scenario` writes it back).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrackRef {
+    /// The file as the scenario file names it.
+    pub path: String,
+    pub experiment: Option<u64>,
+    pub vessel: Option<AgentId>,
+    pub start_s: Option<f64>,
+}
+
+/// Picks one vessel's track out of a trajectory file's records: the experiment and vessel the
+/// reference names (needed when the file holds several), from `start_s` on.
+pub fn track_from_records(
+    records: &[TrajectoryRecord],
+    r: &TrackRef,
+    origin: &str,
+) -> Result<ReplayTrack, WorldError> {
+    let bad = |message: String| WorldError::Config {
+        origin: origin.to_string(),
+        key: "track".into(),
+        message: format!("{}: {message}", r.path),
+    };
+    let pick = |what: &str, given: Option<u64>, all: Vec<u64>| -> Result<u64, WorldError> {
+        let mut all = all;
+        all.sort_unstable();
+        all.dedup();
+        match given {
+            Some(g) if all.contains(&g) => Ok(g),
+            Some(g) => Err(bad(format!("has no {what} {g} (it has {})", list(&all)))),
+            None if all.len() == 1 => Ok(all[0]),
+            None if all.is_empty() => Err(bad("holds no records".into())),
+            None => Err(bad(format!(
+                "holds {} {what}s ({}): name one with track_{what}",
+                all.len(),
+                list(&all)
+            ))),
+        }
+    };
+    let e = pick(
+        "experiment",
+        r.experiment,
+        records.iter().map(|x| x.experiment_id).collect(),
+    )?;
+    let v = pick(
+        "vessel",
+        r.vessel.map(u64::from),
+        records
+            .iter()
+            .filter(|x| x.experiment_id == e)
+            .map(|x| u64::from(x.vessel_id))
+            .collect(),
+    )?;
+    let samples: Vec<(f64, VesselState)> = records
+        .iter()
+        .filter(|x| x.experiment_id == e && u64::from(x.vessel_id) == v)
+        .map(|x| (x.timestamp, x.state()))
+        .collect();
+    let full = ReplayTrack::new(samples, &format!("{origin}: {}", r.path))?;
+    let start = r.start_s.unwrap_or(0.0);
+    if !(start.is_finite() && start >= 0.0 && start < full.duration_s()) {
+        return Err(WorldError::Config {
+            origin: origin.to_string(),
+            key: "track_start_s".into(),
+            message: format!(
+                "{start} is outside the track ({:.1} s long)",
+                full.duration_s()
+            ),
+        });
+    }
+    let kept: Vec<(f64, VesselState)> = std::iter::once((start, full.state_at(start)))
+        .chain(
+            full.times
+                .iter()
+                .zip(&full.states)
+                .filter(|(t, _)| **t > start)
+                .map(|(t, s)| (*t, *s)),
+        )
+        .collect();
+    let mut track = ReplayTrack::new(kept, &format!("{origin}: {}", r.path))?;
+    track.source = Some(r.clone());
+    Ok(track)
+}
+
+/// A track reader for [`ScenarioFile::scenario`] that reads trajectory CSV files (the run
+/// folders' `trajectory.csv`, the dataset schema) relative to `base`; other formats are the
+/// caller's (the CLI adds Parquet).
+pub fn csv_tracks(
+    base: &Path,
+) -> impl FnMut(&str) -> Result<Vec<TrajectoryRecord>, WorldError> + '_ {
+    move |path: &str| {
+        let p = base.join(path);
+        match p.extension().and_then(|e| e.to_str()) {
+            Some("csv") => crate::log::read_csv(&p),
+            _ => Err(WorldError::Parse {
+                origin: p.display().to_string(),
+                message: "a track file must be a trajectory .csv here".into(),
+            }),
+        }
+    }
+}
+
+fn list(ids: &[u64]) -> String {
+    let mut s: Vec<String> = ids.iter().take(8).map(|i| i.to_string()).collect();
+    if ids.len() > 8 {
+        s.push(format!("… {} in all", ids.len()));
+    }
+    s.join(", ")
 }
 
 impl ScenarioFile {
@@ -81,11 +250,39 @@ impl ScenarioFile {
             vessels: s
                 .vessels
                 .iter()
-                .map(|v| FileVessel {
-                    start: [v.start.x, v.start.y],
-                    heading_deg: None,
-                    heading_rad: Some(v.start.heading),
-                    goal: [v.goal.x, v.goal.y],
+                .map(|v| {
+                    let mut f = FileVessel {
+                        kind: v.behaviour.kind(),
+                        start: Some([v.start.x, v.start.y]),
+                        heading_rad: Some(v.start.heading),
+                        goal: Some([v.goal.x, v.goal.y]),
+                        ..Default::default()
+                    };
+                    match &v.behaviour {
+                        Behaviour::Autonomous => {}
+                        Behaviour::Stubborn(c) | Behaviour::Skipper(c) => {
+                            f.speed_mps = (c.speed_mps > 0.0).then_some(c.speed_mps);
+                            let reaction = SkipperConfig {
+                                speed_mps: 0.0,
+                                ..c.clone()
+                            };
+                            if matches!(v.behaviour, Behaviour::Skipper(_))
+                                && reaction != SkipperConfig::default()
+                            {
+                                f.skipper = Some(reaction);
+                            }
+                        }
+                        Behaviour::Replay(t) => {
+                            (f.start, f.goal, f.heading_rad) = (None, None, None);
+                            if let Some(r) = &t.source {
+                                f.track = Some(r.path.clone());
+                                f.track_experiment = r.experiment;
+                                f.track_vessel = r.vessel;
+                                f.track_start_s = r.start_s;
+                            }
+                        }
+                    }
+                    f
                 })
                 .collect(),
         }
@@ -101,13 +298,15 @@ impl ScenarioFile {
 
     /// The scenario on `map`: each vessel checked (start hull clear of land and of the other
     /// starts, goal in open water, a route from start to goal); errors name `origin` (the file)
-    /// and the vessel.
+    /// and the vessel. Replayed tracks are read by `read_track` (given the file as the scenario
+    /// names it; it resolves the path and reads the records).
     pub fn scenario(
         &self,
         origin: &str,
         map: &Map,
         planner: &RoutePlanner,
         params: &VesselParams,
+        read_track: &mut dyn FnMut(&str) -> Result<Vec<TrajectoryRecord>, WorldError>,
     ) -> Result<Scenario, WorldError> {
         let err = |key: String, message: String| WorldError::Config {
             origin: origin.to_string(),
@@ -134,9 +333,102 @@ impl ScenarioFile {
                     ))
                 }
             };
-            let (start, goal) = (finite(v.start, "start")?, finite(v.goal, "goal")?);
+            let needs = |what: &str| {
+                err(
+                    format!("{key}.{what}"),
+                    format!("is missing: a {} vessel needs it", v.kind.label()),
+                )
+            };
+            let refuse = |what: &str, why: &str| {
+                err(
+                    format!("{key}.{what}"),
+                    format!("is not for a {} vessel ({why})", v.kind.label()),
+                )
+            };
+            let is_replay = v.kind == VesselKind::Replay;
+            if !is_replay {
+                for (what, given) in [
+                    ("track", v.track.is_some()),
+                    ("track_experiment", v.track_experiment.is_some()),
+                    ("track_vessel", v.track_vessel.is_some()),
+                    ("track_start_s", v.track_start_s.is_some()),
+                ] {
+                    if given {
+                        return Err(refuse(what, "only a replay sails a track"));
+                    }
+                }
+            }
+            if v.skipper.is_some() && v.kind != VesselKind::Skipper {
+                return Err(refuse("skipper", "only a skipper reacts"));
+            }
+            if v.speed_mps.is_some()
+                && !matches!(v.kind, VesselKind::Skipper | VesselKind::Stubborn)
+            {
+                return Err(refuse(
+                    "speed_mps",
+                    "only a stubborn vessel or a skipper sails at a set speed",
+                ));
+            }
+            // What steers it, and a replay's start and goal from its track.
+            let mut replay: Option<std::sync::Arc<ReplayTrack>> = None;
+            let behaviour = match v.kind {
+                VesselKind::Autonomous => Behaviour::Autonomous,
+                VesselKind::Stubborn | VesselKind::Skipper => {
+                    let mut c = v.skipper.clone().unwrap_or_default();
+                    c.speed_mps = v.speed_mps.unwrap_or(0.0);
+                    let k = if v.skipper.is_some() {
+                        format!("{key}.skipper")
+                    } else {
+                        key.clone()
+                    };
+                    c.validate(origin, &k)?;
+                    if v.kind == VesselKind::Skipper {
+                        Behaviour::Skipper(c)
+                    } else {
+                        Behaviour::Stubborn(c)
+                    }
+                }
+                VesselKind::Replay => {
+                    for (what, given) in [
+                        ("start", v.start.is_some()),
+                        ("goal", v.goal.is_some()),
+                        ("heading_deg", v.heading_deg.is_some()),
+                        ("heading_rad", v.heading_rad.is_some()),
+                    ] {
+                        if given {
+                            return Err(refuse(what, "it comes from the track"));
+                        }
+                    }
+                    let path = v.track.as_deref().ok_or_else(|| needs("track"))?;
+                    let records =
+                        read_track(path).map_err(|e| err(format!("{key}.track"), e.to_string()))?;
+                    let r = TrackRef {
+                        path: path.to_string(),
+                        experiment: v.track_experiment,
+                        vessel: v.track_vessel,
+                        start_s: v.track_start_s,
+                    };
+                    let t = std::sync::Arc::new(track_from_records(&records, &r, origin).map_err(
+                        |e| match e {
+                            WorldError::Config {
+                                key: k, message, ..
+                            } => err(format!("{key}.{k}"), message),
+                            e => e,
+                        },
+                    )?);
+                    replay = Some(t.clone());
+                    Behaviour::Replay(t)
+                }
+            };
+            let (start, goal) = match &replay {
+                Some(t) => (t.start().position(), t.end().position()),
+                None => (
+                    finite(v.start.ok_or_else(|| needs("start"))?, "start")?,
+                    finite(v.goal.ok_or_else(|| needs("goal"))?, "goal")?,
+                ),
+            };
             let half_beam = 0.5 * params.beam_m;
-            if map.clearance(goal) < half_beam {
+            if replay.is_none() && map.clearance(goal) < half_beam {
                 return Err(err(
                     format!("{key}.goal"),
                     format!(
@@ -148,10 +440,14 @@ impl ScenarioFile {
                     ),
                 ));
             }
-            let route = planner
-                .plan(start, goal)
-                .map_err(|e| err(key.clone(), e.to_string()))?;
+            let route = match (&replay, planner.plan(start, goal)) {
+                (_, Ok(r)) => r,
+                // A recorded track need not fit the route planner's idea of the canal.
+                (Some(_), Err(_)) => crate::route::Route::from_points(vec![start, goal]),
+                (None, Err(e)) => return Err(err(key.clone(), e.to_string())),
+            };
             let heading = match (v.heading_deg, v.heading_rad) {
+                _ if replay.is_some() => replay.as_ref().map(|t| t.start().heading).unwrap_or(0.0),
                 (Some(_), Some(_)) => {
                     return Err(err(
                         key.clone(),
@@ -189,10 +485,14 @@ impl ScenarioFile {
             }
             vessels.push(ScenarioVessel {
                 id: i as AgentId,
-                start: VesselState::at_rest(start, heading),
+                start: match &replay {
+                    Some(t) => t.start(),
+                    None => VesselState::at_rest(start, heading),
+                },
                 goal,
                 start_region: FILE_REGION.into(),
                 goal_region: FILE_REGION.into(),
+                behaviour,
             });
             routes.push(route);
         }
@@ -237,7 +537,9 @@ mod tests {
             .to_toml()
             .unwrap();
         let file: ScenarioFile = toml::from_str(&text).unwrap();
-        let back = file.scenario("s.toml", &map, &rp, &p).unwrap();
+        let back = file
+            .scenario("s.toml", &map, &rp, &p, &mut csv_tracks(Path::new(".")))
+            .unwrap();
         assert_eq!(back.vessels.len(), 2);
         for (a, b) in s.vessels.iter().zip(&back.vessels) {
             assert_eq!(a.start, b.start);
@@ -257,19 +559,14 @@ mod tests {
         )
         .unwrap();
         let v = &s.vessels[0];
-        let ok = FileVessel {
-            start: [v.start.x, v.start.y],
-            heading_deg: None,
-            heading_rad: None,
-            goal: [v.goal.x, v.goal.y],
-        };
+        let ok = FileVessel::autonomous([v.start.x, v.start.y], [v.goal.x, v.goal.y]);
         let check = |vessels: Vec<FileVessel>| {
             ScenarioFile {
                 map: None,
                 vessel: None,
                 vessels,
             }
-            .scenario("my.toml", &map, &rp, &p)
+            .scenario("my.toml", &map, &rp, &p, &mut csv_tracks(Path::new(".")))
             .map(|_| ())
             .map_err(|e| e.to_string())
         };
@@ -279,7 +576,7 @@ mod tests {
         let e = check(vec![ok.clone(), ok.clone()]).unwrap_err();
         assert!(e.contains("vessels[1].start` overlaps"), "{e}");
         let far = FileVessel {
-            goal: [1e4, 1e4],
+            goal: Some([1e4, 1e4]),
             ..ok.clone()
         };
         let e = check(vec![far]).unwrap_err();

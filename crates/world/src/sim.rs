@@ -7,6 +7,7 @@ use crate::error::WorldError;
 use crate::geometry::Vec2;
 use crate::map::Map;
 use crate::route::{Route, RouteFollower};
+use crate::traffic::VesselKind;
 use crate::vessel::{self, Thrust, VesselParams, VesselState};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -111,6 +112,9 @@ pub struct SimVessel {
     pub distance_m: f64,
     /// Last input applied (after clamping), N.
     pub last_input: Thrust,
+    /// Who steers it: the planners (autonomous), or its own behaviour (`traffic`), which the
+    /// episode applies through [`World::step_mixed`].
+    pub kind: VesselKind,
 }
 
 impl SimVessel {
@@ -123,6 +127,7 @@ impl SimVessel {
             status: VesselStatus::Active,
             distance_m: 0.0,
             last_input: [0.0; 4],
+            kind: VesselKind::Autonomous,
         }
     }
     pub fn is_active(&self) -> bool {
@@ -327,9 +332,12 @@ impl World {
                 }
             }
         }
+        // The episode is the autonomous vessels' (all of them when none is).
+        let any_autonomous = vessels.iter().any(|v| v.kind.is_autonomous());
         let longest = vessels
             .iter()
             .zip(&routes)
+            .filter(|(v, _)| v.kind.is_autonomous() || !any_autonomous)
             .map(|(v, r)| r.length() / v.params.v_ref_mps)
             .fold(0.0, f64::max);
         let timeout_s = config.timeout_for(longest);
@@ -360,8 +368,32 @@ impl World {
     /// Applies `inputs[i]` (clamped to the vessel's limits) to vessel i for one step; inputs of
     /// vessels that are done are ignored. Returns the outcome once the episode is over.
     pub fn step(&mut self, inputs: &[Thrust]) -> Result<Option<Outcome>, WorldError> {
+        self.step_mixed(inputs, &[])
+    }
+
+    /// [`World::step`] where `placed[i]`, when given, is vessel i's next state (a driven,
+    /// non-cooperative vessel: its input is ignored). Vessels that are not autonomous do not end
+    /// the episode: it succeeds when every autonomous vessel has arrived (every vessel, when
+    /// none is autonomous), its timeout and stall count the autonomous vessels' progress, two
+    /// driven vessels pass through each other, and a driven vessel's contact with land is not
+    /// a collision (its behaviour put it there, not a planner). A driven vessel leaves the scene
+    /// at its goal like the others.
+    pub fn step_mixed(
+        &mut self,
+        inputs: &[Thrust],
+        placed: &[Option<VesselState>],
+    ) -> Result<Option<Outcome>, WorldError> {
         if let Some(o) = self.outcome {
             return Ok(Some(o));
+        }
+        if !placed.is_empty() && placed.len() != self.vessels.len() {
+            return Err(WorldError::Simulation {
+                message: format!(
+                    "step got {} placed states for {} vessels",
+                    placed.len(),
+                    self.vessels.len()
+                ),
+            });
         }
         if inputs.len() != self.vessels.len() {
             return Err(WorldError::Simulation {
@@ -373,8 +405,21 @@ impl World {
             });
         }
         let dt = self.config.dt_s;
-        for (v, u) in self.vessels.iter_mut().zip(inputs) {
+        for (i, (v, u)) in self.vessels.iter_mut().zip(inputs).enumerate() {
             if !v.is_active() {
+                continue;
+            }
+            if let Some(Some(next)) = placed.get(i) {
+                if !next.is_finite() {
+                    return Err(WorldError::Simulation {
+                        message: format!("vessel {} was placed at a non-finite state", v.id),
+                    });
+                }
+                let mut next = *next;
+                next.heading = crate::geometry::wrap_angle(next.heading);
+                v.distance_m += next.position().distance(v.state.position());
+                v.state = next;
+                v.last_input = [0.0; 4];
                 continue;
             }
             let u = vessel::clamp_thrust(&v.params, u);
@@ -392,10 +437,12 @@ impl World {
             return Ok(self.outcome);
         }
         let tol = self.config.goal_tolerance_m;
+        let any_autonomous = self.vessels.iter().any(|v| v.kind.is_autonomous());
         for (k, v) in self.vessels.iter_mut().enumerate() {
             if !v.is_active() {
                 continue;
             }
+            let counts = v.kind.is_autonomous() || !any_autonomous;
             let remaining = {
                 self.followers[k].update(v.state.position());
                 self.followers[k].remaining_m()
@@ -404,14 +451,23 @@ impl World {
                 v.status = VesselStatus::Done {
                     time_s: self.time_s,
                 };
-                self.last_progress_s = self.time_s;
+                if counts {
+                    self.last_progress_s = self.time_s;
+                }
             } else if remaining < self.best_remaining[k] - self.config.stall_progress_m {
                 self.best_remaining[k] = remaining;
-                self.last_progress_s = self.time_s;
+                if counts {
+                    self.last_progress_s = self.time_s;
+                }
             }
         }
         let eps = 1e-9;
-        self.outcome = if self.vessels.iter().all(|v| !v.is_active()) {
+        let finished = self
+            .vessels
+            .iter()
+            .filter(|v| v.kind.is_autonomous() || !any_autonomous)
+            .all(|v| !v.is_active());
+        self.outcome = if finished {
             Some(Outcome::Success {
                 time_s: self.time_s,
             })
@@ -439,7 +495,8 @@ impl World {
                 continue;
             }
             let hi = self.vessels[i].hull();
-            if self.map.hull_collides(&hi) {
+            let driven_i = !self.vessels[i].kind.is_autonomous();
+            if !driven_i && self.map.hull_collides(&hi) {
                 self.vessels[i].status = VesselStatus::Collided;
                 return Some(Outcome::Collision {
                     time_s: t,
@@ -448,7 +505,9 @@ impl World {
                 });
             }
             for j in (i + 1)..n {
-                if !self.vessels[j].is_active() {
+                if !self.vessels[j].is_active()
+                    || (driven_i && !self.vessels[j].kind.is_autonomous())
+                {
                     continue;
                 }
                 let far = 2.0 * (hi.circumradius() + self.vessels[j].hull().circumradius());

@@ -4,6 +4,7 @@ use crate::error::ExperimentError;
 use crate::methods::{Method, PredictorOptions};
 use gracht_mppi::{CostConfig, PlannerConfig};
 use gracht_world::seed::{fnv, splitmix};
+use gracht_world::traffic::VesselKind;
 use gracht_world::{RegionTag, SimConfig, VesselParams, shipped_names};
 use serde::{Deserialize, Serialize};
 
@@ -31,6 +32,20 @@ pub struct SuiteConfig {
     /// The learned predictor's weights (`[predictors] lbm_model`; default: the shipped model).
     #[serde(default)]
     pub predictors: PredictorOptions,
+    /// Mixed traffic (`gracht suite mixed`): which vessels are not autonomous and how they sail.
+    /// Absent for the cooperative suites (their `config.toml` and experiment hash are as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub traffic: Option<TrafficConfig>,
+}
+
+/// The mixed-traffic suite's vessels: the first `autonomous` of each experiment are planned by the
+/// method, the others are non-cooperative traffic of one kind, the kinds taking turns over the
+/// experiments (experiment `index` has `kinds[index mod kinds.len()]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrafficConfig {
+    pub autonomous: usize,
+    pub kinds: Vec<VesselKind>,
 }
 
 impl SuiteConfig {
@@ -48,12 +63,26 @@ impl SuiteConfig {
             ),
             "low" => ("low", all.clone(), 40, &["ia-mppi-cvm", "ia-mppi-comm"]),
             "decoupled" => ("low", all, 20, &["mppi-cvm", "ia-mppi-cvm", "ia-mppi-comm"]),
+            "mixed" => (
+                "low",
+                all,
+                12,
+                &["ia-mppi-cvm", "ia-mppi-lbm", "mppi-lbm", "ia-mppi-comm"],
+            ),
             other => {
                 return Err(ExperimentError::Invalid(format!(
-                    "unknown suite `{other}` (expected high, low or decoupled)"
+                    "unknown suite `{other}` (expected high, low, decoupled or mixed)"
                 )));
             }
         };
+        let traffic = (suite == "mixed").then(|| TrafficConfig {
+            autonomous: 2,
+            kinds: vec![
+                VesselKind::Replay,
+                VesselKind::Skipper,
+                VesselKind::Stubborn,
+            ],
+        });
         Ok(SuiteConfig {
             suite: suite.to_string(),
             seed: 1,
@@ -70,6 +99,7 @@ impl SuiteConfig {
             },
             cost: CostConfig::default(),
             predictors: PredictorOptions::default(),
+            traffic,
         })
     }
 
@@ -100,7 +130,33 @@ impl SuiteConfig {
             }
         }
         VesselParams::preset(&self.vessel)?;
+        if let Some(t) = &self.traffic {
+            if t.autonomous == 0 || t.autonomous >= self.n_vessels {
+                return Err(ExperimentError::Invalid(format!(
+                    "traffic.autonomous must be in 1..{} (n_vessels {}): a mixed suite needs autonomous and non-cooperative vessels, got {}",
+                    self.n_vessels, self.n_vessels, t.autonomous
+                )));
+            }
+            if t.kinds.is_empty() || t.kinds.iter().any(|k| k.is_autonomous()) {
+                return Err(ExperimentError::Invalid(
+                    "traffic.kinds must list non-cooperative kinds (replay, skipper, stubborn)"
+                        .into(),
+                ));
+            }
+            if let Some(m) = self.methods.iter().find(|m| *m == "centralized") {
+                return Err(ExperimentError::Invalid(format!(
+                    "method `{m}`: the centralized planner steers every vessel; mixed traffic needs decentralized methods"
+                )));
+            }
+        }
         Ok(())
+    }
+
+    /// The non-cooperative kind of experiment `index` (mixed suites).
+    pub fn traffic_kind(&self, index: usize) -> Option<VesselKind> {
+        self.traffic
+            .as_ref()
+            .and_then(|t| t.kinds.get(index % t.kinds.len().max(1)).copied())
     }
 
     pub(super) fn region_tag(&self) -> Result<RegionTag, ExperimentError> {
@@ -118,11 +174,16 @@ impl SuiteConfig {
     /// The configuration without its selection (maps, methods, experiment count, suite name):
     /// what defines the episodes.
     fn stripped(&self) -> SuiteConfig {
+        let mut predictors = self.predictors.clone();
+        // Which weights the -lbm methods use is checked per row (`RunRow::lbm_weights`), so that
+        // a method can still be added to a suite that ran without the learned predictor.
+        predictors.lbm_weights = None;
         SuiteConfig {
             maps: Vec::new(),
             methods: Vec::new(),
             experiments: 0,
             suite: String::new(),
+            predictors,
             ..self.clone()
         }
     }

@@ -33,6 +33,12 @@ pub fn import_csv(
     csv: &Path,
 ) -> Result<ImportReport, ExperimentError> {
     cfg.validate()?;
+    if cfg.traffic.is_some() {
+        return Err(ExperimentError::Invalid(format!(
+            "{}: --import takes the rows of the cooperative suites (high, low, decoupled); a mixed suite resumes from its folder",
+            csv.display()
+        )));
+    }
     let text = std::fs::read_to_string(csv).map_err(|e| ExperimentError::io(csv, e))?;
     let mut lines = text.lines();
     check_header(csv, lines.next(), CSV_HEADER)?;
@@ -73,6 +79,9 @@ pub fn import_csv(
             row.wall_s = *wall;
         }
         row.config_hash = Some(hash.clone());
+        if row.method.ends_with("-lbm") {
+            row.lbm_weights = cfg.predictors.lbm_weights.clone();
+        }
         rows.push((e.clone(), row));
     }
     claim(dir, cfg)?;
@@ -208,6 +217,9 @@ fn parse_line(line: &str) -> Result<RunRow, String> {
         planner_ms: 0.0,
         wall_s: 0.0,
         config_hash: None,
+        traffic: None,
+        min_approach_m: None,
+        lbm_weights: None,
     };
     if uint(8)? != row.rule_violations() {
         return Err(format!(

@@ -3,7 +3,9 @@
 //!
 //! - `high`: HG, PG, BG × 20 experiments with `high` regions (paper Table I);
 //! - `low`: HG, PG, BG, OC, AM × 40 with `low` regions (Table II);
-//! - `decoupled`: 100 `low` experiments over the five maps, 20 per map (Table IV).
+//! - `decoupled`: 100 `low` experiments over the five maps, 20 per map (Table IV);
+//! - `mixed`: five maps × 12 `low` experiments of mixed traffic (issue 17): two autonomous vessels
+//!   among two non-cooperative ones, replayed, skipper and stubborn in turn ([`TrafficConfig`]).
 //!
 //! Every experiment has four vessels. Experiment `index` of map `m` has the seed
 //! `mix(suite seed, regions, m, index)`: the same for every method, whichever maps or methods a
@@ -31,8 +33,9 @@ mod merge;
 mod rescore;
 mod rows;
 mod table;
+mod traffic;
 
-pub use config::{SuiteConfig, SuiteExperiment};
+pub use config::{SuiteConfig, SuiteExperiment, TrafficConfig};
 pub use gracht_world::map_code;
 pub use import::{ImportReport, import_csv};
 pub use merge::merge;
@@ -65,7 +68,7 @@ pub fn run_one(
     e: &SuiteExperiment,
     method: &Method,
 ) -> Result<(RunRow, Vec<TrajectoryRecord>), ExperimentError> {
-    let x = SeededExperiment::new(
+    let mut x = SeededExperiment::new(
         maps,
         &e.map,
         &cfg.vessel,
@@ -74,6 +77,9 @@ pub fn run_one(
         e.seed,
         &cfg.planner,
     )?;
+    if let (Some(t), Some(kind)) = (&cfg.traffic, cfg.traffic_kind(e.index)) {
+        traffic::make_mixed(&mut x, t.autonomous, kind, &cfg.sim, &cfg.cost)?;
+    }
     let setup = x.setup(&cfg.sim, &cfg.cost);
     let wall = Instant::now();
     let (result, metrics) = run_method(
@@ -82,7 +88,34 @@ pub fn run_one(
         TrajectoryRecorder::new(0, 0.0, 0),
         |_, _| {},
     )?;
+    // Mixed traffic: distance and time of the autonomous vessels only; their closest approach
+    // to the traffic.
+    let keep: Vec<bool> = metrics
+        .kinds
+        .iter()
+        .map(|k| k.is_autonomous() || cfg.traffic.is_none())
+        .collect();
+    let only = |v: &[f64]| -> Vec<f64> {
+        v.iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(x, _)| *x)
+            .collect()
+    };
     let row = RunRow {
+        traffic: cfg.traffic_kind(e.index),
+        min_approach_m: cfg.traffic.as_ref().and_then(|_| {
+            result
+                .closest_approach
+                .iter()
+                .map(|(_, _, d)| *d)
+                .min_by(f64::total_cmp)
+        }),
+        lbm_weights: if method.name().ends_with("-lbm") {
+            cfg.predictors.lbm_weights.clone()
+        } else {
+            None
+        },
         experiment: e.key(),
         map: e.map.clone(),
         index: e.index,
@@ -95,8 +128,8 @@ pub fn run_one(
         crossing_violations: metrics.crossing_pairs.len(),
         encounter_violations: metrics.encounter_violations(),
         goal_de_m: metrics.goal_de_m,
-        distance_m: metrics.distance_m,
-        time_s: metrics.time_s,
+        distance_m: only(&metrics.distance_m),
+        time_s: only(&metrics.time_s),
         planner_failures: result.failures,
         planner_ms: result.planner_ms.iter().sum::<f64>() / result.planner_ms.len().max(1) as f64,
         wall_s: wall.elapsed().as_secs_f64(),

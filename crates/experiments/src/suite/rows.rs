@@ -5,6 +5,7 @@ use crate::error::ExperimentError;
 use crate::util::claim_folder;
 use gracht_world::OutcomeKind;
 use gracht_world::files::write_atomic;
+use gracht_world::traffic::VesselKind;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -43,6 +44,18 @@ pub struct RunRow {
     /// existed have none and are taken as they are).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub config_hash: Option<String>,
+    /// Mixed traffic: the kind of the experiment's non-cooperative vessels (then `distance_m` and
+    /// `time_s` are the autonomous vessels', and the violations those they committed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub traffic: Option<VesselKind>,
+    /// Mixed traffic: the closest any autonomous vessel came to a non-cooperative one (centre to
+    /// centre), m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_approach_m: Option<f64>,
+    /// A `-lbm` method's weights ([`crate::methods::PredictorOptions::lbm_weights`]): a suite
+    /// resumed with other weights refuses the row.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lbm_weights: Option<String>,
 }
 
 impl RunRow {
@@ -61,7 +74,24 @@ pub const CSV_HEADER: &str = "experiment,map,index,seed,method,outcome,sim_time_
 /// time (they depend on the machine and its load).
 pub const TIMINGS_HEADER: &str = "experiment,method,planner_ms,wall_s";
 
+/// The two columns a mixed-traffic suite's `runs.csv` has after [`CSV_HEADER`]'s.
+pub const MIXED_COLUMNS: &str = "traffic,min_approach_m";
+
 pub(super) fn csv_line(r: &RunRow) -> String {
+    let mut line = csv_line_common(r);
+    if let Some(k) = r.traffic {
+        line.push_str(&format!(
+            ",{},{}",
+            k.label(),
+            r.min_approach_m
+                .map(|d| format!("{d:.3}"))
+                .unwrap_or_default()
+        ));
+    }
+    line
+}
+
+fn csv_line_common(r: &RunRow) -> String {
     let list = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:.3}"))
@@ -209,6 +239,16 @@ pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, Experimen
                         ),
                     ));
                 }
+                if let (Some(w), Some(now)) = (&row.lbm_weights, &cfg.predictors.lbm_weights)
+                    && w != now
+                {
+                    return Err(ExperimentError::dataset(
+                        &p,
+                        format!(
+                            "this row ran with other weights of the learned predictor (weights {w}; this suite's are {now}): resume with that model (--model DIR), or use a new folder"
+                        ),
+                    ));
+                }
                 rows.push(row);
             }
         }
@@ -219,6 +259,10 @@ pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, Experimen
 /// Writes `runs.csv` and `timings.csv`.
 pub(super) fn write_csv(dir: &Path, rows: &[RunRow]) -> Result<(), ExperimentError> {
     let mut s = String::from(CSV_HEADER);
+    if rows.iter().any(|r| r.traffic.is_some()) {
+        s.push(',');
+        s.push_str(MIXED_COLUMNS);
+    }
     s.push('\n');
     let mut t = String::from(TIMINGS_HEADER);
     t.push('\n');

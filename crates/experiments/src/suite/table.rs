@@ -77,6 +77,9 @@ pub fn aggregate(cfg: &SuiteConfig, rows: &[RunRow]) -> Vec<Aggregate> {
 
 /// The paper's table (Table I / II / IV layout) as markdown, with the counts it is over.
 pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
+    if cfg.traffic.is_some() {
+        return mixed_markdown(cfg, rows);
+    }
     let aggs = aggregate(cfg, rows);
     let knows = crate::methods::knows_goals;
     let mut s = String::new();
@@ -126,6 +129,95 @@ pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
     s
 }
 
+/// The mixed-traffic suite's table: one section per kind of traffic, the autonomous vessels'
+/// outcomes, the violations they committed, their distance and time (over the common successes
+/// of the kind), and their closest approach to the traffic (over every experiment).
+fn mixed_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
+    let mut s = String::new();
+    let (auto, kinds) = match &cfg.traffic {
+        Some(t) => (t.autonomous, t.kinds.clone()),
+        None => (cfg.n_vessels, Vec::new()),
+    };
+    let _ = writeln!(
+        s,
+        "Suite `{}`: {} experiments per map ({} per kind of traffic), {} autonomous vessels among {} non-cooperative ones, `{}` regions, K = {}, T = {}, seed {}.\n",
+        cfg.suite,
+        cfg.experiments,
+        kinds
+            .iter()
+            .map(|k| format!(
+                "{} {}",
+                cfg.plan()
+                    .iter()
+                    .filter(|e| e.map == cfg.maps[0] && cfg.traffic_kind(e.index) == Some(*k))
+                    .count(),
+                k.label()
+            ))
+            .collect::<Vec<_>>()
+            .join(", "),
+        auto,
+        cfg.n_vessels - auto,
+        cfg.regions,
+        cfg.planner.n_samples,
+        cfg.planner.n_steps,
+        cfg.seed
+    );
+    for k in &kinds {
+        let mine: Vec<RunRow> = rows
+            .iter()
+            .filter(|r| r.traffic == Some(*k))
+            .cloned()
+            .collect();
+        let _ = writeln!(s, "### Among {} traffic\n", k.label());
+        s.push_str("| Map | Method | Succ. / Deadl. / Coll. | Rule Viol. | Goal DE | Closest approach (min / mean) | Distance / vessel | Time / vessel | Common succ. |\n");
+        s.push_str("|---|---|---|---|---|---|---|---|---|\n");
+        for a in aggregate(cfg, &mine) {
+            let approach: Vec<f64> = mine
+                .iter()
+                .filter(|r| r.map == a.map && r.method == a.method)
+                .filter_map(|r| r.min_approach_m)
+                .collect();
+            let closest = if approach.is_empty() {
+                "—".to_string()
+            } else {
+                format!(
+                    "{:.1} / {:.1} m",
+                    approach.iter().copied().fold(f64::INFINITY, f64::min),
+                    approach.iter().sum::<f64>() / approach.len() as f64
+                )
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} / {} / {} | {} | {} | {} | {} | {} | {} |",
+                map_code(&a.map),
+                method_label(&a.method),
+                a.success,
+                a.deadlock,
+                a.collision,
+                a.rule_violations,
+                a.goal_de_m
+                    .map(|g| format!("{g:.2} m"))
+                    .unwrap_or_else(|| "—".into()),
+                closest,
+                a.mean_distance_m
+                    .map(|d| format!("{d:.1} m"))
+                    .unwrap_or_else(|| "—".into()),
+                a.mean_time_s
+                    .map(|t| format!("{t:.1} s"))
+                    .unwrap_or_else(|| "—".into()),
+                a.common
+            );
+        }
+        s.push('\n');
+    }
+    s.push_str("Outcomes are the autonomous vessels' (success: every autonomous vessel reached its goal; a collision involves an autonomous vessel, with anyone). Rule Viol. counts the violations the autonomous vessels committed (per ordered pair, the violator autonomous); Goal DE is over every neighbour an autonomous vessel estimated, the non-cooperative ones included (with w/comm. only those: the autonomous ones communicate); distance and time are per autonomous vessel, over the experiments of the kind that succeeded with every method; the closest approach (centre to centre, over the frames both sailed) is over every experiment.\n");
+    let missing = cfg.plan().len() * cfg.methods.len() - rows.len();
+    if missing > 0 {
+        let _ = writeln!(s, "\n**Incomplete: {missing} episodes have not run yet.**");
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -157,6 +249,9 @@ mod tests {
             planner_ms: 1.0,
             wall_s: 1.0,
             config_hash: None,
+            traffic: None,
+            min_approach_m: None,
+            lbm_weights: None,
         }
     }
 

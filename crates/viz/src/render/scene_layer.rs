@@ -47,7 +47,12 @@ impl Picture<'_> {
             let states = v.states_until(t);
             let pts: Vec<(i32, i32)> = states.iter().map(|(_, s)| l.pxi(s.position())).collect();
             if pts.len() >= 2 {
-                root.draw(&PathElement::new(pts, stroke(c, 1.0, l.lw(2.5))))?;
+                if v.autonomous {
+                    root.draw(&PathElement::new(pts, stroke(c, 1.0, l.lw(2.5))))?;
+                } else {
+                    // Non-cooperative traffic: a dotted track.
+                    draw_dashed(root, pts, l.sz(3.0), l.sz(3.0), stroke(c, 1.0, l.lw(2.5)))?;
+                }
             }
             if self.opts.hull_every_s > 0.0
                 && let (Some(first), Some(last)) = (states.first(), states.last())
@@ -184,6 +189,16 @@ impl Picture<'_> {
         c: [u8; 3],
     ) -> DrawResult<DB> {
         let l = &self.layout;
+        if !track.autonomous {
+            // Non-cooperative traffic: a hollow hull in its colour.
+            let edge = stroke(c, 1.0, l.lw(2.4));
+            return draw_filled(
+                root,
+                self.hull_ring(track, s),
+                fill([255, 255, 255], 0.85),
+                Some(edge),
+            );
+        }
         let edge = stroke(style::INK, 1.0, l.lw(1.2));
         draw_filled(root, self.hull_ring(track, s), fill(c, 1.0), Some(edge))?;
         let f = Vec2::from_angle(s.heading);

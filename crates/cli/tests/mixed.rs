@@ -1,0 +1,316 @@
+//! Mixed traffic (issue 17): a scenario file with two autonomous vessels among replayed and
+//! stubborn traffic on a map_server map runs, scores (closest approach, kinds), replays (PNG,
+//! GIF, HTML mark the traffic), and the replayed vessel sails its recorded track — read from a
+//! 1 Hz Parquet file in the dataset schema — exactly; bad traffic entries are errors naming the
+//! file and the key.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn gracht(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_gracht"))
+        .args(args)
+        .output()
+        .expect("the gracht binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+const TINY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/tiny.toml");
+
+/// A 120 m × 20 m map_server canal along x: water for 2 ≤ y ≤ 18 m.
+fn canal(dir: &Path) {
+    let img = image::GrayImage::from_fn(480, 80, |_, row| {
+        let y = (79 - row) as f64 * 0.25;
+        if (2.0..=18.0).contains(&y) {
+            image::Luma([254])
+        } else {
+            image::Luma([0])
+        }
+    });
+    img.save(dir.join("canal.pgm")).unwrap();
+    std::fs::write(
+        dir.join("canal.yaml"),
+        "image: canal.pgm\nresolution: 0.25\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n\
+         occupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    )
+    .unwrap();
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn two_autonomous_vessels_among_replayed_and_stubborn_traffic_on_a_map_server_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    canal(d);
+    // The recorded traffic: a lone westbound run, kept at 1 Hz in a Parquet file.
+    std::fs::write(
+        d.join("lone.toml"),
+        "map = \"canal.yaml\"\n[[vessels]]\nstart = [100.0, 12.0]\nheading_deg = 180.0\ngoal = [10.0, 12.0]\n",
+    )
+    .unwrap();
+    let lone = d.join("lone");
+    let o = gracht(&[
+        "run",
+        "--scenario",
+        d.join("lone.toml").to_str().unwrap(),
+        "--method",
+        "ia-mppi-cvm",
+        "--config",
+        TINY,
+        "--out",
+        lone.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let recorded = gracht_world::log::read_csv(&lone.join("trajectory.csv")).unwrap();
+    let one_hz: Vec<_> = recorded
+        .into_iter()
+        .filter(|r| ((r.timestamp * 10.0).round() as i64) % 10 == 0)
+        .map(|mut r| {
+            // Another experiment id and vessel id than the scenario's, and a clock offset.
+            r.experiment_id = 7;
+            r.vessel_id = 3;
+            r.timestamp += 1000.0;
+            r
+        })
+        .collect();
+    assert!(one_hz.len() > 20);
+    gracht_dataset::parquet::write(&d.join("traffic.parquet"), &one_hz).unwrap();
+
+    std::fs::write(
+        d.join("mixed.toml"),
+        r#"map = "canal.yaml"
+
+[[vessels]]
+start = [8.0, 6.0]
+heading_deg = 0.0
+goal = [112.0, 6.0]
+
+[[vessels]]
+start = [114.0, 14.0]
+heading_deg = 180.0
+goal = [6.0, 14.0]
+
+[[vessels]]
+kind = "stubborn"
+start = [30.0, 9.0]
+heading_deg = 0.0
+goal = [112.0, 9.0]
+speed_mps = 0.5
+
+[[vessels]]
+kind = "replay"
+track = "traffic.parquet"
+"#,
+    )
+    .unwrap();
+    let run = d.join("mixed");
+    let saved = d.join("saved.toml");
+    let o = gracht(&[
+        "run",
+        "--scenario",
+        d.join("mixed.toml").to_str().unwrap(),
+        "--method",
+        "ia-mppi-cvm",
+        "--config",
+        TINY,
+        "--out",
+        run.to_str().unwrap(),
+        "--save-scenario",
+        saved.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    // Scores: the kinds, and each autonomous vessel's closest approach to both kinds of traffic.
+    let s = json(&run.join("summary.json"));
+    let v = s["vessels"].as_array().unwrap();
+    let kinds: Vec<&str> = v
+        .iter()
+        .map(|x| x["kind"].as_str().unwrap_or("autonomous"))
+        .collect();
+    assert_eq!(kinds, ["autonomous", "autonomous", "stubborn", "replay"]);
+    for a in &v[..2] {
+        let ca = a["closest_approach_m"].as_array().unwrap();
+        let others: Vec<u64> = ca.iter().map(|p| p[0].as_u64().unwrap()).collect();
+        assert_eq!(others, [2, 3]);
+        assert!(ca.iter().all(|p| p[1].as_f64().unwrap() > 0.0));
+    }
+    assert!(v[2].get("closest_approach_m").is_none());
+    assert!(s["outcome"]["outcome"].is_string());
+
+    // The replayed vessel sails its track: at every recorded second, where the track was.
+    let log = gracht_world::log::read_csv(&run.join("trajectory.csv")).unwrap();
+    let mut checked = 0;
+    for r in one_hz.iter() {
+        let t = r.timestamp - 1000.0;
+        if let Some(q) = log
+            .iter()
+            .find(|q| q.vessel_id == 3 && (q.timestamp - t).abs() < 1e-6)
+        {
+            assert!(
+                (q.x - r.x).abs() < 1e-9 && (q.y - r.y).abs() < 1e-9,
+                "t = {t}: ({}, {}) vs ({}, {})",
+                q.x,
+                q.y,
+                r.x,
+                r.y
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 20, "{checked}");
+    // The stubborn vessel at its set speed once under way.
+    let st: Vec<_> = log.iter().filter(|q| q.vessel_id == 2).collect();
+    let mid = st[st.len() / 2];
+    assert!(((mid.vx * mid.vx + mid.vy * mid.vy).sqrt() - 0.5).abs() < 1e-6);
+
+    // Replays: the picture, a GIF and the HTML viewer, which knows who is autonomous.
+    assert!(run.join("run.png").metadata().unwrap().len() > 0);
+    let html = std::fs::read_to_string(run.join("run.html")).unwrap();
+    assert!(html.contains("\"autonomous\":false") && html.contains("vessel 3 · replay"));
+    let gif = d.join("mixed.gif");
+    let o = gracht(&[
+        "animate",
+        run.to_str().unwrap(),
+        "--out",
+        gif.to_str().unwrap(),
+        "--speed",
+        "20",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(gif.metadata().unwrap().len() > 0);
+
+    // The saved scenario names the kinds and the track, and sails the same episode again.
+    let text = std::fs::read_to_string(&saved).unwrap();
+    assert!(
+        text.contains("kind = \"stubborn\"") && text.contains("track = \"traffic.parquet\""),
+        "{text}"
+    );
+    let again = d.join("again");
+    let o = gracht(&[
+        "run",
+        "--scenario",
+        saved.to_str().unwrap(),
+        "--method",
+        "ia-mppi-cvm",
+        "--config",
+        TINY,
+        "--out",
+        again.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(run.join("trajectory.csv")).unwrap(),
+        std::fs::read(again.join("trajectory.csv")).unwrap()
+    );
+}
+
+#[test]
+fn bad_traffic_entries_name_the_file_and_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    canal(d);
+    let out = d.join("r");
+    let run = |vessel: &str, method: &str| {
+        let sc = d.join("bad.toml");
+        std::fs::write(
+            &sc,
+            format!(
+                "map = \"canal.yaml\"\n[[vessels]]\nstart = [8.0, 6.0]\ngoal = [112.0, 6.0]\n[[vessels]]\n{vessel}\n"
+            ),
+        )
+        .unwrap();
+        let o = gracht(&[
+            "run",
+            "--scenario",
+            sc.to_str().unwrap(),
+            "--method",
+            method,
+            "--config",
+            TINY,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(!out.exists());
+        stderr(&o)
+    };
+    let e = run("kind = \"replay\"", "ia-mppi-cvm");
+    assert!(
+        e.contains("bad.toml") && e.contains("vessels[1].track"),
+        "{e}"
+    );
+    let e = run("kind = \"replay\"\ntrack = \"nowhere.csv\"", "ia-mppi-cvm");
+    assert!(
+        e.contains("vessels[1].track") && e.contains("nowhere.csv"),
+        "{e}"
+    );
+    let e = run(
+        "kind = \"stubborn\"\nstart = [30.0, 9.0]\ngoal = [100.0, 9.0]\ntrack = \"x.csv\"",
+        "ia-mppi-cvm",
+    );
+    assert!(
+        e.contains("vessels[1].track") && e.contains("only a replay"),
+        "{e}"
+    );
+    let e = run(
+        "kind = \"stubborn\"\nstart = [30.0, 9.0]\ngoal = [100.0, 9.0]\nspeed_mps = -1.0",
+        "ia-mppi-cvm",
+    );
+    assert!(e.contains("speed_mps") && e.contains("must be in"), "{e}");
+    let e = run("kind = \"stubborn\"\ngoal = [100.0, 9.0]", "ia-mppi-cvm");
+    assert!(
+        e.contains("vessels[1].start") && e.contains("missing"),
+        "{e}"
+    );
+    let e = run(
+        "kind = \"pirate\"\nstart = [30.0, 9.0]\ngoal = [100.0, 9.0]",
+        "ia-mppi-cvm",
+    );
+    assert!(e.contains("bad.toml") && e.contains("pirate"), "{e}");
+    let e = run(
+        "kind = \"skipper\"\nstart = [30.0, 9.0]\ngoal = [100.0, 9.0]",
+        "centralized",
+    );
+    assert!(e.contains("decentralized"), "{e}");
+    // A track file with two vessels and none named.
+    let recs: Vec<gracht_world::log::TrajectoryRecord> = (0..2u32)
+        .flat_map(|v| {
+            (0..30).map(move |k| gracht_world::log::TrajectoryRecord {
+                timestamp: k as f64,
+                vessel_id: v,
+                x: 20.0 + k as f64,
+                y: 8.0 + 4.0 * v as f64,
+                vx: 1.0,
+                vy: 0.0,
+                map: "canal".into(),
+                experiment_id: 0,
+                heading: 0.0,
+                yaw_rate: 0.0,
+                goal_x: 50.0,
+                goal_y: 8.0,
+            })
+        })
+        .collect();
+    gracht_world::log::write_csv(&d.join("two.csv"), &recs).unwrap();
+    let e = run("kind = \"replay\"\ntrack = \"two.csv\"", "ia-mppi-cvm");
+    assert!(
+        e.contains("two.csv") && e.contains("2 vessels") && e.contains("track_vessel"),
+        "{e}"
+    );
+    let e = run(
+        "kind = \"replay\"\ntrack = \"two.csv\"\ntrack_vessel = 5",
+        "ia-mppi-cvm",
+    );
+    assert!(e.contains("has no vessel 5"), "{e}");
+}
