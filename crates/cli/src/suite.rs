@@ -1,4 +1,4 @@
-//! `gracht suite high|low|decoupled`: the paper's experiment suites — the same random experiments
+//! `gracht suite high|low|decoupled|mixed`: the paper's experiment suites (and mixed traffic) — the same random experiments
 //! for every method, in parallel, resumable — with `runs.csv`, `table.md` and box plots.
 
 use crate::config::PlannerArgs;
@@ -14,8 +14,9 @@ use std::time::Instant;
 
 #[derive(Debug, Args)]
 pub struct SuiteArgs {
-    /// high (HG, PG, BG × 20, Table I), low (five maps × 40, Table II) or decoupled (100 low
-    /// experiments over the five maps, Table IV); or `merge`: join the shard folders given after
+    /// high (HG, PG, BG × 20, Table I), low (five maps × 40, Table II), decoupled (100 low
+    /// experiments over the five maps, Table IV) or mixed (five maps × 12: two autonomous vessels
+    /// among two replayed, skipper or stubborn ones, the kinds in turn); or `merge`: join the shard folders given after
     /// it into --out; or `report`: tables, paired comparisons and box plots of the finished suite
     /// folders given after it, into --out.
     pub suite: String,

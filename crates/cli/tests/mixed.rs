@@ -314,3 +314,35 @@ fn bad_traffic_entries_name_the_file_and_the_key() {
     );
     assert!(e.contains("has no vessel 5"), "{e}");
 }
+
+/// The shipped example (`scenarios/mixed-canal/`, named in the README) sails and scores.
+#[test]
+fn the_shipped_mixed_traffic_example_sails() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ex");
+    let example = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/mixed-canal/mixed.toml"
+    );
+    let o = gracht(&[
+        "run",
+        "--scenario",
+        example,
+        "--method",
+        "ia-mppi-cvm",
+        "--config",
+        TINY,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = json(&out.join("summary.json"));
+    assert!(
+        s["caption"]
+            .as_str()
+            .unwrap()
+            .contains("2 autonomous among 2 non-cooperative"),
+        "{s}"
+    );
+}

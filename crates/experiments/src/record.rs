@@ -131,12 +131,35 @@ pub fn record_run(
         format_version: SUMMARY_FORMAT_VERSION,
         map: setup.map.name.clone(),
         map_source: info.map_source.clone(),
-        caption: format!(
-            "{}, {} regions, seed {}: {outcome}",
-            method_label(method.name()),
-            info.regions.as_str(),
-            info.seed
-        ),
+        caption: {
+            let from_file = scenario
+                .vessels
+                .iter()
+                .all(|v| v.start_region == gracht_world::scenario_file::FILE_REGION);
+            let driven = world
+                .vessels
+                .iter()
+                .filter(|v| !v.kind.is_autonomous())
+                .count();
+            format!(
+                "{}{}, {}, seed {}: {outcome}",
+                method_label(method.name()),
+                if driven > 0 {
+                    format!(
+                        " ({} autonomous among {driven} non-cooperative)",
+                        world.vessels.len() - driven
+                    )
+                } else {
+                    String::new()
+                },
+                if from_file {
+                    "scenario file".to_string()
+                } else {
+                    format!("{} regions", info.regions.as_str())
+                },
+                info.seed
+            )
+        },
         dt_s: setup.sim.dt_s,
         goal_tolerance_m: setup.sim.goal_tolerance_m,
         regions: info.regions.as_str().to_string(),

@@ -140,7 +140,7 @@ fn mixed_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
     };
     let _ = writeln!(
         s,
-        "Suite `{}`: {} experiments per map ({} per kind of traffic), {} autonomous vessels among {} non-cooperative ones, `{}` regions, K = {}, T = {}, seed {}.\n",
+        "Suite `{}`: {} experiments per map ({}), {} autonomous vessels among {} non-cooperative ones, `{}` regions, K = {}, T = {}, seed {}.\n",
         cfg.suite,
         cfg.experiments,
         kinds
