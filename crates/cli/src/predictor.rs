@@ -215,3 +215,21 @@ fn eval(a: EvalArgs) -> Result<()> {
     crate::say!("written to {}", out.display())?;
     Ok(())
 }
+
+#[cfg(test)]
+mod card_tests {
+    use super::*;
+
+    /// The shipped model's `train.toml` is the configuration its `config.json` records: the
+    /// model card's training command gives that model's configuration.
+    #[test]
+    fn the_shipped_training_config_is_the_recorded_one() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/lbm"));
+        let given = read_config(&dir.join("train.toml")).unwrap_or_else(|e| panic!("{e}"));
+        let recorded: TrainingConfig = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("config.json")).unwrap_or_else(|e| panic!("{e}")),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(given, recorded);
+    }
+}
