@@ -365,3 +365,40 @@ fn a_suite_resumes_from_a_kept_runs_csv() {
         .to_string();
     assert!(err.contains("line 2") && err.contains("outcome"), "{err}");
 }
+
+/// Rows of the learned predictor record its weights; a suite resumed with other weights refuses
+/// them, while adding a method to a suite that ran without the predictor still works.
+#[test]
+fn a_suite_refuses_rows_of_other_predictor_weights() {
+    let mut cfg = tiny();
+    cfg.experiments = 1;
+    cfg.methods = vec!["ia-mppi-comm".into()];
+    let dir = tempfile::tempdir().unwrap();
+    run(dir.path(), &cfg, 1);
+    // A method added, with the weights it uses.
+    cfg.methods.push("ia-mppi-lbm".into());
+    cfg.predictors.lbm_weights = Some("aaaaaaaaaaaaaaaa".into());
+    let report = run(dir.path(), &cfg, 1);
+    assert_eq!((report.ran, report.skipped), (1, 1));
+    let lbm = report
+        .rows
+        .iter()
+        .find(|r| r.method == "ia-mppi-lbm")
+        .unwrap();
+    assert_eq!(lbm.lbm_weights.as_deref(), Some("aaaaaaaaaaaaaaaa"));
+    // Resumed with other weights: refused, naming the row and both weights.
+    cfg.predictors.lbm_weights = Some("bbbbbbbbbbbbbbbb".into());
+    let e = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| run_suite(dir.path(), &cfg, &|_| {}))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("other weights")
+            && e.contains("aaaaaaaaaaaaaaaa")
+            && e.contains(".ia-mppi-lbm.json"),
+        "{e}"
+    );
+}

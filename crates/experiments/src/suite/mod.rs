@@ -178,6 +178,8 @@ pub fn run_suite_shard(
     }
     claim(dir, cfg)?;
     claim_shard(dir, shard)?;
+    // Rows of other predictor weights are refused before anything is sailed.
+    load_rows(dir, cfg)?;
     let methods: Vec<Method> = cfg
         .methods
         .iter()
