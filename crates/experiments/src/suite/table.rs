@@ -75,6 +75,12 @@ pub fn aggregate(cfg: &SuiteConfig, rows: &[RunRow]) -> Vec<Aggregate> {
     out
 }
 
+/// A value with its unit and precision, or a dash when there is none.
+fn cell(v: Option<f64>, digits: usize, unit: &str) -> String {
+    v.map(|x| format!("{x:.digits$} {unit}"))
+        .unwrap_or_else(|| "—".into())
+}
+
 /// The paper's table (Table I / II / IV layout) as markdown, with the counts it is over.
 pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
     if cfg.traffic.is_some() {
@@ -107,16 +113,9 @@ pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
             a.collision,
             a.rule_violations,
             a.encounter_violations,
-            match a.goal_de_m {
-                Some(g) if !knows(&a.method) => format!("{g:.2} m"),
-                _ => "—".into(),
-            },
-            a.mean_distance_m
-                .map(|d| format!("{d:.1} m"))
-                .unwrap_or_else(|| "—".into()),
-            a.mean_time_s
-                .map(|t| format!("{t:.1} s"))
-                .unwrap_or_else(|| "—".into()),
+            cell(a.goal_de_m.filter(|_| !knows(&a.method)), 2, "m"),
+            cell(a.mean_distance_m, 1, "m"),
+            cell(a.mean_time_s, 1, "s"),
             a.common
         );
     }
@@ -195,16 +194,10 @@ fn mixed_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
                 a.deadlock,
                 a.collision,
                 a.rule_violations,
-                a.goal_de_m
-                    .map(|g| format!("{g:.2} m"))
-                    .unwrap_or_else(|| "—".into()),
+                cell(a.goal_de_m, 2, "m"),
                 closest,
-                a.mean_distance_m
-                    .map(|d| format!("{d:.1} m"))
-                    .unwrap_or_else(|| "—".into()),
-                a.mean_time_s
-                    .map(|t| format!("{t:.1} s"))
-                    .unwrap_or_else(|| "—".into()),
+                cell(a.mean_distance_m, 1, "m"),
+                cell(a.mean_time_s, 1, "s"),
                 a.common
             );
         }
