@@ -57,6 +57,52 @@ pub struct MapEvaluation {
     pub windows: usize,
     pub lbm: StepErrors,
     pub cvm: StepErrors,
+    /// The final displacement errors split by how far the vessel turned over the horizon
+    /// ([`TURN_CLASSES`], in that order; every window in one class).
+    #[serde(default)]
+    pub by_turn: Vec<ClassErrors>,
+}
+
+/// FDE of both models over the windows of one motion class.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClassErrors {
+    pub class: String,
+    pub windows: usize,
+    pub lbm_fde: f64,
+    pub cvm_fde: f64,
+}
+
+/// The motion classes of [`MapEvaluation::by_turn`]: by the angle between the vessel's recorded
+/// velocity at the last observed instant and its true displacement over the horizon (the turn
+/// CVM cannot foresee); `slow` when it moved slower than [`SLOW_MPS`] then (no course to measure).
+pub const TURN_CLASSES: [&str; 5] = [
+    "straight (< 5°)",
+    "gentle (5–15°)",
+    "turning (15–45°)",
+    "sharp (≥ 45°)",
+    "slow",
+];
+
+/// Below this speed at the last observed instant a window is in class `slow`, m/s.
+pub const SLOW_MPS: f64 = 0.2;
+
+/// The index in [`TURN_CLASSES`] of a window whose vessel had velocity `v` at the last observed
+/// instant and was displaced by `d` over the horizon.
+pub fn turn_class(v: Vec2, d: Vec2) -> usize {
+    let speed = v.norm();
+    if speed.is_nan() || speed < SLOW_MPS || d.norm() == 0.0 {
+        return 4;
+    }
+    let angle = (v.x * d.y - v.y * d.x)
+        .atan2(v.x * d.x + v.y * d.y)
+        .abs()
+        .to_degrees();
+    match angle {
+        a if a < 5.0 => 0,
+        a if a < 15.0 => 1,
+        a if a < 45.0 => 2,
+        _ => 3,
+    }
 }
 
 /// Evaluates a model on `records` (only the given experiments, if any), window ends every
@@ -96,7 +142,7 @@ pub fn evaluate(
     let th = fc.pred_steps;
     let v = predictor.normalisation.velocity_scale_mps;
     type Errors = Vec<Vec<f64>>;
-    let mut by_map: BTreeMap<String, (Errors, Errors)> = BTreeMap::new();
+    let mut by_map: BTreeMap<String, (Errors, Errors, Vec<usize>)> = BTreeMap::new();
     let cvm = ConstantVelocity { dt_s: fc.dt_s };
     for chunk in windows.chunks(64) {
         let b = tracks.batch(fc, emb_dim, chunk)?;
@@ -161,17 +207,46 @@ pub fn evaluate(
             let entry = by_map.entry(t.map.clone()).or_default();
             entry.0.push(lbm_err);
             entry.1.push(cvm_err);
+            entry
+                .2
+                .push(turn_class(vel_now, t.track.positions[e + th] - p0));
         }
     }
     Ok(by_map
         .into_iter()
-        .map(|(map, (l, c))| MapEvaluation {
+        .map(|(map, (l, c, classes))| MapEvaluation {
             map,
             windows: l.len(),
             lbm: StepErrors::from_errors(&l, th),
             cvm: StepErrors::from_errors(&c, th),
+            by_turn: class_errors(&l, &c, &classes),
         })
         .collect())
+}
+
+/// FDE per [`TURN_CLASSES`] class from the per-window errors and classes.
+fn class_errors(lbm: &[Vec<f64>], cvm: &[Vec<f64>], classes: &[usize]) -> Vec<ClassErrors> {
+    TURN_CLASSES
+        .iter()
+        .enumerate()
+        .map(|(ci, name)| {
+            let (mut n, mut l, mut c) = (0usize, 0.0, 0.0);
+            for ((el, ec), &k) in lbm.iter().zip(cvm).zip(classes) {
+                if k == ci {
+                    n += 1;
+                    l += el.last().copied().unwrap_or(0.0);
+                    c += ec.last().copied().unwrap_or(0.0);
+                }
+            }
+            let d = n.max(1) as f64;
+            ClassErrors {
+                class: name.to_string(),
+                windows: n,
+                lbm_fde: l / d,
+                cvm_fde: c / d,
+            }
+        })
+        .collect()
 }
 
 /// The recorded velocities resampled onto the grid like the positions, per (experiment, vessel).
@@ -213,10 +288,81 @@ pub fn table_md(evals: &[MapEvaluation]) -> String {
             e.map, e.windows, e.lbm.ade, e.lbm.fde, e.cvm.ade, e.cvm.fde
         ));
     }
+    if evals.iter().any(|e| !e.by_turn.is_empty()) {
+        s.push_str(
+            "\nFDE by how far the vessel turned over the horizon (the angle between its velocity at the last observed instant and its true displacement; `slow`: slower than 0.2 m/s then):\n\n| map | class | windows | LBM FDE (m) | CVM FDE (m) | LBM / CVM |\n| --- | --- | ---: | ---: | ---: | ---: |\n",
+        );
+        for e in evals {
+            for c in e.by_turn.iter().filter(|c| c.windows > 0) {
+                s.push_str(&format!(
+                    "| {} | {} | {} | {:.3} | {:.3} | {:.2} |\n",
+                    e.map,
+                    c.class,
+                    c.windows,
+                    c.lbm_fde,
+                    c.cvm_fde,
+                    c.lbm_fde / c.cvm_fde.max(1e-9)
+                ));
+            }
+        }
+    }
     s
 }
 
 /// Windows of tracks (re-exported for callers that evaluate their own predictors).
 pub fn windows(tracks: &Tracks, fc: &features::FeatureConfig, stride: usize) -> Vec<WindowRef> {
     tracks.windows(fc, stride)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn turn_classes_by_angle_either_side() {
+        let v = Vec2::new(1.0, 0.0);
+        let at = |deg: f64| {
+            let a = deg.to_radians();
+            turn_class(v, Vec2::new(10.0 * a.cos(), 10.0 * a.sin()))
+        };
+        assert_eq!(at(0.0), 0);
+        assert_eq!(at(-4.9), 0);
+        assert_eq!(at(5.1), 1);
+        assert_eq!(at(-14.0), 1);
+        assert_eq!(at(30.0), 2);
+        assert_eq!(at(-44.0), 2);
+        assert_eq!(at(46.0), 3);
+        assert_eq!(at(-170.0), 3);
+        // No course to measure: slow, at rest, or not displaced.
+        assert_eq!(turn_class(Vec2::new(0.1, 0.1), Vec2::new(5.0, 0.0)), 4);
+        assert_eq!(turn_class(Vec2::new(f64::NAN, 0.0), Vec2::new(5.0, 0.0)), 4);
+        assert_eq!(turn_class(v, Vec2::new(0.0, 0.0)), 4);
+    }
+
+    #[test]
+    fn class_errors_average_the_last_step_per_class() {
+        let lbm = vec![vec![0.0, 1.0], vec![0.0, 3.0], vec![0.0, 5.0]];
+        let cvm = vec![vec![0.0, 2.0], vec![0.0, 2.0], vec![0.0, 8.0]];
+        let c = class_errors(&lbm, &cvm, &[0, 0, 3]);
+        assert_eq!(c.len(), TURN_CLASSES.len());
+        assert_eq!((c[0].windows, c[0].lbm_fde, c[0].cvm_fde), (2, 2.0, 2.0));
+        assert_eq!((c[3].windows, c[3].lbm_fde, c[3].cvm_fde), (1, 5.0, 8.0));
+        assert_eq!(c[1].windows, 0);
+        let md = table_md(&[MapEvaluation {
+            map: "m".into(),
+            windows: 3,
+            lbm: StepErrors::from_errors(&lbm, 2),
+            cvm: StepErrors::from_errors(&cvm, 2),
+            by_turn: c,
+        }]);
+        assert!(
+            md.contains("| m | straight (< 5°) | 2 | 2.000 | 2.000 | 1.00 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| m | sharp (≥ 45°) | 1 | 5.000 | 8.000 | 0.62 |"),
+            "{md}"
+        );
+        assert!(!md.contains("gentle"), "{md}");
+    }
 }
