@@ -45,32 +45,58 @@ pub fn aggregate(cfg: &SuiteConfig, rows: &[RunRow]) -> Vec<Aggregate> {
     let mut out = Vec::new();
     for map in &cfg.maps {
         let common = common_successes(cfg, rows, map);
-        for m in &cfg.methods {
-            let mine: Vec<&RunRow> = rows
-                .iter()
-                .filter(|r| &r.map == map && &r.method == m)
-                .collect();
-            let count = |o: OutcomeKind| mine.iter().filter(|r| r.outcome == o).count();
-            let ok: Vec<&&RunRow> = mine
-                .iter()
-                .filter(|r| common.contains(&r.experiment))
-                .collect();
-            let mean =
-                |v: Vec<f64>| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
-            out.push(Aggregate {
-                map: map.clone(),
-                method: m.clone(),
-                success: count(OutcomeKind::Success),
-                deadlock: count(OutcomeKind::Deadlock),
-                collision: count(OutcomeKind::Collision),
-                common: ok.len(),
-                rule_violations: ok.iter().map(|r| r.rule_violations()).sum(),
-                encounter_violations: ok.iter().map(|r| r.encounter_violations).sum(),
-                goal_de_m: mean(ok.iter().filter_map(|r| r.goal_de_m).collect()),
-                mean_distance_m: mean(ok.iter().flat_map(|r| r.distance_m.clone()).collect()),
-                mean_time_s: mean(ok.iter().flat_map(|r| r.time_s.clone()).collect()),
-            });
-        }
+        out.extend(aggregate_over(cfg, rows, map, &[map.as_str()], &common));
+    }
+    out
+}
+
+/// Per method over every map of the selection (the paper's Table IV layout), named `map`
+/// [`ALL_MAPS`]: outcomes summed, the rest over each map's common successes together.
+pub fn aggregate_all(cfg: &SuiteConfig, rows: &[RunRow]) -> Vec<Aggregate> {
+    let maps: Vec<&str> = cfg.maps.iter().map(String::as_str).collect();
+    let common: Vec<String> = cfg
+        .maps
+        .iter()
+        .flat_map(|m| common_successes(cfg, rows, m))
+        .collect();
+    aggregate_over(cfg, rows, ALL_MAPS, &maps, &common)
+}
+
+/// The `map` of the rows of [`aggregate_all`].
+pub const ALL_MAPS: &str = "all";
+
+fn aggregate_over(
+    cfg: &SuiteConfig,
+    rows: &[RunRow],
+    name: &str,
+    maps: &[&str],
+    common: &[String],
+) -> Vec<Aggregate> {
+    let mut out = Vec::new();
+    for m in &cfg.methods {
+        let mine: Vec<&RunRow> = rows
+            .iter()
+            .filter(|r| maps.contains(&r.map.as_str()) && &r.method == m)
+            .collect();
+        let count = |o: OutcomeKind| mine.iter().filter(|r| r.outcome == o).count();
+        let ok: Vec<&&RunRow> = mine
+            .iter()
+            .filter(|r| common.contains(&r.experiment))
+            .collect();
+        let mean = |v: Vec<f64>| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+        out.push(Aggregate {
+            map: name.to_string(),
+            method: m.clone(),
+            success: count(OutcomeKind::Success),
+            deadlock: count(OutcomeKind::Deadlock),
+            collision: count(OutcomeKind::Collision),
+            common: ok.len(),
+            rule_violations: ok.iter().map(|r| r.rule_violations()).sum(),
+            encounter_violations: ok.iter().map(|r| r.encounter_violations).sum(),
+            goal_de_m: mean(ok.iter().filter_map(|r| r.goal_de_m).collect()),
+            mean_distance_m: mean(ok.iter().flat_map(|r| r.distance_m.clone()).collect()),
+            mean_time_s: mean(ok.iter().flat_map(|r| r.time_s.clone()).collect()),
+        });
     }
     out
 }
@@ -102,11 +128,20 @@ pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
     );
     s.push_str("| Map | Method | Succ. / Deadl. / Coll. | Rule Viol. | Viol. / encounter | Goal DE | Distance / vessel | Time / vessel | Common succ. |\n");
     s.push_str("|---|---|---|---|---|---|---|---|---|\n");
-    for a in &aggs {
+    let all = if cfg.maps.len() > 1 {
+        aggregate_all(cfg, rows)
+    } else {
+        Vec::new()
+    };
+    for a in aggs.iter().chain(&all) {
         let _ = writeln!(
             s,
             "| {} | {} | {} / {} / {} | {} | {} | {} | {} | {} | {} |",
-            map_code(&a.map),
+            if a.map == ALL_MAPS {
+                "**All**"
+            } else {
+                map_code(&a.map)
+            },
             method_label(&a.method),
             a.success,
             a.deadlock,
@@ -122,6 +157,9 @@ pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
     let missing = cfg.plan().len() * cfg.methods.len() - rows.len();
     s.push('\n');
     s.push_str("Succ. / Deadl. / Coll. count every experiment; Rule Viol. (summed per ordered pair, as SPEC §8 counts them) and Viol. / encounter (each encounter with a violation once), Goal DE, distance and time (means per vessel) are over the experiments that succeeded with every method (Common succ.). Goal DE is blank for methods that know the true goals.\n");
+    if !all.is_empty() {
+        s.push_str("**All**: every map of the selection together (outcomes summed; the rest over each map's common successes).\n");
+    }
     if missing > 0 {
         let _ = writeln!(s, "\n**Incomplete: {missing} episodes have not run yet.**");
     }
@@ -330,6 +368,82 @@ mod tests {
         );
         assert!(!t.contains("Incomplete"));
         assert!(table_markdown(&cfg, &rows[..5]).contains("Incomplete: 1 episodes"));
+    }
+
+    #[test]
+    fn all_maps_rows_sum_outcomes_and_pool_common_successes() {
+        let mut cfg = SuiteConfig::preset("decoupled").unwrap_or_else(|e| panic!("{e}"));
+        cfg.maps = vec!["prinsengracht".into(), "herengracht".into()];
+        cfg.experiments = 2;
+        cfg.methods = vec!["ia-mppi-cvm".into(), "ia-mppi-comm".into()];
+        let on = |map: &str, mut r: RunRow| {
+            r.experiment = r.experiment.replace("prinsengracht", map);
+            r.map = map.into();
+            r
+        };
+        let s = OutcomeKind::Success;
+        let rows = vec![
+            row("prinsengracht-000", "ia-mppi-cvm", s, 2, Some(4.0), 60.0),
+            row("prinsengracht-000", "ia-mppi-comm", s, 1, None, 50.0),
+            row(
+                "prinsengracht-001",
+                "ia-mppi-cvm",
+                OutcomeKind::Collision,
+                9,
+                Some(20.0),
+                10.0,
+            ),
+            row("prinsengracht-001", "ia-mppi-comm", s, 7, None, 99.0),
+            on(
+                "herengracht",
+                row("prinsengracht-000", "ia-mppi-cvm", s, 3, Some(2.0), 30.0),
+            ),
+            on(
+                "herengracht",
+                row("prinsengracht-000", "ia-mppi-comm", s, 0, None, 40.0),
+            ),
+            on(
+                "herengracht",
+                row(
+                    "prinsengracht-001",
+                    "ia-mppi-cvm",
+                    OutcomeKind::Deadlock,
+                    0,
+                    Some(1.0),
+                    5.0,
+                ),
+            ),
+            on(
+                "herengracht",
+                row("prinsengracht-001", "ia-mppi-comm", s, 4, None, 45.0),
+            ),
+        ];
+        let all = aggregate_all(&cfg, &rows);
+        assert_eq!(all.len(), 2);
+        assert_eq!(all[0].map, ALL_MAPS);
+        // Outcomes over every experiment of both maps; the rest over PG-000 and HG-000.
+        assert_eq!(
+            (all[0].success, all[0].deadlock, all[0].collision),
+            (2, 1, 1)
+        );
+        assert_eq!(
+            (all[1].success, all[1].deadlock, all[1].collision),
+            (4, 0, 0)
+        );
+        assert_eq!((all[0].common, all[0].rule_violations), (2, 5));
+        assert_eq!(all[1].rule_violations, 1);
+        assert_eq!(all[0].goal_de_m, Some(3.0));
+        assert_eq!(all[0].mean_distance_m, Some(45.0));
+        let t = table_markdown(&cfg, &rows);
+        assert!(
+            t.contains(
+                "| **All** | IA-MPPI-CVM | 2 / 1 / 1 | 5 | 5 | 3.00 m | 45.0 m | 45.0 s | 2 |"
+            ),
+            "{t}"
+        );
+        // One map: no All rows.
+        cfg.maps.truncate(1);
+        assert!(!table_markdown(&cfg, &rows[..4]).contains("| **All** |"));
     }
 }
 
