@@ -4,7 +4,82 @@
 //! with polynomial `ln` and `sin_cos`. Accuracy ≈ 1e-6 relative — far below what sampling needs.
 
 use crate::fastmath::sin_cos;
-use rand::Rng;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::SplitMix64;
+
+/// Lanes of [`XoshiroLanes`] and of one [`fill_lanes`] call.
+pub const MAX_LANES: usize = 16;
+
+/// Xoshiro256++ for up to 16 streams at once, its state in structure-of-arrays form so that one
+/// step of all 16 streams is a few vector instructions: lane l, seeded with [`Self::seed_lane`],
+/// draws exactly the values of `Xoshiro256PlusPlus::seed_from_u64(seed)` (tested against
+/// `rand_xoshiro`).
+#[derive(Clone, Debug, Default)]
+pub struct XoshiroLanes {
+    s: [[u64; MAX_LANES]; 4],
+}
+
+impl XoshiroLanes {
+    /// Starts lane `l` on the stream of `Xoshiro256PlusPlus::seed_from_u64(seed)`: its state is
+    /// the first 32 bytes of SplitMix64 from `seed` (as `rand_xoshiro` seeds it), and, were they
+    /// all zero, those of SplitMix64 from 0 (its fallback for the all-zero seed).
+    pub fn seed_lane(&mut self, l: usize, seed: u64) {
+        let mut bytes = [0u8; 32];
+        SplitMix64::seed_from_u64(seed).fill_bytes(&mut bytes);
+        if bytes.iter().all(|&b| b == 0) {
+            SplitMix64::seed_from_u64(0).fill_bytes(&mut bytes);
+        }
+        for (w, word) in self.s.iter_mut().enumerate() {
+            let mut le = [0u8; 8];
+            le.copy_from_slice(&bytes[8 * w..8 * w + 8]);
+            word[l] = u64::from_le_bytes(le);
+        }
+    }
+}
+
+/// [`fill_lanes`] for streams seeded in `rngs` ([`XoshiroLanes::seed_lane`] for lanes
+/// `0..lanes`): the same values, with the random bits of all lanes drawn together.
+pub fn fill_lanes_xoshiro(
+    rngs: &mut XoshiroLanes,
+    lanes: usize,
+    sigma: &[f32],
+    out: &mut [f32],
+    stride: usize,
+    bits: &mut Vec<u32>,
+) {
+    let lanes = lanes.min(MAX_LANES);
+    let half = sigma.len().div_ceil(2);
+    bits.resize(2 * half * MAX_LANES, 0);
+    let (b1, b2) = bits.split_at_mut(half * MAX_LANES);
+    draw_bits(&mut rngs.s, b1, b2);
+    gaussians(b1, b2, sigma, out, stride, lanes);
+}
+
+crate::simd::simd_fn! {
+    /// `b1.len() / 16` steps of all 16 streams: step i's 64 bits of lane l go to `b1[16i + l]`
+    /// (low half) and `b2[16i + l]` (high half), as `fill_lanes` splits `next_u64`.
+    fn draw_bits(s: &mut [[u64; MAX_LANES]; 4], b1: &mut [u32], b2: &mut [u32]) {
+        let [s0, s1, s2, s3] = s;
+        for (o1, o2) in b1.chunks_exact_mut(MAX_LANES).zip(b2.chunks_exact_mut(MAX_LANES)) {
+            for l in 0..MAX_LANES {
+                // Xoshiro256++ (`rand_xoshiro`'s `next_u64`), lane by lane.
+                let (a, b, c, d) = (s0[l], s1[l], s2[l], s3[l]);
+                let r = a.wrapping_add(d).rotate_left(23).wrapping_add(a);
+                let t = b << 17;
+                let c = c ^ a;
+                let d = d ^ b;
+                let b = b ^ c;
+                let a = a ^ d;
+                s0[l] = a;
+                s1[l] = b;
+                s2[l] = c ^ t;
+                s3[l] = d.rotate_left(45);
+                o1[l] = r as u32;
+                o2[l] = (r >> 32) as u32;
+            }
+        }
+    }
+}
 
 /// Writes noise for up to 16 samples ("lanes") at once: value i of lane l, drawn from N(0, σ_i²),
 /// goes to `out[i * stride + l]`, so that the rollout finds the lanes of one value contiguous.
@@ -18,7 +93,6 @@ pub fn fill_lanes<R: Rng>(
     stride: usize,
     bits: &mut Vec<u32>,
 ) {
-    const MAX_LANES: usize = 16;
     let lanes = rngs.len().min(MAX_LANES);
     let n = sigma.len();
     let half = n.div_ceil(2);
@@ -51,7 +125,6 @@ fn gaussians_body(
     stride: usize,
     lanes: usize,
 ) {
-    const MAX_LANES: usize = 16;
     // (≤ 16 lanes, so that `hi[l]` needs no bounds check and the loops vectorise.)
     let lanes = lanes.min(MAX_LANES);
     let n = sigma.len();
@@ -125,6 +198,44 @@ mod tests {
         fill_lanes(&mut [mk(2)], &sigma, &mut b, 1, &mut bits);
         for i in 0..7 {
             assert_eq!(a[i * 3 + 1], b[i]);
+        }
+    }
+
+    #[test]
+    fn xoshiro_lanes_draw_what_rand_xoshiro_draws() {
+        // Seeds of every kind, the all-zero-state fallback's neighbourhood included; noise
+        // vectors of odd and even length; fewer lanes than 16.
+        let seeds: Vec<u64> = (0..40u64)
+            .map(|i| i.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (i << 59))
+            .chain([0, 1, u64::MAX, 0x9E37_79B9_7F4A_7C15u64.wrapping_neg()])
+            .collect();
+        let mut bits = Vec::new();
+        let mut xo = XoshiroLanes::default();
+        for (n, lanes) in [(7usize, 16usize), (336, 16), (336, 5), (1, 1)] {
+            let sigma: Vec<f32> = (0..n).map(|i| 0.5 + i as f32).collect();
+            for group in seeds.chunks(lanes) {
+                let mut rngs: Vec<_> = group
+                    .iter()
+                    .map(|&s| rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(s))
+                    .collect();
+                let mut want = vec![0f32; n * lanes];
+                fill_lanes(&mut rngs, &sigma, &mut want, lanes, &mut bits);
+                for (l, &s) in group.iter().enumerate() {
+                    xo.seed_lane(l, s);
+                }
+                let mut got = vec![0f32; n * lanes];
+                fill_lanes_xoshiro(&mut xo, group.len(), &sigma, &mut got, lanes, &mut bits);
+                let m = group.len();
+                for i in 0..n {
+                    for l in 0..m {
+                        assert_eq!(
+                            got[i * lanes + l].to_bits(),
+                            want[i * lanes + l].to_bits(),
+                            "value {i} lane {l} (n {n})"
+                        );
+                    }
+                }
+            }
         }
     }
 

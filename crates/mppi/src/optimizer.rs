@@ -13,15 +13,13 @@ use crate::config::{CostConfig, PlannerConfig};
 use crate::costs::{CostTerm, StepContext, all_terms, compute_pairs};
 use crate::dynamics::{InputLanes, step_first_lanes};
 use crate::error::PlanError;
-use crate::noise::fill_lanes;
+use crate::noise::{XoshiroLanes, fill_lanes_xoshiro};
 use crate::rules::{find_crossings, find_head_on};
 use crate::system::{
     AgentInfo, Footprint, Lanes, ModelF32, PairLanes, PlanAgent, PlannerField, SystemInfo,
 };
 use gracht_world::seed::splitmix;
 use gracht_world::{AgentId, Map, Thrust, Vec2, VesselParams, VesselState, holding_thrust};
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
@@ -104,8 +102,8 @@ struct BlockScratch {
     inputs: InputLanes,
     /// The block's noise on knots, `noise[(knot · channels + channel) · lanes + lane]`.
     noise: Vec<f32>,
-    /// Noise generation: one RNG per lane of a group and the random bits they drew.
-    rngs: Vec<Xoshiro256PlusPlus>,
+    /// Noise generation: the RNG streams of a group of 16 lanes and the random bits they drew.
+    rngs: XoshiroLanes,
     bits: Vec<u32>,
 }
 
@@ -116,7 +114,7 @@ impl BlockScratch {
             pairs: PairLanes::new(n_pairs, lanes),
             inputs: std::array::from_fn(|_| vec![0.0; n_agents * lanes]),
             noise: Vec::new(),
-            rngs: Vec::with_capacity(16),
+            rngs: XoshiroLanes::default(),
             bits: Vec::new(),
         }
     }
@@ -726,10 +724,9 @@ struct NoiseSource<'a> {
 }
 
 impl NoiseSource<'_> {
-    fn rng(&self, k: usize) -> Xoshiro256PlusPlus {
-        Xoshiro256PlusPlus::seed_from_u64(
-            self.iter_seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
-        )
+    /// The seed of sample k's stream (Xoshiro256++ seeded from it with SplitMix64).
+    fn seed(&self, k: usize) -> u64 {
+        self.iter_seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
     }
 
     /// Noise of block `blk` (lanes = samples `blk · b …`) into `sc.noise`, lanes in groups of 16.
@@ -739,11 +736,12 @@ impl NoiseSource<'_> {
         sc.noise.resize(per_sample * b, 0.0);
         for g0 in (0..b).step_by(GROUP) {
             let gn = GROUP.min(b - g0);
-            sc.rngs.clear();
-            sc.rngs
-                .extend((0..gn).map(|gl| self.rng(blk * b + g0 + gl)));
-            fill_lanes(
+            for gl in 0..gn {
+                sc.rngs.seed_lane(gl, self.seed(blk * b + g0 + gl));
+            }
+            fill_lanes_xoshiro(
                 &mut sc.rngs,
+                gn,
                 self.sigma,
                 &mut sc.noise[g0..],
                 b,
@@ -769,9 +767,8 @@ impl NoiseSource<'_> {
             sc.noise.fill(0.0);
             return;
         }
-        sc.rngs.clear();
-        sc.rngs.push(self.rng(k));
-        fill_lanes(&mut sc.rngs, self.sigma, &mut sc.noise, 1, &mut sc.bits);
+        sc.rngs.seed_lane(0, self.seed(k));
+        fill_lanes_xoshiro(&mut sc.rngs, 1, self.sigma, &mut sc.noise, 1, &mut sc.bits);
     }
 }
 
