@@ -9,7 +9,10 @@ suites (Python standard library only).
     scripts/astern.py --summary 20 runs/low/trajectories/*.csv
 
 With `--summary S`, one line per method and map: in how many episodes some vessel went astern
-for at least S seconds.
+for at least S seconds. With `--closest`, one line per method: the closest centre-to-centre
+distance of any two vessels per episode (median, 10th percentile, lowest, episodes under 6 m).
+
+    scripts/astern.py --closest runs/decoupled/trajectories/*.mppi-lbm.csv
 """
 
 import collections
@@ -17,6 +20,24 @@ import csv
 import math
 import os
 import sys
+
+
+def closest(per_vessel):
+    """The least distance between the centres of any two vessels at the same instant, m."""
+    best = math.inf
+    ids = sorted(per_vessel)
+    for n, i in enumerate(ids):
+        for j in ids[n + 1 :]:
+            for a, b in zip(per_vessel[i], per_vessel[j]):
+                if a[0] == b[0]:
+                    best = min(best, math.hypot(a[1] - b[1], a[2] - b[2]))
+    return best
+
+
+def method_and_map(path):
+    """(method, map) of a suite log named <map>-<index>.<method>.csv."""
+    parts = os.path.basename(path)[: -len(".csv")].split(".")
+    return (parts[1] if len(parts) > 1 else "?"), parts[0].rsplit("-", 1)[0]
 
 
 def vessels(path):
@@ -50,6 +71,20 @@ def stats(states):
 
 
 def main(argv):
+    if argv[:1] == ["--closest"]:
+        per_method = collections.defaultdict(list)
+        for path in argv[1:]:
+            per_method[method_and_map(path)[0]].append(closest(vessels(path)))
+        if not per_method:
+            sys.exit(__doc__)
+        for method, v in sorted(per_method.items()):
+            v.sort()
+            n = len(v)
+            print(
+                f"{method}: {n} episodes, closest centre distance median {v[n // 2]:.1f} m, "
+                f"10 % {v[n // 10]:.1f} m, lowest {v[0]:.1f} m; under 6 m in {sum(x < 6 for x in v)}"
+            )
+        return
     summary = None
     if len(argv) >= 2 and argv[0] == "--summary":
         try:
@@ -69,12 +104,7 @@ def main(argv):
             )
             print(f"{os.path.basename(path)}: {cells}")
         else:
-            # <map>-<index>.<method>.csv
-            name = os.path.basename(path)
-            parts = name[: -len(".csv")].split(".")
-            method = parts[1] if len(parts) > 1 else "?"
-            map_name = parts[0].rsplit("-", 1)[0]
-            c = counts[(method, map_name)]
+            c = counts[method_and_map(path)]
             c[0] += max(a for _, a, _ in per.values()) >= summary
             c[1] += 1
     for (method, map_name), (k, n) in sorted(counts.items()):
