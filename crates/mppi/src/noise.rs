@@ -81,7 +81,9 @@ crate::simd::simd_fn! {
     }
 }
 
-/// Writes noise for up to 16 samples ("lanes") at once: value i of lane l, drawn from N(0, σ_i²),
+/// The reference form, for any RNG per lane (the planner draws the same values with
+/// [`fill_lanes_xoshiro`], which steps its 16 Xoshiro256++ streams together; a test holds the
+/// two equal). Writes noise for up to 16 samples ("lanes") at once: value i of lane l, drawn from N(0, σ_i²),
 /// goes to `out[i * stride + l]`, so that the rollout finds the lanes of one value contiguous.
 /// Lane l's random bits come from `rngs[l]` alone. The bits are gathered per lane (scalar), then
 /// Box–Muller runs across lanes: pair i fills value i with its cosine and value i + ⌈n/2⌉ with its
