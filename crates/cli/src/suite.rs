@@ -153,6 +153,14 @@ pub fn run(a: SuiteArgs) -> Result<()> {
             r.kept,
             r.outside
         )?;
+        if r.other_weights > 0 {
+            crate::say!(
+                "left out {} rows of the -lbm methods: the config.toml next to {} does not record this suite's weights of the learned predictor ({}); they are sailed again",
+                r.other_weights,
+                csv.display(),
+                cfg.predictors.lbm_weights.as_deref().unwrap_or("none")
+            )?;
+        }
     }
     let all = cfg.plan().len() * cfg.methods.len();
     let total = (0..all as u64).filter(|k| a.shard.contains(*k)).count();

@@ -401,4 +401,35 @@ fn a_suite_refuses_rows_of_other_predictor_weights() {
             && e.contains(".ia-mppi-lbm.json"),
         "{e}"
     );
+    // ... and the refused run left config.toml naming the weights of the rows the folder holds.
+    let recorded = std::fs::read_to_string(dir.path().join("config.toml")).unwrap();
+    assert!(
+        recorded.contains("aaaaaaaaaaaaaaaa") && !recorded.contains("bbbbbbbbbbbbbbbb"),
+        "{recorded}"
+    );
+
+    // Imported from the kept tables: the -lbm rows come along only when the kept config.toml
+    // records the same weights; other or unrecorded weights leave them out, to be sailed again.
+    let kept = tempfile::tempdir().unwrap();
+    for f in ["runs.csv", "timings.csv", "config.toml"] {
+        std::fs::copy(dir.path().join(f), kept.path().join(f)).unwrap();
+    }
+    let csv = kept.path().join("runs.csv");
+    let same = SuiteConfig {
+        predictors: gracht_experiments::methods::PredictorOptions {
+            lbm_weights: Some("aaaaaaaaaaaaaaaa".into()),
+            ..cfg.predictors.clone()
+        },
+        ..cfg.clone()
+    };
+    let to = tempfile::tempdir().unwrap();
+    let r = import_csv(to.path(), &same, &csv).unwrap();
+    assert_eq!((r.imported, r.other_weights), (2, 0), "{r:?}");
+    let to = tempfile::tempdir().unwrap();
+    let r = import_csv(to.path(), &cfg, &csv).unwrap();
+    assert_eq!((r.imported, r.other_weights), (1, 1), "{r:?}");
+    std::fs::remove_file(kept.path().join("config.toml")).unwrap();
+    let to = tempfile::tempdir().unwrap();
+    let r = import_csv(to.path(), &same, &csv).unwrap();
+    assert_eq!((r.imported, r.other_weights), (1, 1), "{r:?}");
 }

@@ -18,6 +18,10 @@ pub struct ImportReport {
     pub kept: usize,
     /// Rows of methods or experiments outside this selection (left out).
     pub outside: usize,
+    /// Rows of the `-lbm` methods left out because they ran with other weights of the learned
+    /// predictor than this suite's — or with weights the kept folder does not record (no
+    /// `config.toml` with `[predictors] lbm_weights` next to the `runs.csv`).
+    pub other_weights: usize,
 }
 
 /// Writes the rows of `csv` (a suite's `runs.csv`; its `timings.csv`, when next to it, gives the
@@ -25,8 +29,10 @@ pub struct ImportReport {
 /// the folder first like a run. A row whose experiment seed differs from this suite's, or a line
 /// that does not parse, is an error naming the file and line, and nothing is written. What a
 /// `runs.csv` holds is only checked against the experiments' seeds: it must come from a suite of
-/// the same configuration (vessel, simulator, planner, cost, model); imported rows have no
-/// trajectory log, so `--rescore` cannot recount them.
+/// the same configuration (vessel, simulator, planner, cost); imported rows have no trajectory
+/// log, so `--rescore` cannot recount them. The `-lbm` rows are taken only when the `config.toml`
+/// next to `csv` records the same weights of the learned predictor as `cfg`
+/// ([`ImportReport::other_weights`] counts the rest, which the suite then sails).
 pub fn import_csv(
     dir: &Path,
     cfg: &SuiteConfig,
@@ -46,6 +52,11 @@ pub fn import_csv(
     let plan: HashMap<String, SuiteExperiment> =
         cfg.plan().into_iter().map(|e| (e.key(), e)).collect();
     let hash = cfg.experiments_hash();
+    let kept_weights = recorded_weights(&csv.with_file_name("config.toml"))?;
+    let lbm_rows_match = match (&kept_weights, &cfg.predictors.lbm_weights) {
+        (Some(kept), Some(now)) => kept == now,
+        _ => false,
+    };
     let mut rows = Vec::new();
     let mut report = ImportReport::default();
     for (i, line) in lines.enumerate() {
@@ -60,6 +71,10 @@ pub fn import_csv(
         };
         if !cfg.methods.contains(&row.method) {
             report.outside += 1;
+            continue;
+        }
+        if row.method.ends_with("-lbm") && !lbm_rows_match {
+            report.other_weights += 1;
             continue;
         }
         if row.seed != e.seed || row.map != e.map || row.index != e.index {
@@ -84,6 +99,7 @@ pub fn import_csv(
         }
         rows.push((e.clone(), row));
     }
+    refuse_other_weights(dir, cfg)?;
     claim(dir, cfg)?;
     for (e, row) in rows {
         let p = row_path(dir, &e, &row.method);
@@ -101,6 +117,22 @@ pub fn import_csv(
 }
 
 /// The first line of a suite CSV must be its header.
+/// The learned predictor's weights a kept suite folder's `config.toml` records (`[predictors]
+/// lbm_weights`); `None` when there is no such file or it records none.
+fn recorded_weights(path: &Path) -> Result<Option<String>, ExperimentError> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::io(path, e))?;
+    let value: toml::Value = toml::from_str(&text)
+        .map_err(|e| ExperimentError::dataset(path, format!("not a suite's config.toml: {e}")))?;
+    Ok(value
+        .get("predictors")
+        .and_then(|p| p.get("lbm_weights"))
+        .and_then(|w| w.as_str())
+        .map(str::to_string))
+}
+
 fn check_header(path: &Path, first: Option<&str>, header: &str) -> Result<(), ExperimentError> {
     if first.map(str::trim_end) == Some(header) {
         return Ok(());

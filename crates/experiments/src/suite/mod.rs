@@ -45,7 +45,7 @@ pub use table::{
     Aggregate, Paired, aggregate, common_successes, paired, paired_markdown, table_markdown,
 };
 
-use rows::{claim, claim_shard, row_path, write_csv};
+use rows::{claim, claim_shard, refuse_other_weights, row_path, write_csv};
 
 use crate::error::ExperimentError;
 use crate::methods::{Method, run_method};
@@ -176,9 +176,10 @@ pub fn run_suite_shard(
     if !dir.join("config.toml").exists() {
         load_rows(dir, cfg)?;
     }
+    // Rows of other predictor weights are refused before anything is written or sailed.
+    refuse_other_weights(dir, cfg)?;
     claim(dir, cfg)?;
     claim_shard(dir, shard)?;
-    // Rows of other predictor weights are refused before anything is sailed.
     load_rows(dir, cfg)?;
     let methods: Vec<Method> = cfg
         .methods

@@ -217,6 +217,43 @@ pub(super) fn claim_shard(dir: &Path, shard: Shard) -> Result<(), ExperimentErro
     Ok(write_atomic(&dir.join("shard.json"), json.as_bytes())?)
 }
 
+/// Refuses a row of the learned predictor that ran with other weights than `cfg`'s.
+fn check_weights(p: &Path, row: &RunRow, cfg: &SuiteConfig) -> Result<(), ExperimentError> {
+    if let (Some(w), Some(now)) = (&row.lbm_weights, &cfg.predictors.lbm_weights)
+        && w != now
+    {
+        return Err(ExperimentError::dataset(
+            p,
+            format!(
+                "this row ran with other weights of the learned predictor (weights {w}; this suite's are {now}): resume with that model (--model DIR), or use a new folder"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a folder whose rows of the `-lbm` methods ran with other weights than `cfg`'s, before
+/// anything is written — `claim` rewrites `config.toml`, which must keep naming the weights
+/// of the rows the folder holds.
+pub(super) fn refuse_other_weights(dir: &Path, cfg: &SuiteConfig) -> Result<(), ExperimentError> {
+    if cfg.predictors.lbm_weights.is_none() {
+        return Ok(());
+    }
+    for e in cfg.plan() {
+        for m in cfg.methods.iter().filter(|m| m.ends_with("-lbm")) {
+            let p = row_path(dir, &e, m);
+            if p.exists() {
+                let text =
+                    std::fs::read_to_string(&p).map_err(|err| ExperimentError::io(&p, err))?;
+                let row: RunRow = serde_json::from_str(&text)
+                    .map_err(|err| ExperimentError::dataset(&p, err.to_string()))?;
+                check_weights(&p, &row, cfg)?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The rows of the selection that exist in `dir`, in plan order (experiment, then method).
 pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, ExperimentError> {
     let hash = cfg.experiments_hash();
@@ -239,16 +276,7 @@ pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, Experimen
                         ),
                     ));
                 }
-                if let (Some(w), Some(now)) = (&row.lbm_weights, &cfg.predictors.lbm_weights)
-                    && w != now
-                {
-                    return Err(ExperimentError::dataset(
-                        &p,
-                        format!(
-                            "this row ran with other weights of the learned predictor (weights {w}; this suite's are {now}): resume with that model (--model DIR), or use a new folder"
-                        ),
-                    ));
-                }
+                check_weights(&p, &row, cfg)?;
                 rows.push(row);
             }
         }
