@@ -20,8 +20,6 @@ crate::simd::simd_fn! {
     /// them are moved by someone else (the fixed, forecast vessels of decoupled planning).
     pub fn step_first_lanes(m: &ModelF32, st: &mut Lanes, u: &InputLanes, dt: f32, n: usize) {
         let n = n.min(st.x.len());
-        let (inv11, inv22, inv33) = (1.0 / m.m11, 1.0 / m.m22, 1.0 / m.m33);
-        let dm = m.m22 - m.m11;
         let (x, y, psi, cs, sn) = (
             &mut st.x[..n],
             &mut st.y[..n],
@@ -37,36 +35,206 @@ crate::simd::simd_fn! {
             &mut st.sway[..n],
         );
         let (u1, u2, u3, u4) = (&u[0][..n], &u[1][..n], &u[2][..n], &u[3][..n]);
+        let k_ = Coefficients::of(m);
         for k in 0..n {
-            let (c, s) = (cs[k], sn[k]);
-            // NED body frame: surge forward, sway to starboard, yaw rate clockwise. The previous step
-            // (or `Lanes::reset`) left the body velocities in the current heading: surge = ĥ·v,
-            // sway (port-positive) = ĥ⊥·v.
-            let su = surge_out[k];
-            let sw = -sway_out[k];
-            let rr = -r[k];
-            let tau_u = u1[k] + u2[k];
-            let tau_v = u3[k] + u4[k];
-            let tau_r = m.half_aa * (u1[k] - u2[k]) + m.half_bb * (u3[k] - u4[k]);
-            let su_n = su + dt * (tau_u + m.m22 * sw * rr - m.d11 * su) * inv11;
-            let sw_n = sw + dt * (tau_v - m.m11 * su * rr - m.d22 * sw) * inv22;
-            let rr_n = rr + dt * (tau_r - dm * su * sw - m.d33 * rr) * inv33;
-            let ve = su_n * c + sw_n * s;
-            let vn = su_n * s - sw_n * c;
-            x[k] += dt * ve;
-            y[k] += dt * vn;
-            vx[k] = ve;
-            vy[k] = vn;
-            r[k] = -rr_n;
-            let p = psi[k] - dt * rr_n;
-            psi[k] = p;
-            let (s2, c2) = sin_cos(p);
-            cs[k] = c2;
-            sn[k] = s2;
-            // Body velocities in the new heading, for the cost terms (port-positive sway).
-            surge_out[k] = c2 * ve + s2 * vn;
-            sway_out[k] = -s2 * ve + c2 * vn;
+            let o = model_step(
+                m,
+                &k_,
+                dt,
+                (x[k], y[k], psi[k], cs[k], sn[k]),
+                (surge_out[k], sway_out[k], r[k]),
+                [u1[k], u2[k], u3[k], u4[k]],
+            );
+            (x[k], y[k], psi[k], cs[k], sn[k]) = (o.x, o.y, o.psi, o.cos, o.sin);
+            (vx[k], vy[k], r[k], surge_out[k], sway_out[k]) = (o.vx, o.vy, o.r, o.surge, o.sway);
         }
+    }
+}
+
+/// One step's sampled inputs read straight from the knot noise: thruster `c` of agent `a` in lane
+/// `l` is [`sampled_input`]`(prior[4a + c], n0, n1, alpha, max_u)` with `n0`, `n1` its noise at
+/// knots `q` and `q + 1` — what the optimizer used to write into an [`InputLanes`] before each
+/// step, computed in the model's loop instead (the same operations, so the same bits).
+#[derive(Clone, Copy, Debug)]
+pub struct KnotInputs<'a> {
+    /// The block's knot noise, `noise[(knot · nc + channel) · lanes + lane]`.
+    pub noise: &'a [f32],
+    /// This step's prior inputs, one per channel (`nc` = 4 × agents).
+    pub prior: &'a [f32],
+    /// The knot before this step.
+    pub q: usize,
+    /// How far this step is from knot `q` to knot `q + 1`.
+    pub alpha: f32,
+    pub max_u: f32,
+}
+
+/// A sampled input: the prior plus the noise interpolated between two knots, clamped to ±max.
+#[inline(always)]
+pub fn sampled_input(prior: f32, n0: f32, n1: f32, alpha: f32, max: f32) -> f32 {
+    // max/min rather than clamp: clamp's argument check keeps the loop from vectorising.
+    (prior + n0 + alpha * (n1 - n0)).max(-max).min(max)
+}
+
+/// [`step_first_lanes`] with the inputs of [`KnotInputs`] (the first `n_free` agents).
+pub fn step_first_lanes_sampled(
+    m: &ModelF32,
+    st: &mut Lanes,
+    inp: &KnotInputs<'_>,
+    dt: f32,
+    n_free: usize,
+) {
+    step_first_lanes_sampled_raw(
+        m, st, inp.noise, inp.prior, inp.q, inp.alpha, inp.max_u, dt, n_free,
+    );
+}
+
+crate::simd::simd_fn! {
+    /// [`step_first_lanes_sampled`], its arguments spread out.
+    ///
+    /// The noise and the prior come as arguments of their own, not inside `KnotInputs`: a slice
+    /// argument is known not to alias the state being written, one read through a struct is
+    /// not, and the loop would not vectorise.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_first_lanes_sampled_raw(
+        m: &ModelF32,
+        st: &mut Lanes,
+        noise: &[f32],
+        prior: &[f32],
+        q: usize,
+        alpha: f32,
+        max_u: f32,
+        dt: f32,
+        n_free: usize,
+    ) {
+        let b = st.lanes;
+        let nc = prior.len();
+        let k_ = Coefficients::of(m);
+        for a in 0..n_free.min(nc / 4) {
+            let r0 = a * b..(a + 1) * b;
+            let (x, y, psi, cs, sn) = (
+                &mut st.x[r0.clone()],
+                &mut st.y[r0.clone()],
+                &mut st.psi[r0.clone()],
+                &mut st.cos[r0.clone()],
+                &mut st.sin[r0.clone()],
+            );
+            let (vx, vy, r, surge_out, sway_out) = (
+                &mut st.vx[r0.clone()],
+                &mut st.vy[r0.clone()],
+                &mut st.r[r0.clone()],
+                &mut st.surge[r0.clone()],
+                &mut st.sway[r0],
+            );
+            let knot = |q: usize, c: usize| {
+                let at = (q * nc + 4 * a + c) * b;
+                &noise[at..at + b]
+            };
+            let (a0, a1, a2, a3) = (knot(q, 0), knot(q, 1), knot(q, 2), knot(q, 3));
+            let (b0, b1, b2, b3) = (
+                knot(q + 1, 0),
+                knot(q + 1, 1),
+                knot(q + 1, 2),
+                knot(q + 1, 3),
+            );
+            let p = &prior[4 * a..4 * a + 4];
+            let (alpha, max) = (alpha, max_u);
+            for l in 0..b {
+                let u = [
+                    sampled_input(p[0], a0[l], b0[l], alpha, max),
+                    sampled_input(p[1], a1[l], b1[l], alpha, max),
+                    sampled_input(p[2], a2[l], b2[l], alpha, max),
+                    sampled_input(p[3], a3[l], b3[l], alpha, max),
+                ];
+                let o = model_step(
+                    m,
+                    &k_,
+                    dt,
+                    (x[l], y[l], psi[l], cs[l], sn[l]),
+                    (surge_out[l], sway_out[l], r[l]),
+                    u,
+                );
+                (x[l], y[l], psi[l], cs[l], sn[l]) = (o.x, o.y, o.psi, o.cos, o.sin);
+                (vx[l], vy[l], r[l], surge_out[l], sway_out[l]) =
+                    (o.vx, o.vy, o.r, o.surge, o.sway);
+            }
+        }
+    }
+}
+
+/// The model's constants the step divides by, inverted once.
+struct Coefficients {
+    inv11: f32,
+    inv22: f32,
+    inv33: f32,
+    dm: f32,
+}
+
+impl Coefficients {
+    #[inline(always)]
+    fn of(m: &ModelF32) -> Self {
+        Self {
+            inv11: 1.0 / m.m11,
+            inv22: 1.0 / m.m22,
+            inv33: 1.0 / m.m33,
+            dm: m.m22 - m.m11,
+        }
+    }
+}
+
+/// One lane's state after a step.
+struct Stepped {
+    x: f32,
+    y: f32,
+    psi: f32,
+    cos: f32,
+    sin: f32,
+    vx: f32,
+    vy: f32,
+    r: f32,
+    surge: f32,
+    sway: f32,
+}
+
+/// One lane's step: pose `(x, y, ψ, cos ψ, sin ψ)`, body velocities `(surge, port-positive sway,
+/// yaw rate)` as the previous step left them, inputs `u`.
+#[inline(always)]
+fn model_step(
+    m: &ModelF32,
+    k: &Coefficients,
+    dt: f32,
+    (x, y, psi, c, s): (f32, f32, f32, f32, f32),
+    (surge, sway, r): (f32, f32, f32),
+    u: [f32; 4],
+) -> Stepped {
+    let (inv11, inv22, inv33, dm) = (k.inv11, k.inv22, k.inv33, k.dm);
+    // NED body frame: surge forward, sway to starboard, yaw rate clockwise. The previous step
+    // (or `Lanes::reset`) left the body velocities in the current heading: surge = ĥ·v,
+    // sway (port-positive) = ĥ⊥·v.
+    let su = surge;
+    let sw = -sway;
+    let rr = -r;
+    let tau_u = u[0] + u[1];
+    let tau_v = u[2] + u[3];
+    let tau_r = m.half_aa * (u[0] - u[1]) + m.half_bb * (u[2] - u[3]);
+    let su_n = su + dt * (tau_u + m.m22 * sw * rr - m.d11 * su) * inv11;
+    let sw_n = sw + dt * (tau_v - m.m11 * su * rr - m.d22 * sw) * inv22;
+    let rr_n = rr + dt * (tau_r - dm * su * sw - m.d33 * rr) * inv33;
+    let ve = su_n * c + sw_n * s;
+    let vn = su_n * s - sw_n * c;
+    let p = psi - dt * rr_n;
+    let (s2, c2) = sin_cos(p);
+    Stepped {
+        x: x + dt * ve,
+        y: y + dt * vn,
+        psi: p,
+        cos: c2,
+        sin: s2,
+        vx: ve,
+        vy: vn,
+        r: -rr_n,
+        // Body velocities in the new heading, for the cost terms (port-positive sway).
+        surge: c2 * ve + s2 * vn,
+        sway: -s2 * ve + c2 * vn,
     }
 }
 
@@ -75,6 +243,73 @@ mod tests {
     use super::*;
     use gracht_world::vessel::{VesselParams, VesselState, step};
     use gracht_world::{Vec2, wrap_angle};
+
+    /// The inputs computed in the model's loop from the knot noise give the same bits as the
+    /// same inputs written into an `InputLanes` first, over 30 steps of three agents, two free.
+    #[test]
+    fn sampled_step_is_the_step_of_the_sampled_inputs() {
+        let p = VesselParams::preset("roboat-full").unwrap();
+        let m = ModelF32::new(&p);
+        let (agents, lanes, interval, knots) = (3, 19, 10, 4);
+        let nc = 4 * agents;
+        let starts = [
+            VesselState::at_rest(Vec2::new(1.0, 2.0), 0.3),
+            VesselState::at_rest(Vec2::new(-4.0, 5.0), -1.2),
+            VesselState::at_rest(Vec2::new(6.0, -1.0), 2.9),
+        ];
+        // Knot noise large enough that some inputs clamp at ±max.
+        let noise: Vec<f32> = (0..knots * nc * lanes)
+            .map(|i| 900.0 * ((i as f32) * 0.731).sin())
+            .collect();
+        let prior: Vec<f32> = (0..30 * nc)
+            .map(|i| 60.0 * ((i as f32) * 0.37).cos())
+            .collect();
+        let max_u = p.max_thrust_n as f32;
+        let (mut a, mut b) = (Lanes::new(agents, lanes), Lanes::new(agents, lanes));
+        a.reset(&starts);
+        b.reset(&starts);
+        let mut u: InputLanes = std::array::from_fn(|_| vec![0.0; agents * lanes]);
+        for t in 0..30 {
+            let (q, alpha) = (t / interval, (t % interval) as f32 / interval as f32);
+            for ch in 0..nc {
+                for l in 0..lanes {
+                    u[ch % 4][(ch / 4) * lanes + l] = sampled_input(
+                        prior[t * nc + ch],
+                        noise[(q * nc + ch) * lanes + l],
+                        noise[((q + 1) * nc + ch) * lanes + l],
+                        alpha,
+                        max_u,
+                    );
+                }
+            }
+            step_first_lanes(&m, &mut a, &u, 0.1, 2 * lanes);
+            let inputs = KnotInputs {
+                noise: &noise,
+                prior: &prior[t * nc..(t + 1) * nc],
+                q,
+                alpha,
+                max_u,
+            };
+            step_first_lanes_sampled(&m, &mut b, &inputs, 0.1, 2);
+        }
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (va, vb) in [
+            (&a.x, &b.x),
+            (&a.y, &b.y),
+            (&a.psi, &b.psi),
+            (&a.cos, &b.cos),
+            (&a.sin, &b.sin),
+            (&a.vx, &b.vx),
+            (&a.vy, &b.vy),
+            (&a.r, &b.r),
+            (&a.surge, &b.surge),
+            (&a.sway, &b.sway),
+        ] {
+            assert_eq!(bits(va), bits(vb));
+        }
+        // The third agent was not moved by either.
+        assert_eq!(a.x[2 * lanes], 6.0);
+    }
 
     /// The planner's f32 rollout and the simulator's f64 model agree over a 100-step horizon.
     #[test]

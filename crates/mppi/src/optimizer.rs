@@ -11,7 +11,9 @@
 
 use crate::config::{CostConfig, PlannerConfig};
 use crate::costs::{CostTerm, StepContext, all_terms, compute_pairs};
-use crate::dynamics::{InputLanes, step_first_lanes};
+use crate::dynamics::{
+    InputLanes, KnotInputs, sampled_input, step_first_lanes, step_first_lanes_sampled,
+};
 use crate::error::PlanError;
 use crate::noise::{XoshiroLanes, fill_lanes_xoshiro};
 use crate::rules::{find_crossings, find_head_on};
@@ -518,8 +520,7 @@ impl Planner {
             sc.lanes.reset(starts);
             cost.fill(0.0);
             for t in 0..n_steps {
-                sample_inputs(&mut sc.inputs, &sc.noise, prior, t, interval, nc, b, max_u);
-                shared.advance(sc, t, |ctx| {
+                shared.advance_sampled(sc, t, prior, interval, max_u, |ctx| {
                     for term in terms.iter() {
                         term.add(ctx, cost);
                     }
@@ -690,6 +691,40 @@ impl Shared<'_> {
             self.dt,
             self.system.n_free * lanes,
         );
+        self.after_step(sc, t, score);
+    }
+
+    /// [`Self::advance`] with the sampled inputs of step `t` (the prior `prior[t · nc ..]` plus
+    /// the block's knot noise, interpolated and clamped) computed in the model's loop.
+    fn advance_sampled(
+        &self,
+        sc: &mut BlockScratch,
+        t: usize,
+        prior: &[f32],
+        interval: usize,
+        max_u: f32,
+        score: impl FnOnce(&StepContext<'_>),
+    ) {
+        let nc = 4 * self.system.n_agents();
+        let inputs = KnotInputs {
+            noise: &sc.noise,
+            prior: &prior[t * nc..(t + 1) * nc],
+            q: t / interval,
+            alpha: (t % interval) as f32 / interval as f32,
+            max_u,
+        };
+        step_first_lanes_sampled(
+            self.model,
+            &mut sc.lanes,
+            &inputs,
+            self.dt,
+            self.system.n_free,
+        );
+        self.after_step(sc, t, score);
+    }
+
+    /// The fixed vessels' states, the pair geometry and the costs of the step just taken.
+    fn after_step(&self, sc: &mut BlockScratch, t: usize, score: impl FnOnce(&StepContext<'_>)) {
         for a in self.system.n_free..self.system.n_agents() {
             if let Some(q) = self.system.fixed_state(a, t + 1) {
                 sc.lanes.set_agent(a, q);
@@ -770,42 +805,6 @@ impl NoiseSource<'_> {
         sc.rngs.seed_lane(0, self.seed(k));
         fill_lanes_xoshiro(&mut sc.rngs, 1, self.sigma, &mut sc.noise, 1, &mut sc.bits);
     }
-}
-
-crate::simd::simd_fn! {
-    /// The block's inputs at step `t`: for every channel (4 per agent) and lane, the prior plus
-    /// the noise interpolated between the step's two knots, clamped (see [`sampled_input`]).
-    #[allow(clippy::too_many_arguments)]
-    fn sample_inputs(
-        inputs: &mut InputLanes,
-        noise: &[f32],
-        prior: &[f32],
-        t: usize,
-        interval: usize,
-        nc: usize,
-        b: usize,
-        max_u: f32,
-    ) {
-        let q = t / interval;
-        let alpha = (t % interval) as f32 / interval as f32;
-        for ch in 0..nc {
-            let base = prior[t * nc + ch];
-            let n0 = &noise[(q * nc + ch) * b..(q * nc + ch + 1) * b];
-            let n1 = &noise[((q + 1) * nc + ch) * b..((q + 1) * nc + ch + 1) * b];
-            let (a, c) = (ch / 4, ch % 4);
-            let dst = &mut inputs[c][a * b..(a + 1) * b];
-            for l in 0..b {
-                dst[l] = sampled_input(base, n0[l], n1[l], alpha, max_u);
-            }
-        }
-    }
-}
-
-/// A sampled input: the prior plus the noise interpolated between two knots, clamped to ±max.
-#[inline(always)]
-fn sampled_input(prior: f32, n0: f32, n1: f32, alpha: f32, max: f32) -> f32 {
-    // max/min rather than clamp: clamp's argument check keeps the loop from vectorising.
-    (prior + n0 + alpha * (n1 - n0)).max(-max).min(max)
 }
 
 /// The ego (first) and every other vessel within `radius_m` of it, nearest first.
