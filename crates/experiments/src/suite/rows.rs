@@ -217,6 +217,12 @@ pub(super) fn claim_shard(dir: &Path, shard: Shard) -> Result<(), ExperimentErro
     Ok(write_atomic(&dir.join("shard.json"), json.as_bytes())?)
 }
 
+/// One finished episode's row file.
+fn read_row(p: &Path) -> Result<RunRow, ExperimentError> {
+    let text = std::fs::read_to_string(p).map_err(|err| ExperimentError::io(p, err))?;
+    serde_json::from_str(&text).map_err(|err| ExperimentError::dataset(p, err.to_string()))
+}
+
 /// Refuses a row of the learned predictor that ran with other weights than `cfg`'s.
 fn check_weights(p: &Path, row: &RunRow, cfg: &SuiteConfig) -> Result<(), ExperimentError> {
     if let (Some(w), Some(now)) = (&row.lbm_weights, &cfg.predictors.lbm_weights)
@@ -243,10 +249,7 @@ pub(super) fn refuse_other_weights(dir: &Path, cfg: &SuiteConfig) -> Result<(), 
         for m in cfg.methods.iter().filter(|m| m.ends_with("-lbm")) {
             let p = row_path(dir, &e, m);
             if p.exists() {
-                let text =
-                    std::fs::read_to_string(&p).map_err(|err| ExperimentError::io(&p, err))?;
-                let row: RunRow = serde_json::from_str(&text)
-                    .map_err(|err| ExperimentError::dataset(&p, err.to_string()))?;
+                let row = read_row(&p)?;
                 check_weights(&p, &row, cfg)?;
             }
         }
@@ -262,10 +265,7 @@ pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, Experimen
         for m in &cfg.methods {
             let p = row_path(dir, &e, m);
             if p.exists() {
-                let text =
-                    std::fs::read_to_string(&p).map_err(|err| ExperimentError::io(&p, err))?;
-                let row: RunRow = serde_json::from_str(&text)
-                    .map_err(|err| ExperimentError::dataset(&p, err.to_string()))?;
+                let row = read_row(&p)?;
                 if let Some(h) = &row.config_hash
                     && *h != hash
                 {
