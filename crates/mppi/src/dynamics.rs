@@ -137,13 +137,12 @@ crate::simd::simd_fn! {
                 knot(q + 1, 3),
             );
             let p = &prior[4 * a..4 * a + 4];
-            let (alpha, max) = (alpha, max_u);
             for l in 0..b {
                 let u = [
-                    sampled_input(p[0], a0[l], b0[l], alpha, max),
-                    sampled_input(p[1], a1[l], b1[l], alpha, max),
-                    sampled_input(p[2], a2[l], b2[l], alpha, max),
-                    sampled_input(p[3], a3[l], b3[l], alpha, max),
+                    sampled_input(p[0], a0[l], b0[l], alpha, max_u),
+                    sampled_input(p[1], a1[l], b1[l], alpha, max_u),
+                    sampled_input(p[2], a2[l], b2[l], alpha, max_u),
+                    sampled_input(p[3], a3[l], b3[l], alpha, max_u),
                 ];
                 let o = model_step(
                     m,
