@@ -37,7 +37,8 @@ pub struct PlannerConfig {
     pub n_threads: usize,
     /// Seed of the sampling noise; every iteration derives its own stream from it (default: 0).
     pub seed: u64,
-    /// Samples per rayon task (default: 64).
+    /// Samples per rayon task (default: 256). Only splits the work: the plans are the same for any
+    /// multiple of 64 ([`crate::costs::GAP_GROUP`], `tests/exact.rs`).
     pub block_size: usize,
     /// Cell size of the planner's copy of the distance field, m: coarser than the map's 0.1 m
     /// keeps it in cache; coarsening is conservative (default: 0.2).
@@ -64,7 +65,7 @@ impl Default for PlannerConfig {
             sensing_radius_m: 60.0,
             n_threads: 0,
             seed: 0,
-            block_size: 64,
+            block_size: 256,
             field_resolution_m: 0.2,
             goal_sight_margin_m: 2.0,
             goal_sight_step_m: 0.5,

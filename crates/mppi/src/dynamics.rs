@@ -37,7 +37,7 @@ crate::simd::simd_fn! {
         let (u1, u2, u3, u4) = (&u[0][..n], &u[1][..n], &u[2][..n], &u[3][..n]);
         let k_ = Coefficients::of(m);
         for k in 0..n {
-            let o = model_step(
+            let o = model_motion(
                 m,
                 &k_,
                 dt,
@@ -45,9 +45,9 @@ crate::simd::simd_fn! {
                 (surge_out[k], sway_out[k], r[k]),
                 [u1[k], u2[k], u3[k], u4[k]],
             );
-            (x[k], y[k], psi[k], cs[k], sn[k]) = (o.x, o.y, o.psi, o.cos, o.sin);
-            (vx[k], vy[k], r[k], surge_out[k], sway_out[k]) = (o.vx, o.vy, o.r, o.surge, o.sway);
+            (x[k], y[k], psi[k], vx[k], vy[k], r[k]) = (o.x, o.y, o.psi, o.vx, o.vy, o.r);
         }
+        heading_pass(psi, vx, vy, cs, sn, surge_out, sway_out);
     }
 }
 
@@ -144,7 +144,7 @@ crate::simd::simd_fn! {
                     sampled_input(p[2], a2[l], b2[l], alpha, max_u),
                     sampled_input(p[3], a3[l], b3[l], alpha, max_u),
                 ];
-                let o = model_step(
+                let o = model_motion(
                     m,
                     &k_,
                     dt,
@@ -152,10 +152,9 @@ crate::simd::simd_fn! {
                     (surge_out[l], sway_out[l], r[l]),
                     u,
                 );
-                (x[l], y[l], psi[l], cs[l], sn[l]) = (o.x, o.y, o.psi, o.cos, o.sin);
-                (vx[l], vy[l], r[l], surge_out[l], sway_out[l]) =
-                    (o.vx, o.vy, o.r, o.surge, o.sway);
+                (x[l], y[l], psi[l], vx[l], vy[l], r[l]) = (o.x, o.y, o.psi, o.vx, o.vy, o.r);
             }
+            heading_pass(psi, vx, vy, cs, sn, surge_out, sway_out);
         }
     }
 }
@@ -181,30 +180,29 @@ impl Coefficients {
 }
 
 /// One lane's state after a step.
-struct Stepped {
+struct Moved {
     x: f32,
     y: f32,
     psi: f32,
-    cos: f32,
-    sin: f32,
     vx: f32,
     vy: f32,
     r: f32,
-    surge: f32,
-    sway: f32,
 }
 
-/// One lane's step: pose `(x, y, ψ, cos ψ, sin ψ)`, body velocities `(surge, port-positive sway,
-/// yaw rate)` as the previous step left them, inputs `u`.
+/// The model step up to the new pose and world velocity. The rest — cos/sin of the new heading
+/// and the body velocities in it — is [`heading_pass`], a loop of its own: in one loop the whole
+/// step is one long chain of dependent operations per lane (inputs → forces → heading → its
+/// polynomial sin/cos), longer than the CPU can overlap between lanes; in two it runs at the
+/// arithmetic's pace. The same operations either way, so the same bits.
 #[inline(always)]
-fn model_step(
+fn model_motion(
     m: &ModelF32,
     k: &Coefficients,
     dt: f32,
     (x, y, psi, c, s): (f32, f32, f32, f32, f32),
     (surge, sway, r): (f32, f32, f32),
     u: [f32; 4],
-) -> Stepped {
+) -> Moved {
     let (inv11, inv22, inv33, dm) = (k.inv11, k.inv22, k.inv33, k.dm);
     // NED body frame: surge forward, sway to starboard, yaw rate clockwise. The previous step
     // (or `Lanes::reset`) left the body velocities in the current heading: surge = ĥ·v,
@@ -221,19 +219,44 @@ fn model_step(
     let ve = su_n * c + sw_n * s;
     let vn = su_n * s - sw_n * c;
     let p = psi - dt * rr_n;
-    let (s2, c2) = sin_cos(p);
-    Stepped {
+    Moved {
         x: x + dt * ve,
         y: y + dt * vn,
         psi: p,
-        cos: c2,
-        sin: s2,
         vx: ve,
         vy: vn,
         r: -rr_n,
-        // Body velocities in the new heading, for the cost terms (port-positive sway).
-        surge: c2 * ve + s2 * vn,
-        sway: -s2 * ve + c2 * vn,
+    }
+}
+
+/// cos/sin of the new headings `psi` and the body velocities in them (port-positive sway), for
+/// the cost terms and the next step.
+#[inline(always)]
+fn heading_pass(
+    psi: &[f32],
+    vx: &[f32],
+    vy: &[f32],
+    cs: &mut [f32],
+    sn: &mut [f32],
+    surge: &mut [f32],
+    sway: &mut [f32],
+) {
+    let n = psi.len();
+    let (vx, vy, cs, sn, surge, sway) = (
+        &vx[..n],
+        &vy[..n],
+        &mut cs[..n],
+        &mut sn[..n],
+        &mut surge[..n],
+        &mut sway[..n],
+    );
+    for l in 0..n {
+        let (s2, c2) = sin_cos(psi[l]);
+        let (ve, vn) = (vx[l], vy[l]);
+        cs[l] = c2;
+        sn[l] = s2;
+        surge[l] = c2 * ve + s2 * vn;
+        sway[l] = -s2 * ve + c2 * vn;
     }
 }
 

@@ -8,6 +8,9 @@ use gracht_world::traffic::VesselKind;
 use gracht_world::{RegionTag, SimConfig, VesselParams, shipped_names};
 use serde::{Deserialize, Serialize};
 
+/// The block size [`SuiteConfig::experiments_hash`] hashes whatever the suite runs with.
+const HASHED_BLOCK_SIZE: usize = 64;
+
 /// How a suite is run; written to `config.toml`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -178,12 +181,21 @@ impl SuiteConfig {
         // Which weights the -lbm methods use is checked per row (`RunRow::lbm_weights`), so that
         // a method can still be added to a suite that ran without the learned predictor.
         predictors.lbm_weights = None;
+        // A block size that is a multiple of 64 only splits the work (the plans are the same for
+        // any, `gracht-mppi`'s `tests/exact.rs`): not part of what defines the episodes. Held at
+        // the value every folder recorded before the default became 256, so that their hashes
+        // stay what they were.
+        let mut planner = self.planner.clone();
+        if planner.block_size % gracht_mppi::costs::GAP_GROUP == 0 {
+            planner.block_size = HASHED_BLOCK_SIZE;
+        }
         SuiteConfig {
             maps: Vec::new(),
             methods: Vec::new(),
             experiments: 0,
             suite: String::new(),
             predictors,
+            planner,
             ..self.clone()
         }
     }
@@ -227,5 +239,30 @@ impl SuiteExperiment {
     /// `prinsengracht-007`.
     pub fn key(&self) -> String {
         format!("{}-{:03}", self.map, self.index)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_block_size_is_not_part_of_a_suites_identity() {
+        let base = SuiteConfig::preset("high").unwrap_or_else(|e| panic!("{e}"));
+        for b in [64, 128, 256, 1024] {
+            let mut c = base.clone();
+            c.planner.block_size = b;
+            assert!(c.same_experiments(&base), "block {b}");
+            assert_eq!(c.experiments_hash(), base.experiments_hash(), "block {b}");
+        }
+        // What does define the episodes still counts.
+        let mut c = base.clone();
+        c.planner.n_samples += 1;
+        assert!(!c.same_experiments(&base));
+        assert_ne!(c.experiments_hash(), base.experiments_hash());
+        // A block size that is not a multiple of 64 may decide footprint gaps differently.
+        let mut c = base.clone();
+        c.planner.block_size = 100;
+        assert!(!c.same_experiments(&base));
     }
 }

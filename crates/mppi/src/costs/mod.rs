@@ -99,8 +99,16 @@ pub fn all_terms(config: &CostConfig) -> Vec<Box<dyn CostTerm>> {
     v
 }
 
+/// Lanes that share one decision of [`compute_pairs`]: where the bounding circles of a pair come
+/// close in any lane of such a group, every lane of it gets the exact footprint gap; elsewhere the
+/// gap between the bounding circles, which is smaller (so conservative) and cheap. The groups are
+/// counted from the block's first lane, so a block of a multiple of 64 lanes — the default 256,
+/// or 64 — decides what 64-lane blocks decide: the same plans for every such block size
+/// (`tests/exact.rs`).
+pub const GAP_GROUP: usize = 64;
+
 crate::simd::simd_fn! {
-    /// Fills the pair intermediates for the current state.
+    /// Fills the pair intermediates for the current state (see [`GAP_GROUP`]).
     pub fn compute_pairs(system: &SystemInfo, st: &Lanes, out: &mut PairLanes) {
         let n = st.lanes;
         let fp = system.footprint;
@@ -134,35 +142,38 @@ crate::simd::simd_fn! {
                 &mut odist[..n],
                 &mut ogap[..n],
             );
-            let mut any_close = false;
-            for l in 0..n {
-                let dx = xj[l] - xi[l];
-                let dy = yj[l] - yi[l];
-                let d = (dx * dx + dy * dy).sqrt();
-                odx[l] = dx;
-                ody[l] = dy;
-                odist[l] = d;
-                ogap[l] = d - reach2;
-                any_close |= d - reach2 < 2.0 * fp.offset;
-            }
-            if !any_close {
-                continue;
-            }
-            // Where the bounding circles come close, the exact gap between the two three-circle
-            // footprints: the smallest of the nine circle-centre distances, minus two radii.
-            // Branch-free over all lanes of the pair.
-            for l in 0..n {
-                let (ax, ay) = (fp.offset * ci[l], fp.offset * si[l]);
-                let (bx, by) = (fp.offset * cj[l], fp.offset * sj[l]);
-                let mut best = f32::INFINITY;
-                for a in [-1.0f32, 0.0, 1.0] {
-                    for b in [-1.0f32, 0.0, 1.0] {
-                        let ex = odx[l] + b * bx - a * ax;
-                        let ey = ody[l] + b * by - a * ay;
-                        best = best.min(ex * ex + ey * ey);
-                    }
+            for g0 in (0..n).step_by(GAP_GROUP) {
+                let g = g0..(g0 + GAP_GROUP).min(n);
+                let mut any_close = false;
+                for l in g.clone() {
+                    let dx = xj[l] - xi[l];
+                    let dy = yj[l] - yi[l];
+                    let d = (dx * dx + dy * dy).sqrt();
+                    odx[l] = dx;
+                    ody[l] = dy;
+                    odist[l] = d;
+                    ogap[l] = d - reach2;
+                    any_close |= d - reach2 < 2.0 * fp.offset;
                 }
-                ogap[l] = best.sqrt() - 2.0 * fp.radius;
+                if !any_close {
+                    continue;
+                }
+                // Where the bounding circles come close, the exact gap between the two
+                // three-circle footprints: the smallest of the nine circle-centre distances, minus
+                // two radii. Branch-free over all lanes of the group.
+                for l in g {
+                    let (ax, ay) = (fp.offset * ci[l], fp.offset * si[l]);
+                    let (bx, by) = (fp.offset * cj[l], fp.offset * sj[l]);
+                    let mut best = f32::INFINITY;
+                    for a in [-1.0f32, 0.0, 1.0] {
+                        for b in [-1.0f32, 0.0, 1.0] {
+                            let ex = odx[l] + b * bx - a * ax;
+                            let ey = ody[l] + b * by - a * ay;
+                            best = best.min(ex * ex + ey * ey);
+                        }
+                    }
+                    ogap[l] = best.sqrt() - 2.0 * fp.radius;
+                }
             }
         }
     }
