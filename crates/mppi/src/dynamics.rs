@@ -3,7 +3,7 @@
 //! update, rotate back with the old heading, then the pose) so that planned and simulated
 //! trajectories agree.
 
-use crate::fastmath::sin_cos;
+use crate::fastmath::{at_least, at_most, sin_cos};
 use crate::system::{Lanes, ModelF32};
 
 /// Inputs of one step for one block: `u[ch][a * lanes + l]` for thruster ch of agent a in lane l.
@@ -71,8 +71,9 @@ pub struct KnotInputs<'a> {
 /// A sampled input: the prior plus the noise interpolated between two knots, clamped to ±max.
 #[inline(always)]
 pub fn sampled_input(prior: f32, n0: f32, n1: f32, alpha: f32, max: f32) -> f32 {
-    // max/min rather than clamp: clamp's argument check keeps the loop from vectorising.
-    (prior + n0 + alpha * (n1 - n0)).max(-max).min(max)
+    // Bounds rather than clamp: clamp's argument check keeps the loop from vectorising; and
+    // `at_least`/`at_most` are one instruction each where `f32::max`/`min` are three.
+    at_most(at_least(prior + n0 + alpha * (n1 - n0), -max), max)
 }
 
 /// [`step_first_lanes`] with the inputs of [`KnotInputs`] (the first `n_free` agents).

@@ -3,6 +3,22 @@
 
 use std::f32::consts::{FRAC_PI_2, PI};
 
+/// `x.max(lo)` for a bound `lo` that is not NaN, in one vector instruction: `f32::max` must
+/// also handle a NaN bound, which costs x86 a compare and a blend besides the `max` (three
+/// instructions). The same value for every `x`, NaN included (NaN gives `lo`, as `f32::max`);
+/// where `x` and `lo` are zeros of opposite signs it is `lo`, where `f32::max` leaves the sign
+/// unspecified — every caller squares, adds or offsets the result, which makes the two equal.
+#[inline(always)]
+pub fn at_least(x: f32, lo: f32) -> f32 {
+    if x > lo { x } else { lo }
+}
+
+/// `x.min(hi)` for a bound `hi` that is not NaN, in one vector instruction (see [`at_least`]).
+#[inline(always)]
+pub fn at_most(x: f32, hi: f32) -> f32 {
+    if x < hi { x } else { hi }
+}
+
 /// `(sin a, cos a)`.
 #[inline(always)]
 pub fn sin_cos(a: f32) -> (f32, f32) {
@@ -27,6 +43,42 @@ pub fn sin_cos(a: f32) -> (f32, f32) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn bounds_are_std_max_and_min() {
+        use super::{at_least, at_most};
+        let xs = [
+            f32::NAN,
+            f32::NEG_INFINITY,
+            -1e30,
+            -3.5,
+            -1e-40,
+            0.0,
+            1e-40,
+            2.0,
+            7.25,
+            f32::INFINITY,
+        ];
+        for &b in &[
+            -3.5f32,
+            -1e-6,
+            1e-6,
+            2.0,
+            1e9,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ] {
+            for &x in &xs {
+                assert_eq!(at_least(x, b).to_bits(), x.max(b).to_bits(), "{x} {b}");
+                assert_eq!(at_most(x, b).to_bits(), x.min(b).to_bits(), "{x} {b}");
+            }
+        }
+        // Zeros: the value is the same (only the sign of a zero may differ from std's choice).
+        for (x, b) in [(0.0f32, -0.0f32), (-0.0, 0.0), (0.0, 0.0)] {
+            assert_eq!(at_least(x, b), x.max(b));
+            assert_eq!(at_most(x, b), x.min(b));
+        }
+    }
+
     #[test]
     fn matches_std() {
         let mut worst = 0f32;

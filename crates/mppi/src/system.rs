@@ -2,6 +2,7 @@
 //! constants of the iteration, per-block state lanes (structure of arrays, f32, samples contiguous),
 //! and the distance field.
 
+use crate::fastmath::{at_least, at_most};
 use gracht_world::{Map, Vec2, VesselParams, VesselState};
 
 /// A vessel handed to the planner: its state and its local goal.
@@ -216,12 +217,14 @@ impl PlannerField {
         // trick: adding 2²³ leaves round(v) in the mantissa bits. Unlike `as i32` (saturating,
         // NaN-checking) this vectorises. round(v − 0.5) = floor(v) for the cell index.
         const MAGIC: f32 = 8_388_608.0;
-        let fx = ((x - self.origin[0]) * self.inv_res - 0.5)
-            .max(0.0)
-            .min(self.width as f32 - 1.5);
-        let fy = ((y - self.origin[1]) * self.inv_res - 0.5)
-            .max(0.0)
-            .min(self.height as f32 - 1.5);
+        let fx = at_most(
+            at_least((x - self.origin[0]) * self.inv_res - 0.5, 0.0),
+            self.width as f32 - 1.5,
+        );
+        let fy = at_most(
+            at_least((y - self.origin[1]) * self.inv_res - 0.5, 0.0),
+            self.height as f32 - 1.5,
+        );
         // 32-bit index arithmetic (the grid has < 2³² cells): it vectorises as 8 lanes, not 4.
         let i = (fx + MAGIC).to_bits() & 0x7F_FFFF;
         let j = (fy + MAGIC).to_bits() & 0x7F_FFFF;

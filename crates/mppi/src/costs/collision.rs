@@ -3,6 +3,7 @@
 //! `proximity · (1 − gap/proximity_m)²` when closer than `proximity_m`, which keeps a safe berth.
 
 use super::{CostTerm, StepContext};
+use crate::fastmath::at_least;
 
 #[derive(Debug, Clone, Copy, Default)]
 pub struct CollisionCost;
@@ -42,7 +43,7 @@ crate::simd::simd_fn! {
                     cost[l] += hit;
                 }
                 if g < reach {
-                    let z = 1.0 - g.max(0.0) / reach;
+                    let z = 1.0 - at_least(g, 0.0) / reach;
                     cost[l] += w * z * z;
                 }
             }

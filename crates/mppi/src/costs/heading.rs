@@ -2,6 +2,7 @@
 //! away; only farther than `heading_min_distance_m` from the goal (where the direction is defined).
 
 use super::{CostTerm, StepContext};
+use crate::fastmath::at_least;
 
 #[derive(Debug, Clone, Copy, Default)]
 pub struct HeadingCost;
@@ -40,7 +41,7 @@ crate::simd::simd_fn! {
                 let dx = info.goal[0] - x[l];
                 let dy = info.goal[1] - y[l];
                 let d = (dx * dx + dy * dy).sqrt();
-                let h = w * (1.0 - (c[l] * dx + s[l] * dy) / d.max(1e-6));
+                let h = w * (1.0 - (c[l] * dx + s[l] * dy) / at_least(d, 1e-6));
                 cost[l] += if d > dmin { h } else { 0.0 };
             }
         }

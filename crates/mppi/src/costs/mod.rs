@@ -9,6 +9,7 @@
 //! included.
 
 use crate::config::CostConfig;
+use crate::fastmath::at_most;
 use crate::system::{Lanes, PairLanes, PlannerField, SystemInfo};
 
 mod collision;
@@ -169,7 +170,7 @@ crate::simd::simd_fn! {
                         for b in [-1.0f32, 0.0, 1.0] {
                             let ex = odx[l] + b * bx - a * ax;
                             let ey = ody[l] + b * by - a * ay;
-                            best = best.min(ex * ex + ey * ey);
+                            best = at_most(ex * ex + ey * ey, best);
                         }
                     }
                     ogap[l] = best.sqrt() - 2.0 * fp.radius;

@@ -1,6 +1,7 @@
 //! Sailing backwards: `w · max(0, −surge)²`.
 
 use super::{CostTerm, StepContext};
+use crate::fastmath::at_least;
 
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ReversingCost;
@@ -24,7 +25,7 @@ crate::simd::simd_fn! {
             // Same length as `cost`, so the loop has no bounds checks and vectorises.
             let su = &su[..cost.len()];
             for l in 0..cost.len() {
-                let back = (-su[l]).max(0.0);
+                let back = at_least(-su[l], 0.0);
                 cost[l] += w * back * back;
             }
         }

@@ -2,6 +2,7 @@
 //! target (the reference's two-sided version also punishes slowing down for others).
 
 use super::{CostTerm, StepContext};
+use crate::fastmath::at_least;
 
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SpeedCost;
@@ -27,7 +28,7 @@ crate::simd::simd_fn! {
             // Same length as `cost`, so the loop has no bounds checks and vectorises.
             let (vx, vy) = (&vx[..cost.len()], &vy[..cost.len()]);
             for l in 0..cost.len() {
-                let over = ((vx[l] * vx[l] + vy[l] * vy[l]).sqrt() - limit).max(0.0);
+                let over = at_least((vx[l] * vx[l] + vy[l] * vy[l]).sqrt() - limit, 0.0);
                 cost[l] += w * over * over;
             }
         }

@@ -3,6 +3,7 @@
 //! `static_graded · (1 − gap/margin)²`.
 
 use super::{CostTerm, StepContext};
+use crate::fastmath::{at_least, at_most};
 
 #[derive(Debug, Clone, Copy, Default)]
 pub struct StaticObstacleCost;
@@ -80,8 +81,9 @@ crate::simd::simd_fn! {
                     val[2 * CHUNK + l] = load(idx[2 * CHUNK + l]);
                 }
                 for l in 0..m {
-                    let gap = val[l].min(val[CHUNK + l]).min(val[2 * CHUNK + l]) - fp.radius;
-                    let z = (1.0 - gap * inv_margin).max(0.0);
+                    let gap =
+                        at_most(at_most(val[l], val[CHUNK + l]), val[2 * CHUNK + l]) - fp.radius;
+                    let z = at_least(1.0 - gap * inv_margin, 0.0);
                     cost[l] += if gap < 0.0 { hit } else { graded * z * z };
                 }
             }
