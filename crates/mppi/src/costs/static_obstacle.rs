@@ -35,13 +35,13 @@ crate::simd::simd_fn! {
         const CHUNK: usize = 64;
         let mut idx = [0u32; 3 * CHUNK];
         let mut val = [0f32; 3 * CHUNK];
-        let load = |k: u32| {
-            field
-                .values
-                .get(k as usize)
-                .copied()
-                .unwrap_or(f32::NEG_INFINITY)
+        // `PlannerField::index` clamps into the grid, so `min(last)` never changes an index; it
+        // lets the compiler drop the bounds check (and its branch) of every load.
+        let values = &field.values[..];
+        let Some(last) = values.len().checked_sub(1) else {
+            return;
         };
+        let load = |k: u32| values[(k as usize).min(last)];
         for a in 0..ctx.system.n_free {
             let r = ctx.agent(a);
             let (x, y, c, s) = (
@@ -63,12 +63,10 @@ crate::simd::simd_fn! {
                 for l in 0..m {
                     idx[l] = field.index(x[l], y[l]);
                 }
-                let mut all_far = true;
                 for l in 0..m {
                     val[l] = load(idx[l]);
-                    all_far &= val[l] >= far;
                 }
-                if all_far {
+                if val[..m].iter().fold(true, |all, &v| all & (v >= far)) {
                     continue;
                 }
                 for l in 0..m {
