@@ -66,21 +66,26 @@ crate::simd::simd_fn! {
             {
                 continue;
             }
+            // Conditions as 0/1 factors in f32 lanes, combined by products (exact for 0 and 1):
+            // bool masks would be packed to bytes and back on every combination.
+            let one = |c: bool| if c { 1.0f32 } else { 0.0 };
             for l in 0..n {
-                // Masks with `&` and arithmetic instead of `&&`/`if`: no branches, so the loop
-                // vectorises.
-                let oncoming = (d[l] < radius)
-                    & (at_t0
-                        | ((ci[l] * cj[l] + si[l] * sj[l] <= cos_max)
-                            & (vxi[l] * vxi[l] + vyi[l] * vyi[l] >= vmin2)
-                            & (vxj[l] * vxj[l] + vyj[l] * vyj[l] >= vmin2)));
+                let rule = if at_t0 {
+                    1.0
+                } else {
+                    one(ci[l] * cj[l] + si[l] * sj[l] <= cos_max)
+                        * one(vxi[l] * vxi[l] + vyi[l] * vyi[l] >= vmin2)
+                        * one(vxj[l] * vxj[l] + vyj[l] * vyj[l] >= vmin2)
+                };
+                let oncoming = one(d[l] < radius) * rule;
                 // i's view of j: relative position (dx, dy); j's view of i: (−dx, −dy).
-                let i_sees =
-                    (ci[l] * dx[l] + si[l] * dy[l] > 0.0) & (ci[l] * dy[l] - si[l] * dx[l] < 0.0);
-                let j_sees =
-                    (cj[l] * dx[l] + sj[l] * dy[l] < 0.0) & (cj[l] * dy[l] - sj[l] * dx[l] > 0.0);
-                let count = (oncoming & i_sees) as u32 + (oncoming & j_sees) as u32;
-                cost[l] += count as f32 * w * (1.0 - d[l] * inv_radius);
+                let i_sees = one(ci[l] * dx[l] + si[l] * dy[l] > 0.0)
+                    * one(ci[l] * dy[l] - si[l] * dx[l] < 0.0);
+                let j_sees = one(cj[l] * dx[l] + sj[l] * dy[l] < 0.0)
+                    * one(cj[l] * dy[l] - sj[l] * dx[l] > 0.0);
+                // 0, 1 or 2: how many of the two see the other on their starboard side.
+                let count = oncoming * i_sees + oncoming * j_sees;
+                cost[l] += count * w * (1.0 - d[l] * inv_radius);
             }
         }
     }
