@@ -38,7 +38,7 @@ pub struct PlannerConfig {
     /// Seed of the sampling noise; every iteration derives its own stream from it (default: 0).
     pub seed: u64,
     /// Samples per rayon task (default: 256). Only splits the work: the plans are the same for any
-    /// multiple of 64 ([`crate::costs::GAP_GROUP`], `tests/exact.rs`).
+    /// multiple of 64 ([`crate::costs::LANE_GROUP`], `tests/exact.rs`).
     pub block_size: usize,
     /// Cell size of the planner's copy of the distance field, m: coarser than the map's 0.1 m
     /// keeps it in cache; coarsening is conservative (default: 0.2).

@@ -105,7 +105,7 @@ fn plans_are_the_bits_recorded_before_the_speed_work() {
     );
 }
 
-/// Block sizes that are multiples of [`gracht_mppi::costs::GAP_GROUP`] plan the same bits (the
+/// Block sizes that are multiples of [`gracht_mppi::costs::LANE_GROUP`] plan the same bits (the
 /// horizon of 100 steps is where a block-wide gap decision would show).
 #[test]
 fn the_block_size_does_not_change_the_plans() {

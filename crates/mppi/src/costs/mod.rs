@@ -100,16 +100,18 @@ pub fn all_terms(config: &CostConfig) -> Vec<Box<dyn CostTerm>> {
     v
 }
 
-/// Lanes that share one decision of [`compute_pairs`]: where the bounding circles of a pair come
-/// close in any lane of such a group, every lane of it gets the exact footprint gap; elsewhere the
-/// gap between the bounding circles, which is smaller (so conservative) and cheap. The groups are
-/// counted from the block's first lane, so a block of a multiple of 64 lanes — the default 256,
-/// or 64 — decides what 64-lane blocks decide: the same plans for every such block size
-/// (`tests/exact.rs`).
-pub const GAP_GROUP: usize = 64;
+/// Lanes that share a decision. Two of the planner's shortcuts are taken per group of this many
+/// lanes, not per lane: [`compute_pairs`] computes the exact footprint gap for every lane of a
+/// group where the bounding circles of the pair come close in any lane of it (elsewhere it keeps
+/// the gap between the bounding circles, smaller, so conservative, and cheap), and the
+/// static-obstacle term skips the bow and stern lookups of a group whose hull centres are all far
+/// from the quays. The groups are counted from the block's first lane, so a block of a multiple
+/// of 64 lanes — the default 256, or 64 — decides what 64-lane blocks decide: the same plans for
+/// every such block size (`tests/exact.rs`).
+pub const LANE_GROUP: usize = 64;
 
 crate::simd::simd_fn! {
-    /// Fills the pair intermediates for the current state (see [`GAP_GROUP`]).
+    /// Fills the pair intermediates for the current state (see [`LANE_GROUP`]).
     pub fn compute_pairs(system: &SystemInfo, st: &Lanes, out: &mut PairLanes) {
         let n = st.lanes;
         let fp = system.footprint;
@@ -143,8 +145,8 @@ crate::simd::simd_fn! {
                 &mut odist[..n],
                 &mut ogap[..n],
             );
-            for g0 in (0..n).step_by(GAP_GROUP) {
-                let g = g0..(g0 + GAP_GROUP).min(n);
+            for g0 in (0..n).step_by(LANE_GROUP) {
+                let g = g0..(g0 + LANE_GROUP).min(n);
                 let mut any_close = false;
                 for l in g.clone() {
                     let dx = xj[l] - xi[l];

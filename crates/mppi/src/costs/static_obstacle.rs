@@ -32,7 +32,8 @@ crate::simd::simd_fn! {
         // In chunks, passes over lanes: cell indices (vector arithmetic), loads (scalar, in cache),
         // cost (vector arithmetic, branch-free). Per-lane branches here mispredict on every other
         // sample near a quay; a per-chunk early exit does not.
-        const CHUNK: usize = 64;
+        // Groups of `LANE_GROUP` lanes: the early exit is a decision per group.
+        const CHUNK: usize = super::LANE_GROUP;
         let mut idx = [0u32; 3 * CHUNK];
         let mut val = [0f32; 3 * CHUNK];
         // `PlannerField::index` clamps into the grid, so `min(last)` never changes an index; it
