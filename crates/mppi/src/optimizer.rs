@@ -10,7 +10,7 @@
 //! Noise is drawn on knots every `noise_knot_interval` steps and interpolated linearly.
 
 use crate::config::{CostConfig, PlannerConfig};
-use crate::costs::{CostTerm, StepContext, all_terms, compute_pairs};
+use crate::costs::{CostTerm, StepContext, all_terms, compute_agents, compute_pairs};
 use crate::dynamics::{
     InputLanes, KnotInputs, sampled_input, step_first_lanes, step_first_lanes_sampled,
 };
@@ -18,7 +18,8 @@ use crate::error::PlanError;
 use crate::noise::{XoshiroLanes, fill_lanes_xoshiro};
 use crate::rules::{find_crossings, find_head_on};
 use crate::system::{
-    AgentInfo, Footprint, Lanes, ModelF32, PairLanes, PlanAgent, PlannerField, SystemInfo,
+    AgentInfo, AgentLanes, Footprint, Lanes, ModelF32, PairLanes, PlanAgent, PlannerField,
+    SystemInfo,
 };
 use gracht_world::seed::splitmix;
 use gracht_world::{AgentId, Map, Thrust, Vec2, VesselParams, VesselState, holding_thrust};
@@ -100,6 +101,7 @@ impl Plan {
 #[derive(Debug)]
 struct BlockScratch {
     lanes: Lanes,
+    agents: AgentLanes,
     pairs: PairLanes,
     inputs: InputLanes,
     /// The block's noise on knots, `noise[(knot · channels + channel) · lanes + lane]`.
@@ -113,6 +115,7 @@ impl BlockScratch {
     fn new(n_agents: usize, n_pairs: usize, lanes: usize) -> Self {
         Self {
             lanes: Lanes::new(n_agents, lanes),
+            agents: AgentLanes::new(n_agents, lanes),
             pairs: PairLanes::new(n_pairs, lanes),
             inputs: std::array::from_fn(|_| vec![0.0; n_agents * lanes]),
             noise: Vec::new(),
@@ -730,11 +733,13 @@ impl Shared<'_> {
                 sc.lanes.set_agent(a, q);
             }
         }
+        compute_agents(self.system, &sc.lanes, &mut sc.agents);
         compute_pairs(self.system, &sc.lanes, &mut sc.pairs);
         score(&StepContext {
             t,
             time_s: (t + 1) as f32 * self.dt,
             state: &sc.lanes,
+            agents: &sc.agents,
             pairs: &sc.pairs,
             system: self.system,
             field: self.field,

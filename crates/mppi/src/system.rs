@@ -311,6 +311,29 @@ impl Lanes {
     }
 }
 
+/// Shared intermediates of the agent terms at one step, computed once per agent and read by
+/// several terms: for agent a, the vector to its local goal (`goal_dx = g_x − x`, `goal_dy`) and
+/// its length (planned vessels only), and the squared world speed `vx² + vy²` (every vessel).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AgentLanes {
+    pub goal_dx: Vec<f32>,
+    pub goal_dy: Vec<f32>,
+    pub goal_dist: Vec<f32>,
+    pub speed2: Vec<f32>,
+}
+
+impl AgentLanes {
+    pub fn new(n_agents: usize, lanes: usize) -> Self {
+        let z = vec![0.0; n_agents * lanes];
+        Self {
+            goal_dx: z.clone(),
+            goal_dy: z.clone(),
+            goal_dist: z.clone(),
+            speed2: z,
+        }
+    }
+}
+
 /// Shared intermediates of the pair terms at one step, computed once and read by the collision and
 /// rule terms: for unordered pair p = (i, j), `dx = x_j − x_i`, `dy`, the centre distance and the
 /// gap between the two footprints (negative when they overlap).

@@ -40,12 +40,8 @@ crate::simd::simd_fn! {
                 &st.cos[rj.clone()],
                 &st.sin[rj.clone()],
             );
-            let (vxi, vyi, vxj, vyj) = (
-                &st.vx[ri.clone()],
-                &st.vy[ri],
-                &st.vx[rj.clone()],
-                &st.vy[rj],
-            );
+            // Squared speeds (`AgentLanes`, shared with the speed term).
+            let (v2i, v2j) = (&ctx.agents.speed2[ri], &ctx.agents.speed2[rj]);
             let (dx, dy, d) = (
                 &ctx.pairs.dx[rp.clone()],
                 &ctx.pairs.dy[rp.clone()],
@@ -54,7 +50,7 @@ crate::simd::simd_fn! {
             let n = cost.len();
             let at_t0 = ctx.system.head_on.get(p).copied().unwrap_or(false);
             let (ci, si, cj, sj) = (&ci[..n], &si[..n], &cj[..n], &sj[..n]);
-            let (vxi, vyi, vxj, vyj) = (&vxi[..n], &vyi[..n], &vxj[..n], &vyj[..n]);
+            let (v2i, v2j) = (&v2i[..n], &v2j[..n]);
             let (dx, dy, d) = (&dx[..n], &dy[..n], &d[..n]);
             // No lane of the block within range: the pair adds nothing (the loop below would add
             // 0 · w · (1 − d/r) = ±0 to every lane, which leaves the costs as they are; a NaN
@@ -74,8 +70,8 @@ crate::simd::simd_fn! {
                     1.0
                 } else {
                     one(ci[l] * cj[l] + si[l] * sj[l] <= cos_max)
-                        * one(vxi[l] * vxi[l] + vyi[l] * vyi[l] >= vmin2)
-                        * one(vxj[l] * vxj[l] + vyj[l] * vyj[l] >= vmin2)
+                        * one(v2i[l] >= vmin2)
+                        * one(v2j[l] >= vmin2)
                 };
                 let oncoming = one(d[l] < radius) * rule;
                 // i's view of j: relative position (dx, dy); j's view of i: (−dx, −dy).

@@ -22,25 +22,21 @@ crate::simd::simd_fn! {
     fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
         let w = ctx.config.heading as f32;
         let dmin = ctx.config.heading_min_distance_m as f32;
-        for (a, info) in ctx.system.agents[..ctx.system.n_free].iter().enumerate() {
+        for a in 0..ctx.system.n_free {
             let r = ctx.agent(a);
-            let (x, y, c, s) = (
-                &ctx.state.x[r.clone()],
-                &ctx.state.y[r.clone()],
+            // The vector to the goal and its length: `AgentLanes`, shared with the tracking term.
+            let (gx, gy, gd, c, s) = (
+                &ctx.agents.goal_dx[r.clone()],
+                &ctx.agents.goal_dy[r.clone()],
+                &ctx.agents.goal_dist[r.clone()],
                 &ctx.state.cos[r.clone()],
                 &ctx.state.sin[r],
             );
             // Same length as `cost`, so the loop has no bounds checks and vectorises.
-            let (x, y, c, s) = (
-                &x[..cost.len()],
-                &y[..cost.len()],
-                &c[..cost.len()],
-                &s[..cost.len()],
-            );
-            for l in 0..cost.len() {
-                let dx = info.goal[0] - x[l];
-                let dy = info.goal[1] - y[l];
-                let d = (dx * dx + dy * dy).sqrt();
+            let n = cost.len();
+            let (gx, gy, gd, c, s) = (&gx[..n], &gy[..n], &gd[..n], &c[..n], &s[..n]);
+            for l in 0..n {
+                let (dx, dy, d) = (gx[l], gy[l], gd[l]);
                 let h = w * (1.0 - (c[l] * dx + s[l] * dy) / at_least(d, 1e-6));
                 cost[l] += if d > dmin { h } else { 0.0 };
             }

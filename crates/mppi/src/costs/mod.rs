@@ -10,7 +10,7 @@
 
 use crate::config::CostConfig;
 use crate::fastmath::at_most;
-use crate::system::{Lanes, PairLanes, PlannerField, SystemInfo};
+use crate::system::{AgentLanes, Lanes, PairLanes, PlannerField, SystemInfo};
 
 mod collision;
 mod crossing;
@@ -44,6 +44,7 @@ pub struct StepContext<'a> {
     /// Time of these states from the start of the horizon, s: `(t + 1)·dt`.
     pub time_s: f32,
     pub state: &'a Lanes,
+    pub agents: &'a AgentLanes,
     pub pairs: &'a PairLanes,
     pub system: &'a SystemInfo,
     pub field: &'a PlannerField,
@@ -109,6 +110,38 @@ pub fn all_terms(config: &CostConfig) -> Vec<Box<dyn CostTerm>> {
 /// of 64 lanes — the default 256, or 64 — decides what 64-lane blocks decide: the same plans for
 /// every such block size (`tests/exact.rs`).
 pub const LANE_GROUP: usize = 64;
+
+crate::simd::simd_fn! {
+    /// Fills the agent intermediates for the current state.
+    pub fn compute_agents(system: &SystemInfo, st: &Lanes, out: &mut AgentLanes) {
+        let n = st.lanes;
+        for (a, info) in system.agents.iter().enumerate() {
+            let r = a * n..(a + 1) * n;
+            let (vx, vy, s2) = (&st.vx[r.clone()], &st.vy[r.clone()], &mut out.speed2[r.clone()]);
+            let (vx, vy, s2) = (&vx[..n], &vy[..n], &mut s2[..n]);
+            for l in 0..n {
+                s2[l] = vx[l] * vx[l] + vy[l] * vy[l];
+            }
+            if a >= system.n_free {
+                continue;
+            }
+            let (x, y) = (&st.x[r.clone()], &st.y[r.clone()]);
+            let (gx, gy, gd) = (
+                &mut out.goal_dx[r.clone()],
+                &mut out.goal_dy[r.clone()],
+                &mut out.goal_dist[r],
+            );
+            let (x, y, gx, gy, gd) = (&x[..n], &y[..n], &mut gx[..n], &mut gy[..n], &mut gd[..n]);
+            for l in 0..n {
+                let dx = info.goal[0] - x[l];
+                let dy = info.goal[1] - y[l];
+                gx[l] = dx;
+                gy[l] = dy;
+                gd[l] = (dx * dx + dy * dy).sqrt();
+            }
+        }
+    }
+}
 
 crate::simd::simd_fn! {
     /// Fills the pair intermediates for the current state (see [`LANE_GROUP`]).
@@ -244,11 +277,15 @@ pub(crate) mod test_support {
             }
         }
 
+        /// The term's cost at step `t` (the agent intermediates from the current `state`).
         pub fn eval(&self, term: &dyn CostTerm, t: usize) -> f32 {
+            let mut agents = AgentLanes::new(self.system.agents.len(), 1);
+            compute_agents(&self.system, &self.state, &mut agents);
             let ctx = StepContext {
                 t,
                 time_s: (t + 1) as f32 * 0.1,
                 state: &self.state,
+                agents: &agents,
                 pairs: &self.pairs,
                 system: &self.system,
                 field: &self.field,

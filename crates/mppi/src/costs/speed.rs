@@ -24,11 +24,12 @@ crate::simd::simd_fn! {
         let limit = ctx.system.v_ref + ctx.config.speed_margin_mps as f32;
         for a in 0..ctx.system.n_free {
             let r = ctx.agent(a);
-            let (vx, vy) = (&ctx.state.vx[r.clone()], &ctx.state.vy[r]);
+            // The squared speed `vx² + vy²`, shared with the head-on term (`AgentLanes`).
+            let v2 = &ctx.agents.speed2[r];
             // Same length as `cost`, so the loop has no bounds checks and vectorises.
-            let (vx, vy) = (&vx[..cost.len()], &vy[..cost.len()]);
+            let v2 = &v2[..cost.len()];
             for l in 0..cost.len() {
-                let over = at_least((vx[l] * vx[l] + vy[l] * vy[l]).sqrt() - limit, 0.0);
+                let over = at_least(v2[l].sqrt() - limit, 0.0);
                 cost[l] += w * over * over;
             }
         }

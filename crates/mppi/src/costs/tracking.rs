@@ -32,13 +32,10 @@ crate::simd::simd_fn! {
         for (a, info) in ctx.system.agents[..ctx.system.n_free].iter().enumerate() {
             let r = ctx.agent(a);
             let w = k / info.goal_distance0;
-            let (x, y) = (&ctx.state.x[r.clone()], &ctx.state.y[r]);
-            // Same length as `cost`, so the loop has no bounds checks and vectorises.
-            let (x, y) = (&x[..cost.len()], &y[..cost.len()]);
+            let d = &ctx.agents.goal_dist[r];
+            let d = &d[..cost.len()];
             for l in 0..cost.len() {
-                let dx = info.goal[0] - x[l];
-                let dy = info.goal[1] - y[l];
-                cost[l] += w * (dx * dx + dy * dy).sqrt();
+                cost[l] += w * d[l];
             }
         }
     }
