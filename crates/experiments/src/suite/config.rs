@@ -186,7 +186,10 @@ impl SuiteConfig {
         // the value every folder recorded before the default became 256, so that their hashes
         // stay what they were.
         let mut planner = self.planner.clone();
-        if planner.block_size % gracht_mppi::costs::LANE_GROUP == 0 {
+        if planner
+            .block_size
+            .is_multiple_of(gracht_mppi::costs::LANE_GROUP)
+        {
             planner.block_size = HASHED_BLOCK_SIZE;
         }
         SuiteConfig {
