@@ -197,14 +197,19 @@ crate::simd::simd_fn! {
                 // Where the bounding circles come close, the exact gap between the two
                 // three-circle footprints: the smallest of the nine circle-centre distances, minus
                 // two radii. Branch-free over all lanes of the group.
+                // Circle a of i (a = −1, 0, 1: stern, middle, bow) to circle b of j: the offset
+                // (dx, dy) + b·(bx, by) − a·(ax, ay), formed by adding and subtracting the circle
+                // offsets: −1·v and 1·v are exact, and a 0·v term only adds a zero, which can
+                // change nothing but the sign of a zero that is then squared — so these are the
+                // squared distances `dx + b·bx − a·ax` gave, bit for bit, in 20 operations
+                // fewer per lane.
                 for l in g {
                     let (ax, ay) = (fp.offset * ci[l], fp.offset * si[l]);
                     let (bx, by) = (fp.offset * cj[l], fp.offset * sj[l]);
+                    let (dx, dy) = (odx[l], ody[l]);
                     let mut best = f32::INFINITY;
-                    for a in [-1.0f32, 0.0, 1.0] {
-                        for b in [-1.0f32, 0.0, 1.0] {
-                            let ex = odx[l] + b * bx - a * ax;
-                            let ey = ody[l] + b * by - a * ay;
+                    for (px, py) in [(dx - bx, dy - by), (dx, dy), (dx + bx, dy + by)] {
+                        for (ex, ey) in [(px + ax, py + ay), (px, py), (px - ax, py - ay)] {
                             best = at_most(ex * ex + ey * ey, best);
                         }
                     }
