@@ -19,6 +19,15 @@ pub fn at_most(x: f32, hi: f32) -> f32 {
     if x < hi { x } else { hi }
 }
 
+/// `1 / x` when multiplying by it is dividing by `x`, bit for bit, for every dividend: when `x`
+/// is a power of two with a normal reciprocal (both are then the same scaling by 2ᵏ, rounded
+/// once). A division costs a vector unit several times a multiplication.
+pub fn exact_reciprocal(x: f32) -> Option<f32> {
+    let inv = 1.0 / x;
+    let power_of_two = |v: f32| v.is_normal() && v.to_bits() & 0x007F_FFFF == 0;
+    (power_of_two(x) && power_of_two(inv)).then_some(inv)
+}
+
 /// `(sin a, cos a)`.
 #[inline(always)]
 pub fn sin_cos(a: f32) -> (f32, f32) {
@@ -43,6 +52,42 @@ pub fn sin_cos(a: f32) -> (f32, f32) {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn exact_reciprocals_divide() {
+        use super::exact_reciprocal;
+        let ys = [
+            0.0f32,
+            -0.0,
+            1.0,
+            -3.7,
+            1e-39,
+            7e-45,
+            3.3e38,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NAN,
+            0.1,
+            123.456,
+        ];
+        for x in [4.0f32, 0.5, 1.0, -2.0, 1024.0, 2f32.powi(-100)] {
+            let inv = exact_reciprocal(x).unwrap_or_else(|| panic!("{x}"));
+            for y in ys {
+                assert_eq!((y * inv).to_bits(), (y / x).to_bits(), "{y} / {x}");
+            }
+        }
+        for x in [
+            3.0f32,
+            0.3,
+            0.0,
+            f32::INFINITY,
+            f32::NAN,
+            1e-40,
+            2f32.powi(127),
+        ] {
+            assert_eq!(exact_reciprocal(x), None, "{x}");
+        }
+    }
+
     #[test]
     fn bounds_are_std_max_and_min() {
         use super::{at_least, at_most};

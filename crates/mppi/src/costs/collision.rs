@@ -3,7 +3,7 @@
 //! `proximity · (1 − gap/proximity_m)²` when closer than `proximity_m`, which keeps a safe berth.
 
 use super::{CostTerm, StepContext};
-use crate::fastmath::at_least;
+use crate::fastmath::{at_least, exact_reciprocal};
 
 #[derive(Debug, Clone, Copy, Default)]
 pub struct CollisionCost;
@@ -37,16 +37,34 @@ crate::simd::simd_fn! {
             {
                 continue;
             }
-            for l in 0..cost.len() {
-                let g = gap[l];
-                if g < margin {
-                    cost[l] += hit;
-                }
-                if g < reach {
-                    let z = 1.0 - at_least(g, 0.0) / reach;
-                    cost[l] += w * z * z;
-                }
+            // `g / reach` as a multiplication where that is exact (the default 4 m).
+            match exact_reciprocal(reach) {
+                Some(inv) => add_pair(gap, cost, margin, hit, w, reach, |g| g * inv),
+                None => add_pair(gap, cost, margin, hit, w, reach, |g| g / reach),
             }
+        }
+    }
+}
+
+#[inline(always)]
+fn add_pair(
+    gap: &[f32],
+    cost: &mut [f32],
+    margin: f32,
+    hit: f32,
+    w: f32,
+    reach: f32,
+    per_reach: impl Fn(f32) -> f32,
+) {
+    let gap = &gap[..cost.len()];
+    for l in 0..cost.len() {
+        let g = gap[l];
+        if g < margin {
+            cost[l] += hit;
+        }
+        if g < reach {
+            let z = 1.0 - per_reach(at_least(g, 0.0));
+            cost[l] += w * z * z;
         }
     }
 }
