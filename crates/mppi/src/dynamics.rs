@@ -180,7 +180,7 @@ impl Coefficients {
     }
 }
 
-/// One lane's state after a step.
+/// One lane's pose and world velocity after a step (the rest of its state: [`heading_pass`]).
 struct Moved {
     x: f32,
     y: f32,
