@@ -195,14 +195,12 @@ crate::simd::simd_fn! {
                     continue;
                 }
                 // Where the bounding circles come close, the exact gap between the two
-                // three-circle footprints: the smallest of the nine circle-centre distances, minus
-                // two radii. Branch-free over all lanes of the group.
-                // Circle a of i (a = −1, 0, 1: stern, middle, bow) to circle b of j: the offset
-                // (dx, dy) + b·(bx, by) − a·(ax, ay), formed by adding and subtracting the circle
-                // offsets: −1·v and 1·v are exact, and a 0·v term only adds a zero, which can
-                // change nothing but the sign of a zero that is then squared — so these are the
-                // squared distances `dx + b·bx − a·ax` gave, bit for bit, in 20 operations
-                // fewer per lane.
+                // three-circle footprints, branch-free over the group: the smallest of the nine
+                // distances from circle a of i (a = −1, 0, 1: stern, middle, bow) to circle b of
+                // j, offset (dx, dy) + b·(bx, by) − a·(ax, ay), minus two radii. The offsets are
+                // formed by adding and subtracting: ±1·v is exact and a 0·v term only adds a zero
+                // (at most the sign of a zero that is then squared), so the squared distances are
+                // those of the multiplied form, bit for bit, with 20 operations fewer per lane.
                 for l in g {
                     let (ax, ay) = (fp.offset * ci[l], fp.offset * si[l]);
                     let (bx, by) = (fp.offset * cj[l], fp.offset * sj[l]);
