@@ -37,8 +37,9 @@ pub struct PlannerConfig {
     pub n_threads: usize,
     /// Seed of the sampling noise; every iteration derives its own stream from it (default: 0).
     pub seed: u64,
-    /// Samples per rayon task (default: 256). Only splits the work: the plans are the same for any
-    /// multiple of 64 ([`crate::costs::LANE_GROUP`], `tests/exact.rs`).
+    /// The most samples per rayon task (default: 384). Only splits the work: from 64 up, the
+    /// blocks are sized by [`Self::block_lanes`] in multiples of 64, and the plans are the same
+    /// for any of them ([`crate::costs::LANE_GROUP`], `tests/exact.rs`).
     pub block_size: usize,
     /// Cell size of the planner's copy of the distance field, m: coarser than the map's 0.1 m
     /// keeps it in cache; coarsening is conservative (default: 0.2).
@@ -65,7 +66,7 @@ impl Default for PlannerConfig {
             sensing_radius_m: 60.0,
             n_threads: 0,
             seed: 0,
-            block_size: 256,
+            block_size: 384,
             field_resolution_m: 0.2,
             goal_sight_margin_m: 2.0,
             goal_sight_step_m: 0.5,
@@ -163,6 +164,29 @@ impl PlannerConfig {
             ));
         }
         Ok(())
+    }
+
+    /// Lanes of each block of samples: as few blocks as `block_size` allows, each the smallest
+    /// multiple of 64 that holds its share of the K samples — or one block more, where that pads
+    /// fewer lanes (K = 4500: 12 blocks of 384, 4 608 lanes; K = 1000: 4 of 256, not 3 of 384).
+    /// Fewer, larger blocks spend less on the per-block, per-step calls; the padding lanes past K
+    /// are rolled out for nothing. A `block_size` under 64 is taken as it is (and plans
+    /// differently: the shortcuts of [`crate::costs::LANE_GROUP`] are taken per 64 lanes).
+    pub fn block_lanes(&self) -> usize {
+        const GROUP: usize = crate::costs::LANE_GROUP;
+        let (k, cap) = (self.n_samples.max(1), self.block_size.max(1));
+        if cap < GROUP {
+            return cap;
+        }
+        let cap = cap / GROUP * GROUP;
+        let lanes_for = |blocks: usize| k.div_ceil(blocks).div_ceil(GROUP) * GROUP;
+        let fewest = k.div_ceil(cap);
+        let (b0, b1) = (lanes_for(fewest), lanes_for(fewest + 1));
+        if b1 * (fewest + 1) < b0 * fewest {
+            b1
+        } else {
+            b0
+        }
     }
 
     /// Number of noise knots over the horizon.
@@ -324,5 +348,50 @@ impl CostConfig {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::PlannerConfig;
+
+    #[test]
+    fn blocks_are_multiples_of_64_with_little_padding() {
+        let lanes = |k: usize, cap: usize| {
+            PlannerConfig {
+                n_samples: k,
+                block_size: cap,
+                ..PlannerConfig::default()
+            }
+            .block_lanes()
+        };
+        // (K, cap) → lanes per block.
+        for (k, cap, b) in [
+            (4500, 384, 384), // 12 blocks, 4 608 lanes
+            (4500, 256, 256), // 18 blocks, 4 608 lanes
+            (1000, 384, 256), // 4 × 256 = 1 024 lanes, not 3 × 384 = 1 152
+            (256, 384, 256),
+            (96, 384, 128),
+            (1, 384, 64),
+            (4500, 100, 64),    // a cap that is no multiple of 64: its multiple below
+            (4000, 4096, 4032), // one block: the 63 groups that hold K
+            (4500, 4096, 2304), // two blocks, as few as the cap allows
+            (300, 16, 16),      // under 64: taken as it is
+        ] {
+            assert_eq!(lanes(k, cap), b, "K = {k}, block_size = {cap}");
+        }
+        for k in 1..3000 {
+            for cap in [64, 128, 200, 384, 512] {
+                let b = lanes(k, cap);
+                let blocks = k.div_ceil(b);
+                assert!(b % 64 == 0 && b <= cap, "K = {k}, cap {cap}: {b}");
+                // Never more padding than the cap's own blocks would have.
+                let own = cap / 64 * 64;
+                assert!(
+                    blocks * b <= k.div_ceil(own) * own,
+                    "K = {k}, cap {cap}: {b}"
+                );
+            }
+        }
     }
 }

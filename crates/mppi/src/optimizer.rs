@@ -3,7 +3,8 @@
 //! `w_k = exp(−(S_k − S_min)/λ)/η`, average `U* = Σ w_k Ũ_k`, and shift U* by one step as the
 //! next prior.
 //!
-//! Layout: samples are processed in blocks of `block_size` lanes (one rayon task per block). In a
+//! Layout: samples are processed in blocks of lanes (`PlannerConfig::block_lanes`, one rayon task
+//! per block). In a
 //! block every quantity is a contiguous run of lanes per agent, so the inner loops vectorise. The
 //! noise of sample k comes from its own RNG stream (seeded from the iteration and k), blocks reduce
 //! their partial sums in a fixed order: the result is bit-identical for any number of threads.
@@ -227,7 +228,7 @@ impl Planner {
     }
 
     fn n_blocks(&self) -> usize {
-        self.config.n_samples.div_ceil(self.config.block_size)
+        self.config.n_samples.div_ceil(self.config.block_lanes())
     }
 
     fn ensure_buffers(&mut self, n_agents: usize) {
@@ -235,7 +236,7 @@ impl Planner {
             return;
         }
         let cfg = &self.config;
-        let b = cfg.block_size;
+        let b = cfg.block_lanes();
         let nb = self.n_blocks();
         let nc = 4 * n_agents;
         let n_pairs = n_agents * n_agents.saturating_sub(1) / 2;
@@ -454,7 +455,7 @@ impl Planner {
         starts: &[VesselState],
     ) -> Result<(PlanTimings, f64, f64), PlanError> {
         let cfg = self.config.clone();
-        let (b, n_steps, n_knots) = (cfg.block_size, cfg.n_steps, cfg.n_knots());
+        let (b, n_steps, n_knots) = (cfg.block_lanes(), cfg.n_steps, cfg.n_knots());
         let nc = 4 * system.n_agents();
         let k_total = cfg.n_samples;
         let interval = cfg.noise_knot_interval;

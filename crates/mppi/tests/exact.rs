@@ -105,13 +105,14 @@ fn plans_are_the_bits_recorded_before_the_speed_work() {
     );
 }
 
-/// Block sizes that are multiples of [`gracht_mppi::costs::LANE_GROUP`] plan the same bits (the
-/// horizon of 100 steps is where a block-wide gap decision would show).
+/// Block sizes from 64 up plan the same bits: the blocks are multiples of
+/// [`gracht_mppi::costs::LANE_GROUP`] (`PlannerConfig::block_lanes`; the horizon of 100 steps is
+/// where a block-wide gap decision would show).
 #[test]
 fn the_block_size_does_not_change_the_plans() {
     for (n, d) in [(2, false), (3, false), (4, true)] {
         let base = hash(&plans(n, d, 64, 100));
-        for b in [128, 192, 256, 512] {
+        for b in [100, 128, 192, 256, 384, 512] {
             assert_eq!(
                 hash(&plans(n, d, b, 100)),
                 base,

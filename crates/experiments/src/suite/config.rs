@@ -183,8 +183,8 @@ impl SuiteConfig {
         predictors.lbm_weights = None;
         // A block size that is a multiple of 64 only splits the work (the plans are the same for
         // any, `gracht-mppi`'s `tests/exact.rs`): not part of what defines the episodes. Held at
-        // the value every folder recorded before the default became 256, so that their hashes
-        // stay what they were.
+        // the value every folder recorded before the default became 256 (now 384), so that their
+        // hashes stay what they were.
         let mut planner = self.planner.clone();
         if planner
             .block_size
@@ -252,7 +252,7 @@ mod tests {
     #[test]
     fn the_block_size_is_not_part_of_a_suites_identity() {
         let base = SuiteConfig::preset("high").unwrap_or_else(|e| panic!("{e}"));
-        for b in [64, 128, 256, 1024] {
+        for b in [64, 128, 256, 384, 1024] {
             let mut c = base.clone();
             c.planner.block_size = b;
             assert!(c.same_experiments(&base), "block {b}");
@@ -263,7 +263,10 @@ mod tests {
         c.planner.n_samples += 1;
         assert!(!c.same_experiments(&base));
         assert_ne!(c.experiments_hash(), base.experiments_hash());
-        // A block size that is not a multiple of 64 may decide footprint gaps differently.
+        // A block size that is not a multiple of 64 stays part of the identity: today it is a cap
+        // (`PlannerConfig::block_lanes` sizes blocks in multiples of 64, the same plans), but a
+        // folder recorded with one before was planned with blocks of exactly that many lanes,
+        // whose lane groups decide footprint gaps differently.
         let mut c = base.clone();
         c.planner.block_size = 100;
         assert!(!c.same_experiments(&base));
