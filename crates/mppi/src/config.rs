@@ -189,6 +189,16 @@ impl PlannerConfig {
         }
     }
 
+    /// Lanes of all blocks together: K rounded up to the 64-lane groups of
+    /// [`crate::costs::LANE_GROUP`] — blocks of [`Self::block_lanes`], the last one as many
+    /// groups as the rest of K needs (K = 4500: 11 × 384 + 320 = 4 544). A group of padding lanes
+    /// alone would decide nothing for any sample. With blocks under 64 lanes, whole blocks.
+    pub fn sample_lanes(&self) -> usize {
+        let (k, b) = (self.n_samples.max(1), self.block_lanes());
+        let unit = b.min(crate::costs::LANE_GROUP);
+        k.div_ceil(unit) * unit
+    }
+
     /// Number of noise knots over the horizon.
     pub fn n_knots(&self) -> usize {
         (self.n_steps - 1) / self.noise_knot_interval + 2
@@ -380,9 +390,32 @@ mod tests {
         ] {
             assert_eq!(lanes(k, cap), b, "K = {k}, block_size = {cap}");
         }
+        let all = |k: usize, cap: usize| {
+            PlannerConfig {
+                n_samples: k,
+                block_size: cap,
+                ..PlannerConfig::default()
+            }
+            .sample_lanes()
+        };
+        // K = 4500: 11 blocks of 384 and one of 320; under 64 lanes, whole blocks.
+        assert_eq!(all(4500, 384), 4544);
+        assert_eq!(all(4500, 256), 4544);
+        assert_eq!(all(1000, 384), 1024);
+        assert_eq!(all(300, 16), 304);
         for k in 1..3000 {
             for cap in [64, 128, 200, 384, 512] {
                 let b = lanes(k, cap);
+                // The lanes of all blocks: K's groups, the last block no longer than the others.
+                let n = all(k, cap);
+                assert!(
+                    n >= k && n < k + 64 && n % 64 == 0,
+                    "K = {k}, cap {cap}: {n}"
+                );
+                assert!(
+                    n > (k.div_ceil(b) - 1) * b && n <= k.div_ceil(b) * b,
+                    "K = {k}"
+                );
                 let blocks = k.div_ceil(b);
                 assert!(b % 64 == 0 && b <= cap, "K = {k}, cap {cap}: {b}");
                 // Never more padding than the cap's own blocks would have.

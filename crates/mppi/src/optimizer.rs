@@ -152,7 +152,8 @@ pub struct Planner {
     weights: Vec<f64>,
     partial: Vec<f64>,
     prior_flat: Vec<f32>,
-    /// One scratch per worker thread (blocks reset it), behind an uncontended lock.
+    /// Two scratches per worker thread, behind uncontended locks (blocks reset them): `2i` for
+    /// the full blocks, `2i + 1` for the last, shorter one (see `PlannerConfig::sample_lanes`).
     scratch: Vec<Padded<Mutex<BlockScratch>>>,
     single: BlockScratch,
 }
@@ -227,21 +228,16 @@ impl Planner {
         self.priors.clear();
     }
 
-    fn n_blocks(&self) -> usize {
-        self.config.n_samples.div_ceil(self.config.block_lanes())
-    }
-
     fn ensure_buffers(&mut self, n_agents: usize) {
         if n_agents == self.n_agents && !self.scratch.is_empty() {
             return;
         }
         let cfg = &self.config;
-        let b = cfg.block_lanes();
-        let nb = self.n_blocks();
+        let lanes = cfg.sample_lanes();
         let nc = 4 * n_agents;
         let n_pairs = n_agents * n_agents.saturating_sub(1) / 2;
-        self.costs = vec![0.0; nb * b];
-        self.weights = vec![0.0; nb * b];
+        self.costs = vec![0.0; lanes];
+        self.weights = vec![0.0; lanes];
         self.partial = vec![0.0; cfg.n_steps * nc];
         self.prior_flat = vec![0.0; cfg.n_steps * nc];
         self.scratch.clear();
@@ -501,25 +497,37 @@ impl Planner {
             rayon::current_num_threads().max(1)
         };
         let n_pairs = system.pairs.len();
-        while self.scratch.len() < threads {
+        // The last block holds what is left of the lanes (`PlannerConfig::sample_lanes`).
+        let last = match self.costs.len() {
+            0 => b,
+            n => n - (n - 1) / b * b,
+        };
+        while self.scratch.len() < 2 * threads {
+            let lanes = if self.scratch.len().is_multiple_of(2) {
+                b
+            } else {
+                last
+            };
             self.scratch.push(Padded(Mutex::new(BlockScratch::new(
                 system.n_agents(),
                 n_pairs,
-                b,
+                lanes,
             ))));
         }
         let scratch = &self.scratch;
         let block = |(blk, cost): (usize, &mut [f32])| {
-            // One scratch per worker thread; the lock is never contended.
-            let slot = if sequential {
+            // Two scratches per worker thread, one for each block size; the locks are never
+            // contended.
+            let worker = if sequential {
                 0
             } else {
-                rayon::current_thread_index().unwrap_or(0) % scratch.len()
+                rayon::current_thread_index().unwrap_or(0) % (scratch.len() / 2)
             };
+            let slot = 2 * worker + usize::from(cost.len() != b);
             let mut guard = scratch[slot].0.lock().unwrap_or_else(|e| e.into_inner());
             let sc = &mut *guard;
             let t_n = Instant::now();
-            noise_for.block(blk, b, sc);
+            noise_for.block(blk * b, cost.len(), sc);
             noise_ns.fetch_add(t_n.elapsed().as_nanos() as u64, Ordering::Relaxed);
             sc.lanes.reset(starts);
             cost.fill(0.0);
@@ -770,15 +778,16 @@ impl NoiseSource<'_> {
         self.iter_seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
     }
 
-    /// Noise of block `blk` (lanes = samples `blk · b …`) into `sc.noise`, lanes in groups of 16.
-    fn block(&self, blk: usize, b: usize, sc: &mut BlockScratch) {
+    /// Noise of the block of `b` lanes whose first lane is sample `first` into `sc.noise`, lanes
+    /// in groups of 16.
+    fn block(&self, first: usize, b: usize, sc: &mut BlockScratch) {
         const GROUP: usize = 16;
         let per_sample = self.sigma.len();
         sc.noise.resize(per_sample * b, 0.0);
         for g0 in (0..b).step_by(GROUP) {
             let gn = GROUP.min(b - g0);
             for gl in 0..gn {
-                sc.rngs.seed_lane(gl, self.seed(blk * b + g0 + gl));
+                sc.rngs.seed_lane(gl, self.seed(first + g0 + gl));
             }
             fill_lanes_xoshiro(
                 &mut sc.rngs,
@@ -791,7 +800,7 @@ impl NoiseSource<'_> {
         }
         // The prior (sample 0) and the padding past K are not perturbed.
         for l in 0..b {
-            let k = blk * b + l;
+            let k = first + l;
             if k == 0 || k >= self.k_total {
                 for i in 0..per_sample {
                     sc.noise[i * b + l] = 0.0;
