@@ -47,12 +47,28 @@ pub fn fill_lanes_xoshiro(
     stride: usize,
     bits: &mut Vec<u32>,
 ) {
+    fill_some_lanes_xoshiro(rngs, lanes, sigma, &[], out, stride, bits);
+}
+
+/// [`fill_lanes_xoshiro`] for a caller that reads only some of the values: pair i (values i and
+/// i + ⌈n/2⌉, see [`fill_lanes`]) is transformed only where `needed[i]`, and both its values are
+/// 0 elsewhere; an empty `needed` is every pair. Every pair's bits are drawn all the same, so the
+/// streams end where they would, and the values that are computed are the same bits.
+pub fn fill_some_lanes_xoshiro(
+    rngs: &mut XoshiroLanes,
+    lanes: usize,
+    sigma: &[f32],
+    needed: &[bool],
+    out: &mut [f32],
+    stride: usize,
+    bits: &mut Vec<u32>,
+) {
     let lanes = lanes.min(MAX_LANES);
     let half = sigma.len().div_ceil(2);
     bits.resize(2 * half * MAX_LANES, 0);
     let (b1, b2) = bits.split_at_mut(half * MAX_LANES);
     draw_bits(&mut rngs.s, b1, b2);
-    gaussians(b1, b2, sigma, out, stride, lanes);
+    gaussians(b1, b2, sigma, needed, out, stride, lanes);
 }
 
 crate::simd::simd_fn! {
@@ -107,14 +123,22 @@ pub fn fill_lanes<R: Rng>(
             b2[i * MAX_LANES + l] = (r >> 32) as u32;
         }
     }
-    gaussians(b1, b2, sigma, out, stride, lanes);
+    gaussians(b1, b2, sigma, &[], out, stride, lanes);
 }
 
 crate::simd::simd_fn! {
     /// Box–Muller over the lanes of `fill_lanes`: pair i's bits (`b1`, `b2`, 16 lanes per pair)
-    /// into values i and i + ⌈n/2⌉, scaled by σ.
-    fn gaussians(b1: &[u32], b2: &[u32], sigma: &[f32], out: &mut [f32], stride: usize, lanes: usize) {
-        gaussians_body(b1, b2, sigma, out, stride, lanes);
+    /// into values i and i + ⌈n/2⌉, scaled by σ (zeros for a pair that `needed` leaves out).
+    fn gaussians(
+        b1: &[u32],
+        b2: &[u32],
+        sigma: &[f32],
+        needed: &[bool],
+        out: &mut [f32],
+        stride: usize,
+        lanes: usize,
+    ) {
+        gaussians_body(b1, b2, sigma, needed, out, stride, lanes);
     }
 }
 
@@ -123,6 +147,7 @@ fn gaussians_body(
     b1: &[u32],
     b2: &[u32],
     sigma: &[f32],
+    needed: &[bool],
     out: &mut [f32],
     stride: usize,
     lanes: usize,
@@ -132,6 +157,13 @@ fn gaussians_body(
     let n = sigma.len();
     let half = n.div_ceil(2);
     for i in 0..half {
+        if !needed.get(i).copied().unwrap_or(true) {
+            out[i * stride..i * stride + lanes].fill(0.0);
+            if i + half < n {
+                out[(i + half) * stride..(i + half) * stride + lanes].fill(0.0);
+            }
+            continue;
+        }
         let (x1, x2) = (
             &b1[i * MAX_LANES..i * MAX_LANES + lanes],
             &b2[i * MAX_LANES..i * MAX_LANES + lanes],
@@ -200,6 +232,42 @@ mod tests {
         fill_lanes(&mut [mk(2)], &sigma, &mut b, 1, &mut bits);
         for i in 0..7 {
             assert_eq!(a[i * 3 + 1], b[i]);
+        }
+    }
+
+    /// Leaving pairs out zeroes exactly their two values, and changes no other value and no
+    /// stream: a second draw after it is what a second full draw gives.
+    #[test]
+    fn pairs_left_out_are_zero_and_the_rest_unchanged() {
+        let (n, lanes) = (21usize, 16usize);
+        let half = n.div_ceil(2);
+        let sigma: Vec<f32> = (0..n).map(|i| 0.25 + i as f32).collect();
+        let needed: Vec<bool> = (0..half).map(|i| i % 3 != 1).collect();
+        let seed = |xo: &mut XoshiroLanes| {
+            for l in 0..lanes {
+                xo.seed_lane(l, 1000 + l as u64);
+            }
+        };
+        let (mut full, mut some) = (XoshiroLanes::default(), XoshiroLanes::default());
+        seed(&mut full);
+        seed(&mut some);
+        let mut bits = Vec::new();
+        for round in 0..2 {
+            let (mut want, mut got) = (vec![0f32; n * lanes], vec![7f32; n * lanes]);
+            fill_lanes_xoshiro(&mut full, lanes, &sigma, &mut want, lanes, &mut bits);
+            let mask: &[bool] = if round == 0 { &needed } else { &[] };
+            fill_some_lanes_xoshiro(&mut some, lanes, &sigma, mask, &mut got, lanes, &mut bits);
+            for i in 0..n {
+                let pair = if i < half { i } else { i - half };
+                for l in 0..lanes {
+                    let (w, g) = (want[i * lanes + l], got[i * lanes + l]);
+                    if mask.get(pair).copied().unwrap_or(true) {
+                        assert_eq!(w.to_bits(), g.to_bits(), "round {round}, value {i}");
+                    } else {
+                        assert_eq!(g.to_bits(), 0f32.to_bits(), "value {i} left out");
+                    }
+                }
+            }
         }
     }
 

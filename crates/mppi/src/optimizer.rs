@@ -16,7 +16,7 @@ use crate::dynamics::{
     InputLanes, KnotInputs, sampled_input, step_first_lanes, step_first_lanes_sampled,
 };
 use crate::error::PlanError;
-use crate::noise::{XoshiroLanes, fill_lanes_xoshiro};
+use crate::noise::{XoshiroLanes, fill_lanes_xoshiro, fill_some_lanes_xoshiro};
 use crate::rules::{find_crossings, find_head_on};
 use crate::system::{
     AgentInfo, AgentLanes, Footprint, Lanes, ModelF32, PairLanes, PlanAgent, PlannerField,
@@ -471,10 +471,21 @@ impl Planner {
                 }
             })
             .collect();
+        // Decoupled planning samples only the first `n_free` vessels: the Box–Muller pairs whose
+        // two values both belong to fixed ones are not transformed in the blocks (the weighted
+        // update draws every value again, `NoiseSource::sample`).
+        let needed: Vec<bool> = if system.n_free < system.n_agents() {
+            let half = per_sample.div_ceil(2);
+            let sampled = |v: usize| v < per_sample && (v % nc) / 4 < system.n_free;
+            (0..half).map(|i| sampled(i) || sampled(i + half)).collect()
+        } else {
+            Vec::new()
+        };
         let iter_seed = splitmix(cfg.seed ^ splitmix(self.iteration));
         let noise_for = NoiseSource {
             iter_seed,
             sigma: &sigma,
+            needed: &needed,
             k_total,
         };
         let t_roll = Instant::now();
@@ -582,22 +593,33 @@ impl Planner {
         // sum runs over a few hundred samples, sequentially, in index order (deterministic).
         let sum = &mut self.partial[..n_steps * nc];
         sum.fill(0.0);
-        for (k, &w) in self.weights.iter().enumerate() {
-            if w < 1e-10 {
-                continue;
-            }
-            // Sample k's noise again, from its own stream: the same values its rollout used.
+        let weighted: Vec<usize> = (0..self.weights.len())
+            .filter(|&k| self.weights[k] >= 1e-10)
+            .collect();
+        let per_sample = sigma.len();
+        let mut nz = vec![0f32; per_sample];
+        // Their noise again, from their own streams (the same values their rollouts used), 16
+        // samples at a time; then each sample's sum in index order.
+        for group in weighted.chunks(crate::noise::MAX_LANES) {
             let sc = &mut self.single;
-            noise_for.sample(k, sc);
-            let nz = &sc.noise;
-            for t in 0..n_steps {
-                let q = t / interval;
-                let alpha = (t % interval) as f32 / interval as f32;
-                for ch in 0..nc {
-                    let n0 = nz[q * nc + ch];
-                    let n1 = nz[(q + 1) * nc + ch];
-                    let u = sampled_input(self.prior_flat[t * nc + ch], n0, n1, alpha, max_u);
-                    sum[t * nc + ch] += w * u as f64;
+            noise_for.samples(group, sc);
+            for (l, &k) in group.iter().enumerate() {
+                let w = self.weights[k];
+                for (i, v) in nz.iter_mut().enumerate() {
+                    *v = sc.noise[i * crate::noise::MAX_LANES + l];
+                }
+                for t in 0..n_steps {
+                    let q = t / interval;
+                    let alpha = (t % interval) as f32 / interval as f32;
+                    // Each step's channels as slices of exactly `nc`: no bounds checks, so the loop
+                    // vectorises.
+                    let (n0, n1) = (&nz[q * nc..(q + 1) * nc], &nz[(q + 1) * nc..(q + 2) * nc]);
+                    let prior = &self.prior_flat[t * nc..(t + 1) * nc];
+                    let sum = &mut sum[t * nc..(t + 1) * nc];
+                    for ch in 0..nc {
+                        let u = sampled_input(prior[ch], n0[ch], n1[ch], alpha, max_u);
+                        sum[ch] += w * u as f64;
+                    }
                 }
             }
         }
@@ -769,6 +791,9 @@ struct NoiseSource<'a> {
     iter_seed: u64,
     /// σ per noise value (knot-major, channel-minor), already scaled by √ν.
     sigma: &'a [f32],
+    /// Per Box–Muller pair of a block's noise (values i and i + ⌈n/2⌉): whether the rollout
+    /// reads either value — it reads only the sampled vessels' channels; empty: every pair.
+    needed: &'a [bool],
     k_total: usize,
 }
 
@@ -789,10 +814,11 @@ impl NoiseSource<'_> {
             for gl in 0..gn {
                 sc.rngs.seed_lane(gl, self.seed(first + g0 + gl));
             }
-            fill_lanes_xoshiro(
+            fill_some_lanes_xoshiro(
                 &mut sc.rngs,
                 gn,
                 self.sigma,
+                self.needed,
                 &mut sc.noise[g0..],
                 b,
                 &mut sc.bits,
@@ -809,16 +835,32 @@ impl NoiseSource<'_> {
         }
     }
 
-    /// Noise of sample `k` alone into `sc.noise[..per_sample]`.
-    fn sample(&self, k: usize, sc: &mut BlockScratch) {
+    /// Noise of up to 16 samples `ks` (every value of each, the fixed vessels' channels too) into
+    /// `sc.noise`: value i of `ks[l]` at `i · 16 + l`.
+    fn samples(&self, ks: &[usize], sc: &mut BlockScratch) {
+        const LANES: usize = crate::noise::MAX_LANES;
+        let ks = &ks[..ks.len().min(LANES)];
         let per_sample = self.sigma.len();
-        sc.noise.resize(per_sample, 0.0);
-        if k == 0 || k >= self.k_total {
-            sc.noise.fill(0.0);
-            return;
+        sc.noise.resize(per_sample * LANES, 0.0);
+        for (l, &k) in ks.iter().enumerate() {
+            sc.rngs.seed_lane(l, self.seed(k));
         }
-        sc.rngs.seed_lane(0, self.seed(k));
-        fill_lanes_xoshiro(&mut sc.rngs, 1, self.sigma, &mut sc.noise, 1, &mut sc.bits);
+        fill_lanes_xoshiro(
+            &mut sc.rngs,
+            ks.len(),
+            self.sigma,
+            &mut sc.noise,
+            LANES,
+            &mut sc.bits,
+        );
+        // The prior (sample 0) and the padding past K are not perturbed.
+        for (l, &k) in ks.iter().enumerate() {
+            if k == 0 || k >= self.k_total {
+                for i in 0..per_sample {
+                    sc.noise[i * LANES + l] = 0.0;
+                }
+            }
+        }
     }
 }
 
