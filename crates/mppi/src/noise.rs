@@ -24,15 +24,18 @@ impl XoshiroLanes {
     /// the first 32 bytes of SplitMix64 from `seed` (as `rand_xoshiro` seeds it), and, were they
     /// all zero, those of SplitMix64 from 0 (its fallback for the all-zero seed).
     pub fn seed_lane(&mut self, l: usize, seed: u64) {
-        let mut bytes = [0u8; 32];
-        SplitMix64::seed_from_u64(seed).fill_bytes(&mut bytes);
-        if bytes.iter().all(|&b| b == 0) {
-            SplitMix64::seed_from_u64(0).fill_bytes(&mut bytes);
+        // SplitMix64 fills the 32 seed bytes with four `next_u64` in little-endian order, so
+        // its words are the state's words.
+        let words = |seed: u64| {
+            let mut sm = SplitMix64::seed_from_u64(seed);
+            [sm.next_u64(), sm.next_u64(), sm.next_u64(), sm.next_u64()]
+        };
+        let mut state = words(seed);
+        if state == [0; 4] {
+            state = words(0);
         }
-        for (w, word) in self.s.iter_mut().enumerate() {
-            let mut le = [0u8; 8];
-            le.copy_from_slice(&bytes[8 * w..8 * w + 8]);
-            word[l] = u64::from_le_bytes(le);
+        for (word, v) in self.s.iter_mut().zip(state) {
+            word[l] = v;
         }
     }
 }
@@ -152,7 +155,8 @@ fn gaussians_body(
     stride: usize,
     lanes: usize,
 ) {
-    // (≤ 16 lanes, so that `hi[l]` needs no bounds check and the loops vectorise.)
+    // (≤ 16 lanes, and slices of exactly that many: the loops have no bounds checks and
+    // vectorise.)
     let lanes = lanes.min(MAX_LANES);
     let n = sigma.len();
     let half = n.div_ceil(2);
@@ -169,17 +173,21 @@ fn gaussians_body(
             &b2[i * MAX_LANES..i * MAX_LANES + lanes],
         );
         let s_lo = sigma[i];
-        let lo = &mut out[i * stride..i * stride + lanes];
         if i + half < n {
             let s_hi = sigma[i + half];
-            let mut hi = [0f32; MAX_LANES];
+            // Value i + ⌈n/2⌉'s lanes come after value i's: two disjoint slices.
+            let (before, after) = out.split_at_mut((i + half) * stride);
+            let (lo, hi) = (
+                &mut before[i * stride..i * stride + lanes],
+                &mut after[..lanes],
+            );
             for l in 0..lanes {
                 let (c, s) = box_muller(x1[l], x2[l]);
                 lo[l] = s_lo * c;
                 hi[l] = s_hi * s;
             }
-            out[(i + half) * stride..(i + half) * stride + lanes].copy_from_slice(&hi[..lanes]);
         } else {
+            let lo = &mut out[i * stride..i * stride + lanes];
             for l in 0..lanes {
                 lo[l] = s_lo * box_muller(x1[l], x2[l]).0;
             }
