@@ -168,7 +168,8 @@ impl PlannerConfig {
 
     /// Lanes of each block of samples: as few blocks as `block_size` allows, each the smallest
     /// multiple of 64 that holds its share of the K samples — or one block more, where that pads
-    /// fewer lanes (K = 4500: 12 blocks of 384, 4 608 lanes; K = 1000: 4 of 256, not 3 of 384).
+    /// fewer lanes (K = 4500: blocks of 384, the last shorter, [`Self::sample_lanes`]; K = 1000:
+    /// 4 of 256, not 3 of 384).
     /// Fewer, larger blocks spend less on the per-block, per-step calls; the padding lanes past K
     /// are rolled out for nothing. A `block_size` under 64 is taken as it is (and plans
     /// differently: the shortcuts of [`crate::costs::LANE_GROUP`] are taken per 64 lanes).
@@ -367,14 +368,13 @@ mod tests {
 
     #[test]
     fn blocks_are_multiples_of_64_with_little_padding() {
-        let lanes = |k: usize, cap: usize| {
-            PlannerConfig {
-                n_samples: k,
-                block_size: cap,
-                ..PlannerConfig::default()
-            }
-            .block_lanes()
+        let cfg = |k: usize, cap: usize| PlannerConfig {
+            n_samples: k,
+            block_size: cap,
+            ..PlannerConfig::default()
         };
+        let lanes = |k: usize, cap: usize| cfg(k, cap).block_lanes();
+        let all = |k: usize, cap: usize| cfg(k, cap).sample_lanes();
         // (K, cap) → lanes per block.
         for (k, cap, b) in [
             (4500, 384, 384), // 12 blocks, 4 608 lanes
@@ -390,14 +390,6 @@ mod tests {
         ] {
             assert_eq!(lanes(k, cap), b, "K = {k}, block_size = {cap}");
         }
-        let all = |k: usize, cap: usize| {
-            PlannerConfig {
-                n_samples: k,
-                block_size: cap,
-                ..PlannerConfig::default()
-            }
-            .sample_lanes()
-        };
         // K = 4500: 11 blocks of 384 and one of 320; under 64 lanes, whole blocks.
         assert_eq!(all(4500, 384), 4544);
         assert_eq!(all(4500, 256), 4544);

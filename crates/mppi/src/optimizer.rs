@@ -3,9 +3,9 @@
 //! `w_k = exp(−(S_k − S_min)/λ)/η`, average `U* = Σ w_k Ũ_k`, and shift U* by one step as the
 //! next prior.
 //!
-//! Layout: samples are processed in blocks of lanes (`PlannerConfig::block_lanes`, one rayon task
-//! per block). In a
-//! block every quantity is a contiguous run of lanes per agent, so the inner loops vectorise. The
+//! Layout: samples are processed in blocks of lanes (`PlannerConfig::block_lanes`; one rayon task
+//! per block). In a block every quantity is a contiguous run of lanes per agent, so the inner
+//! loops vectorise. The
 //! noise of sample k comes from its own RNG stream (seeded from the iteration and k), blocks reduce
 //! their partial sums in a fixed order: the result is bit-identical for any number of threads.
 //! Noise is drawn on knots every `noise_knot_interval` steps and interpolated linearly.
@@ -473,7 +473,7 @@ impl Planner {
             .collect();
         // Decoupled planning samples only the first `n_free` vessels: the Box–Muller pairs whose
         // two values both belong to fixed ones are not transformed in the blocks (the weighted
-        // update draws every value again, `NoiseSource::sample`).
+        // update draws every value again, `NoiseSource::samples`).
         let needed: Vec<bool> = if system.n_free < system.n_agents() {
             let half = per_sample.div_ceil(2);
             let sampled = |v: usize| v < per_sample && (v % nc) / 4 < system.n_free;
@@ -824,12 +824,21 @@ impl NoiseSource<'_> {
                 &mut sc.bits,
             );
         }
-        // The prior (sample 0) and the padding past K are not perturbed.
-        for l in 0..b {
-            let k = first + l;
+        self.zero_unperturbed((0..b).map(|l| (l, first + l)), &mut sc.noise, b);
+    }
+
+    /// Zeroes the noise of lane l, for each `(l, k)`, where sample k is not perturbed: the prior
+    /// (sample 0) and the padding past K. Value i of lane l is at `i · stride + l`.
+    fn zero_unperturbed(
+        &self,
+        lanes: impl Iterator<Item = (usize, usize)>,
+        noise: &mut [f32],
+        stride: usize,
+    ) {
+        for (l, k) in lanes {
             if k == 0 || k >= self.k_total {
-                for i in 0..per_sample {
-                    sc.noise[i * b + l] = 0.0;
+                for i in 0..self.sigma.len() {
+                    noise[i * stride + l] = 0.0;
                 }
             }
         }
@@ -853,14 +862,7 @@ impl NoiseSource<'_> {
             LANES,
             &mut sc.bits,
         );
-        // The prior (sample 0) and the padding past K are not perturbed.
-        for (l, &k) in ks.iter().enumerate() {
-            if k == 0 || k >= self.k_total {
-                for i in 0..per_sample {
-                    sc.noise[i * LANES + l] = 0.0;
-                }
-            }
-        }
+        self.zero_unperturbed(ks.iter().copied().enumerate(), &mut sc.noise, LANES);
     }
 }
 
