@@ -19,8 +19,8 @@ use crate::error::PlanError;
 use crate::noise::{XoshiroLanes, fill_lanes_xoshiro, fill_some_lanes_xoshiro};
 use crate::rules::{find_crossings, find_head_on};
 use crate::system::{
-    AgentInfo, AgentLanes, Footprint, Lanes, ModelF32, PairLanes, PlanAgent, PlannerField,
-    SystemInfo,
+    AgentInfo, AgentLanes, Footprint, LaneState, Lanes, ModelF32, PairLanes, PlanAgent,
+    PlannerField, SystemInfo,
 };
 use gracht_world::seed::splitmix;
 use gracht_world::{AgentId, Map, Thrust, Vec2, VesselParams, VesselState, holding_thrust};
@@ -337,7 +337,10 @@ impl Planner {
             }
         }
         system.n_free = n_free;
-        system.fixed = fixed;
+        system.fixed = fixed
+            .iter()
+            .map(|track| track.iter().map(LaneState::of).collect())
+            .collect();
         let starts: Vec<VesselState> = agents.iter().map(|a| a.state).collect();
         self.load_prior(agents);
         self.iteration += 1;
@@ -760,9 +763,20 @@ impl Shared<'_> {
     /// The fixed vessels' states, the pair geometry and the costs of the step just taken.
     fn after_step(&self, sc: &mut BlockScratch, t: usize, score: impl FnOnce(&StepContext<'_>)) {
         for a in self.system.n_free..self.system.n_agents() {
-            if let Some(q) = self.system.fixed_state(a, t + 1) {
-                sc.lanes.set_agent(a, q);
+            let Some(v) = self.system.fixed_state(a, t + 1) else {
+                continue;
+            };
+            // After the first step the lanes hold the state after t steps (the model moves only
+            // the sampled agents): where the track holds it, there is nothing new to write.
+            if t > 0
+                && self
+                    .system
+                    .fixed_state(a, t)
+                    .is_some_and(|p| p.same_bits(v))
+            {
+                continue;
             }
+            sc.lanes.set_agent_to(a, v);
         }
         compute_agents(self.system, &sc.lanes, &mut sc.agents);
         compute_pairs(self.system, &sc.lanes, &mut sc.pairs);

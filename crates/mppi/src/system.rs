@@ -112,10 +112,10 @@ pub struct SystemInfo {
     pub v_ref: f32,
     pub dt: f32,
     /// Decoupled planning: agents from `n_free` on are not sampled; their states over the horizon
-    /// are given, `fixed[a − n_free][t]` being the state after t steps (the last one held).
-    /// Interaction-aware planning has `n_free = n_agents` and no fixed tracks.
+    /// are given, `fixed[a − n_free][t]` being the state after t steps (the last one held), as a
+    /// lane holds it. Interaction-aware planning has `n_free = n_agents` and no fixed tracks.
     pub n_free: usize,
-    pub fixed: Vec<Vec<VesselState>>,
+    pub fixed: Vec<Vec<LaneState>>,
 }
 
 impl SystemInfo {
@@ -124,7 +124,7 @@ impl SystemInfo {
     }
 
     /// The given state of fixed agent `a` after `t` steps.
-    pub fn fixed_state(&self, a: usize, t: usize) -> Option<&VesselState> {
+    pub fn fixed_state(&self, a: usize, t: usize) -> Option<&LaneState> {
         let track = self.fixed.get(a.checked_sub(self.n_free)?)?;
         track.get(t.min(track.len().saturating_sub(1)))
     }
@@ -242,6 +242,53 @@ impl PlannerField {
     }
 }
 
+/// One vessel's state as a lane of [`Lanes`] holds it, in f32 (heading's cos and sin and the body
+/// velocities included).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaneState {
+    pub x: f32,
+    pub y: f32,
+    pub psi: f32,
+    pub cos: f32,
+    pub sin: f32,
+    pub vx: f32,
+    pub vy: f32,
+    pub r: f32,
+    pub surge: f32,
+    pub sway: f32,
+}
+
+impl LaneState {
+    pub fn of(q: &VesselState) -> Self {
+        let (s, c) = q.heading.sin_cos();
+        let (su, sw) = q.body_velocity();
+        Self {
+            x: q.x as f32,
+            y: q.y as f32,
+            psi: q.heading as f32,
+            cos: c as f32,
+            sin: s as f32,
+            vx: q.vx as f32,
+            vy: q.vy as f32,
+            r: q.yaw_rate as f32,
+            surge: su as f32,
+            sway: sw as f32,
+        }
+    }
+
+    /// The same bits in every field (NaN included), so that setting one after the other would
+    /// write nothing new.
+    pub fn same_bits(&self, o: &Self) -> bool {
+        let bits = |v: &Self| {
+            [
+                v.x, v.y, v.psi, v.cos, v.sin, v.vx, v.vy, v.r, v.surge, v.sway,
+            ]
+            .map(f32::to_bits)
+        };
+        bits(self) == bits(o)
+    }
+}
+
 /// Per-block state of every agent, structure of arrays: `x[a * lanes + l]` is agent a in lane l.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Lanes {
@@ -289,20 +336,23 @@ impl Lanes {
 
     /// Sets every lane of agent `a` to state `q`.
     pub fn set_agent(&mut self, a: usize, q: &VesselState) {
+        self.set_agent_to(a, &LaneState::of(q));
+    }
+
+    /// Sets every lane of agent `a` to `v`.
+    pub fn set_agent_to(&mut self, a: usize, v: &LaneState) {
         let n = self.lanes;
-        let (s, c) = q.heading.sin_cos();
-        let (su, sw) = q.body_velocity();
         let r = a * n..(a + 1) * n;
-        self.x[r.clone()].fill(q.x as f32);
-        self.y[r.clone()].fill(q.y as f32);
-        self.psi[r.clone()].fill(q.heading as f32);
-        self.cos[r.clone()].fill(c as f32);
-        self.sin[r.clone()].fill(s as f32);
-        self.vx[r.clone()].fill(q.vx as f32);
-        self.vy[r.clone()].fill(q.vy as f32);
-        self.r[r.clone()].fill(q.yaw_rate as f32);
-        self.surge[r.clone()].fill(su as f32);
-        self.sway[r].fill(sw as f32);
+        self.x[r.clone()].fill(v.x);
+        self.y[r.clone()].fill(v.y);
+        self.psi[r.clone()].fill(v.psi);
+        self.cos[r.clone()].fill(v.cos);
+        self.sin[r.clone()].fill(v.sin);
+        self.vx[r.clone()].fill(v.vx);
+        self.vy[r.clone()].fill(v.vy);
+        self.r[r.clone()].fill(v.r);
+        self.surge[r.clone()].fill(v.surge);
+        self.sway[r].fill(v.sway);
     }
 
     pub fn agent(&self, v: &[f32], a: usize) -> std::ops::Range<usize> {
