@@ -57,15 +57,15 @@ fn add_pair(
     per_reach: impl Fn(f32) -> f32,
 ) {
     let gap = &gap[..cost.len()];
+    // Selects, not branches: `if … { cost[l] += … }` compiles to masked loads and stores of
+    // `cost`, the second waiting on the first (slow on AMD). Where a condition is false the
+    // select adds +0, which leaves a cost as it is: costs start at +0 and only grow (a NaN
+    // stays NaN), so the sums are the same bits.
     for l in 0..cost.len() {
         let g = gap[l];
-        if g < margin {
-            cost[l] += hit;
-        }
-        if g < reach {
-            let z = 1.0 - per_reach(at_least(g, 0.0));
-            cost[l] += w * z * z;
-        }
+        let z = 1.0 - per_reach(at_least(g, 0.0));
+        let c = cost[l] + if g < margin { hit } else { 0.0 };
+        cost[l] = c + if g < reach { w * z * z } else { 0.0 };
     }
 }
 
@@ -101,5 +101,51 @@ mod tests {
             &[[9.0, 0.0], [50.0, 0.0]],
         );
         assert_eq!(f.eval(&CollisionCost, 0), 0.0);
+    }
+
+    /// The select form adds what the branches `if g < margin { c += hit }` and
+    /// `if g < reach { c += w·z² }` added, bit for bit, for every cost a lane can hold before
+    /// the term (+0, positive, infinite, NaN) and gaps on both sides of both bounds.
+    #[test]
+    fn selects_add_what_the_branches_added() {
+        let (margin, hit, w, reach) = (0.5f32, 1000.0f32, 10.0f32, 4.0f32);
+        let gaps = [
+            f32::NAN,
+            f32::NEG_INFINITY,
+            -3.0,
+            -0.0,
+            0.0,
+            0.25,
+            0.5,
+            0.500_001,
+            1.7,
+            3.999_999,
+            4.0,
+            4.5,
+            f32::INFINITY,
+        ];
+        let starts = [0.0f32, 1e-30, 0.3, 17.25, 1e30, f32::INFINITY, f32::NAN];
+        for per_reach in [|g: f32| g * 0.25, |g: f32| g / 4.0] {
+            let mut cost = Vec::new();
+            let mut expected = Vec::new();
+            for &c0 in &starts {
+                for &g in &gaps {
+                    let mut c = c0;
+                    if g < margin {
+                        c += hit;
+                    }
+                    if g < reach {
+                        let z = 1.0 - per_reach(at_least(g, 0.0));
+                        c += w * z * z;
+                    }
+                    expected.push(c.to_bits());
+                    cost.push(c0);
+                }
+            }
+            let gap: Vec<f32> = starts.iter().flat_map(|_| gaps).collect();
+            add_pair(&gap, &mut cost, margin, hit, w, reach, per_reach);
+            let got: Vec<u32> = cost.iter().map(|c| c.to_bits()).collect();
+            assert_eq!(got, expected);
+        }
     }
 }

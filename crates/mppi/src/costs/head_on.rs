@@ -66,13 +66,12 @@ crate::simd::simd_fn! {
             // bool masks would be packed to bytes and back on every combination.
             let one = |c: bool| if c { 1.0f32 } else { 0.0 };
             for l in 0..n {
-                let rule = if at_t0 {
-                    1.0
-                } else {
-                    one(ci[l] * cj[l] + si[l] * sj[l] <= cos_max)
-                        * one(v2i[l] >= vmin2)
-                        * one(v2j[l] >= vmin2)
-                };
+                // Computed in every lane, then chosen: reads under the condition would compile
+                // to masked loads.
+                let sampled = one(ci[l] * cj[l] + si[l] * sj[l] <= cos_max)
+                    * one(v2i[l] >= vmin2)
+                    * one(v2j[l] >= vmin2);
+                let rule = if at_t0 { 1.0 } else { sampled };
                 let oncoming = one(d[l] < radius) * rule;
                 // i's view of j: relative position (dx, dy); j's view of i: (−dx, −dy).
                 let i_sees = one(ci[l] * dx[l] + si[l] * dy[l] > 0.0)
