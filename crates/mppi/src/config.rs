@@ -200,6 +200,13 @@ impl PlannerConfig {
         k.div_ceil(unit) * unit
     }
 
+    /// Lanes of the last block: what [`Self::sample_lanes`] leaves after the full blocks of
+    /// [`Self::block_lanes`] (K = 4500: 320).
+    pub fn last_block_lanes(&self) -> usize {
+        let (total, b) = (self.sample_lanes(), self.block_lanes());
+        total - (total - 1) / b * b
+    }
+
     /// Number of noise knots over the horizon.
     pub fn n_knots(&self) -> usize {
         (self.n_steps - 1) / self.noise_knot_interval + 2
@@ -395,6 +402,11 @@ mod tests {
         assert_eq!(all(4500, 256), 4544);
         assert_eq!(all(1000, 384), 1024);
         assert_eq!(all(300, 16), 304);
+        let last = |k: usize, cap: usize| cfg(k, cap).last_block_lanes();
+        assert_eq!(last(4500, 384), 320);
+        assert_eq!(last(1000, 384), 256);
+        assert_eq!(last(4500, 4096), 2240);
+        assert_eq!(last(300, 16), 16);
         for k in 1..3000 {
             for cap in [64, 128, 200, 384, 512] {
                 let b = lanes(k, cap);
@@ -409,6 +421,12 @@ mod tests {
                     "K = {k}"
                 );
                 let blocks = k.div_ceil(b);
+                // The full blocks and the last one make up all the lanes.
+                let l = last(k, cap);
+                assert!(
+                    l > 0 && l <= b && (blocks - 1) * b + l == n,
+                    "K = {k}, cap {cap}"
+                );
                 assert!(b % 64 == 0 && b <= cap, "K = {k}, cap {cap}: {b}");
                 // Never more padding than the cap's own blocks would have.
                 let own = cap / 64 * 64;

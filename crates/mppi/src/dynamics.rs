@@ -6,7 +6,9 @@
 use crate::fastmath::{at_least, at_most, sin_cos};
 use crate::system::{Lanes, ModelF32};
 
-/// Inputs of one step for one block: `u[ch][a * lanes + l]` for thruster ch of agent a in lane l.
+/// Inputs of one step: `u[ch][a * lanes + l]` for thruster ch of agent a in lane l (the single-lane
+/// rollout of U*; the sampled blocks compute theirs in the model's loop,
+/// [`step_first_lanes_sampled`]).
 pub type InputLanes = [Vec<f32>; 4];
 
 /// Advances every lane of every agent by one step of `dt` seconds with inputs `u` (already
@@ -16,10 +18,11 @@ pub fn step_lanes(m: &ModelF32, st: &mut Lanes, u: &InputLanes, dt: f32) {
 }
 
 crate::simd::simd_fn! {
-    /// [`step_lanes`] for the first `n` lanes only (the first `n / lanes` agents): the agents after
-    /// them are moved by someone else (the fixed, forecast vessels of decoupled planning).
-    pub fn step_first_lanes(m: &ModelF32, st: &mut Lanes, u: &InputLanes, dt: f32, n: usize) {
-        let n = n.min(st.x.len());
+    /// [`step_lanes`] for the first `n_lanes` lanes only (the first `n_lanes / lanes` agents): the
+    /// agents after them are moved by someone else (the fixed, forecast vessels of decoupled
+    /// planning).
+    pub fn step_first_lanes(m: &ModelF32, st: &mut Lanes, u: &InputLanes, dt: f32, n_lanes: usize) {
+        let n = n_lanes.min(st.x.len());
         let (x, y, psi, cs, sn) = (
             &mut st.x[..n],
             &mut st.y[..n],
@@ -76,7 +79,8 @@ pub fn sampled_input(prior: f32, n0: f32, n1: f32, alpha: f32, max: f32) -> f32 
     at_most(at_least(prior + n0 + alpha * (n1 - n0), -max), max)
 }
 
-/// [`step_first_lanes`] with the inputs of [`KnotInputs`] (the first `n_free` agents).
+/// [`step_first_lanes`] with the inputs of [`KnotInputs`], for the first `n_free` *agents* (where
+/// `step_first_lanes` counts lanes).
 pub fn step_first_lanes_sampled(
     m: &ModelF32,
     st: &mut Lanes,

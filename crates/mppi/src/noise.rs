@@ -53,6 +53,15 @@ pub fn fill_lanes_xoshiro(
     fill_some_lanes_xoshiro(rngs, lanes, sigma, &[], out, stride, bits);
 }
 
+/// Per Box–Muller pair of `n` values (values i and i + ⌈n/2⌉, see [`fill_lanes`]): whether the
+/// caller reads either of them, value v being read where `read(v)` — the `needed` of
+/// [`fill_some_lanes_xoshiro`].
+pub fn pairs_needed(n: usize, read: impl Fn(usize) -> bool) -> Vec<bool> {
+    let half = n.div_ceil(2);
+    let reads = |v: usize| v < n && read(v);
+    (0..half).map(|i| reads(i) || reads(i + half)).collect()
+}
+
 /// [`fill_lanes_xoshiro`] for a caller that reads only some of the values: pair i (values i and
 /// i + ⌈n/2⌉, see [`fill_lanes`]) is transformed only where `needed[i]`, and both its values are
 /// 0 elsewhere; an empty `needed` is every pair. Every pair's bits are drawn all the same, so the
@@ -241,6 +250,17 @@ mod tests {
         for i in 0..7 {
             assert_eq!(a[i * 3 + 1], b[i]);
         }
+    }
+
+    /// A pair is needed where either of its two values is read: values i and i + ⌈n/2⌉.
+    #[test]
+    fn pairs_needed_pairs_value_i_with_i_plus_half() {
+        // n = 5: pairs (0, 3), (1, 4) and (2, —).
+        assert_eq!(pairs_needed(5, |v| v == 4), [false, true, false]);
+        assert_eq!(pairs_needed(5, |v| v == 3), [true, false, false]);
+        assert_eq!(pairs_needed(5, |v| v == 2), [false, false, true]);
+        assert_eq!(pairs_needed(6, |v| v == 5), [false, false, true]);
+        assert_eq!(pairs_needed(4, |_| false), [false, false]);
     }
 
     /// Leaving pairs out zeroes exactly their two values, and changes no other value and no

@@ -5,10 +5,11 @@
 //!
 //! Layout: samples are processed in blocks of lanes (`PlannerConfig::block_lanes`; one rayon task
 //! per block). In a block every quantity is a contiguous run of lanes per agent, so the inner
-//! loops vectorise. The
-//! noise of sample k comes from its own RNG stream (seeded from the iteration and k), blocks reduce
-//! their partial sums in a fixed order: the result is bit-identical for any number of threads.
-//! Noise is drawn on knots every `noise_knot_interval` steps and interpolated linearly.
+//! loops vectorise. The noise of sample k comes from its own RNG stream (seeded from the iteration
+//! and k), a sample's cost depends on its own lanes and its group of 64 (`costs::LANE_GROUP`)
+//! alone, and the weighted average sums the samples in index order: the result is bit-identical
+//! for any number of threads and any block size. Noise is drawn on knots every
+//! `noise_knot_interval` steps and interpolated linearly.
 
 use crate::config::{CostConfig, PlannerConfig};
 use crate::costs::{CostTerm, StepContext, all_terms, compute_agents, compute_pairs};
@@ -16,7 +17,7 @@ use crate::dynamics::{
     InputLanes, KnotInputs, sampled_input, step_first_lanes, step_first_lanes_sampled,
 };
 use crate::error::PlanError;
-use crate::noise::{XoshiroLanes, fill_lanes_xoshiro, fill_some_lanes_xoshiro};
+use crate::noise::{XoshiroLanes, fill_lanes_xoshiro, fill_some_lanes_xoshiro, pairs_needed};
 use crate::rules::{find_crossings, find_head_on};
 use crate::system::{
     AgentInfo, AgentLanes, Footprint, LaneState, Lanes, ModelF32, PairLanes, PlanAgent,
@@ -118,7 +119,15 @@ impl BlockScratch {
             lanes: Lanes::new(n_agents, lanes),
             agents: AgentLanes::new(n_agents, lanes),
             pairs: PairLanes::new(n_pairs, lanes),
-            inputs: std::array::from_fn(|_| vec![0.0; n_agents * lanes]),
+            // Only the single-lane rollout of U* reads inputs from here (`optimal_rollout`); the
+            // blocks compute theirs in the model's loop.
+            inputs: std::array::from_fn(|_| {
+                if lanes == 1 {
+                    vec![0.0; n_agents]
+                } else {
+                    Vec::new()
+                }
+            }),
             noise: Vec::new(),
             rngs: XoshiroLanes::default(),
             bits: Vec::new(),
@@ -464,7 +473,8 @@ impl Planner {
         // thread's scratch, so it stays in cache), then the rollouts and costs.
         let std_scale = cfg.nu.sqrt();
         let per_sample = n_knots * nc;
-        // Fixed agents' channels get no noise (their states are overwritten anyway).
+        // Fixed agents' channels get no noise (the model never steps them: their states come
+        // from their tracks).
         let sigma: Vec<f32> = (0..per_sample)
             .map(|i| {
                 if (i % nc) / 4 < system.n_free {
@@ -478,9 +488,7 @@ impl Planner {
         // two values both belong to fixed ones are not transformed in the blocks (the weighted
         // update draws every value again, `NoiseSource::samples`).
         let needed: Vec<bool> = if system.n_free < system.n_agents() {
-            let half = per_sample.div_ceil(2);
-            let sampled = |v: usize| v < per_sample && (v % nc) / 4 < system.n_free;
-            (0..half).map(|i| sampled(i) || sampled(i + half)).collect()
+            pairs_needed(per_sample, |v| (v % nc) / 4 < system.n_free)
         } else {
             Vec::new()
         };
@@ -512,10 +520,7 @@ impl Planner {
         };
         let n_pairs = system.pairs.len();
         // The last block holds what is left of the lanes (`PlannerConfig::sample_lanes`).
-        let last = match self.costs.len() {
-            0 => b,
-            n => n - (n - 1) / b * b,
-        };
+        let last = cfg.last_block_lanes();
         while self.scratch.len() < 2 * threads {
             let lanes = if self.scratch.len().is_multiple_of(2) {
                 b

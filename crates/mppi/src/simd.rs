@@ -1,12 +1,15 @@
 //! The widest vector instructions the CPU has, chosen at run time for the planner's hot loops.
 //!
 //! The build targets x86-64-v3 (AVX2, 8 f32 lanes per instruction; `.cargo/config.toml`). On a
-//! CPU with AVX-512 (16 lanes) the hot loops — the batched model, the pair geometry, every cost
-//! term, the sampled inputs and the Box–Muller transform — run a second copy of their code,
-//! compiled with AVX-512 enabled, that [`simd_fn!`] selects on each call from one flag. The two
-//! copies perform the same IEEE operations in the same order on each lane (no fused multiply-adds
-//! that the other lacks, no reordered reductions: the loops are lane-wise), so the plans are
-//! bit-identical either way — tested (`tests/simd.rs`) on any machine that has both.
+//! CPU with AVX-512 (16 lanes) the hot loops — the batched model with its sampled inputs, the
+//! agent and pair geometry, every cost term, the random bits and the Box–Muller transform — run a
+//! second copy of their code, compiled with AVX-512 enabled, that [`simd_fn!`] selects on each
+//! call from one flag. The two copies perform the same IEEE operations in the same order on each
+//! lane (no fused multiply-adds that the other lacks, no reordered reductions: the loops are
+//! lane-wise), so the plans are bit-identical either way — tested (`tests/simd.rs`) on any
+//! machine that has both (the test passes without checking anything where the CPU lacks AVX-512).
+//! A new hot loop — a new cost term's — gets the AVX-512 copy only inside `simd_fn!`; outside it,
+//! it runs the AVX2 copy on every CPU, as correct and slower.
 //!
 //! The flag is detected once (`is_x86_feature_detected!`); `GRACHT_SIMD=avx2` in the environment
 //! keeps the AVX2 copy, and [`set_level`] switches it (benchmarks and the test).

@@ -201,6 +201,11 @@ impl PlannerField {
             v[(j + 1) * w + 1..(j + 1) * w + 1 + width]
                 .copy_from_slice(&values[j * width..(j + 1) * width]);
         }
+        // An unknown (NaN) clearance reads as an obstacle: the lookups' bounds would otherwise
+        // carry the NaN into a footprint's gap, which costs nothing.
+        for c in v.iter_mut().filter(|c| c.is_nan()) {
+            *c = BORDER_M;
+        }
         Self {
             origin: [origin[0] - resolution_m, origin[1] - resolution_m],
             inv_res: 1.0 / resolution_m,

@@ -1,7 +1,9 @@
 //! The planner computes, bit for bit, what it computed before the speed work of issue 13: every
 //! input, trajectory and cost of consecutive plans (warm starts included) on the Prinsengracht
 //! junction fixture — centralized for one to four vessels and decoupled — hashes to the value
-//! recorded when the test was written. A speed change that alters one bit of one plan fails here.
+//! recorded when the test was written (with the code of f135560), which the code from before
+//! issue 13 (f550182) also gives: this test, run on that commit, passes. A speed change that
+//! alters one bit of one plan fails here.
 //!
 //! The block size only splits the work: plans are the same for any multiple of 64 lanes (tested
 //! below), so it may be chosen for speed.

@@ -59,8 +59,9 @@ fn add_pair(
     let gap = &gap[..cost.len()];
     // Selects, not branches: `if … { cost[l] += … }` compiles to masked loads and stores of
     // `cost`, the second waiting on the first (slow on AMD). Where a condition is false the
-    // select adds +0, which leaves a cost as it is: costs start at +0 and only grow (a NaN
-    // stays NaN), so the sums are the same bits.
+    // select adds +0, which leaves a cost as it is: c + 0 is c for every c but −0, and a cost is
+    // never −0 (it starts at +0, and a sum is −0 only where both terms are), so the sums are the
+    // same bits (a NaN stays NaN).
     for l in 0..cost.len() {
         let g = gap[l];
         let z = 1.0 - per_reach(at_least(g, 0.0));
@@ -105,7 +106,8 @@ mod tests {
 
     /// The select form adds what the branches `if g < margin { c += hit }` and
     /// `if g < reach { c += w·z² }` added, bit for bit, for every cost a lane can hold before
-    /// the term (+0, positive, infinite, NaN) and gaps on both sides of both bounds.
+    /// the term (+0, tiny negative ones from the polynomial sin/cos of the heading and stand-on
+    /// terms, positive, infinite, NaN; never −0) and gaps on both sides of both bounds.
     #[test]
     fn selects_add_what_the_branches_added() {
         let (margin, hit, w, reach) = (0.5f32, 1000.0f32, 10.0f32, 4.0f32);
@@ -124,7 +126,16 @@ mod tests {
             4.5,
             f32::INFINITY,
         ];
-        let starts = [0.0f32, 1e-30, 0.3, 17.25, 1e30, f32::INFINITY, f32::NAN];
+        let starts = [
+            0.0f32,
+            -3e-7,
+            1e-30,
+            0.3,
+            17.25,
+            1e30,
+            f32::INFINITY,
+            f32::NAN,
+        ];
         for per_reach in [|g: f32| g * 0.25, |g: f32| g / 4.0] {
             let mut cost = Vec::new();
             let mut expected = Vec::new();

@@ -53,12 +53,13 @@ crate::simd::simd_fn! {
             let (v2i, v2j) = (&v2i[..n], &v2j[..n]);
             let (dx, dy, d) = (&dx[..n], &dy[..n], &d[..n]);
             // No lane of the block within range: the pair adds nothing (the loop below would add
-            // 0 · w · (1 − d/r) = ±0 to every lane, which leaves the costs as they are; a NaN
-            // distance would add NaN, so it is not skipped). A branch-free OR over the lanes: it
-            // vectorises, where an early-exit `all` costs more than it saves for pairs in range.
+            // 0 · w · (1 − d/r) = ±0 to every lane, which leaves the costs as they are; a NaN or
+            // infinite distance would add NaN, so it is not skipped). A branch-free OR over the
+            // lanes: it vectorises, where an early-exit `all` costs more than it saves for pairs
+            // in range.
             if !d
                 .iter()
-                .fold(false, |any, &x| any | (x < radius) | x.is_nan())
+                .fold(false, |any, &x| any | (x < radius) | x.is_nan() | (x == f32::INFINITY))
             {
                 continue;
             }
@@ -146,5 +147,18 @@ mod tests {
         assert_eq!(f.eval(&HeadOnCost, 0), 0.0);
         f.system.head_on = vec![true];
         assert!((f.eval(&HeadOnCost, 0) - 20.0 * (1.0 - d / 15.0)).abs() < 1e-4);
+    }
+
+    /// The range skip changes nothing: a distance that overflows f32 (a vessel 1e39 m away) adds
+    /// 0 · (1 − ∞) = NaN in the loop, and so the pair is not skipped (the sample's cost then
+    /// counts as infinite, as it did before the skip).
+    #[test]
+    fn the_range_skip_keeps_an_infinite_distance() {
+        let f = Fixture::new(
+            &[moving(0.0, 0.0, 0.0, 1.0), moving(1e39, 0.0, PI, 1.0)],
+            &[[30.0, 0.0], [-20.0, 0.0]],
+        );
+        assert_eq!(f.pairs.dist[0], f32::INFINITY);
+        assert!(f.eval(&HeadOnCost, 0).is_nan());
     }
 }

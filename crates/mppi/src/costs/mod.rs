@@ -107,8 +107,8 @@ pub fn all_terms(config: &CostConfig) -> Vec<Box<dyn CostTerm>> {
 /// the gap between the bounding circles, smaller, so conservative, and cheap), and the
 /// static-obstacle term skips the bow and stern lookups of a group whose hull centres are all far
 /// from the quays. The groups are counted from the block's first lane, so a block of a multiple
-/// of 64 lanes — the default 384, or 64 — decides what 64-lane blocks decide: the same plans for
-/// every such block size (`tests/exact.rs`).
+/// of 64 lanes — 384 for the default K, 256 for K = 1000, or 64 — decides what 64-lane blocks
+/// decide: the same plans for every such block size (`tests/exact.rs`).
 pub const LANE_GROUP: usize = 64;
 
 crate::simd::simd_fn! {

@@ -113,4 +113,18 @@ mod tests {
         f.state.x[0] = 1.0;
         assert_eq!(f.eval(&StaticObstacleCost, 0), 1000.0);
     }
+
+    /// Field cells with an unknown (NaN) clearance under the hull's centre read as an obstacle,
+    /// not as a gap that costs nothing.
+    #[test]
+    fn unknown_clearance_is_an_obstacle() {
+        let mut f = Fixture::new(&[moving(0.0, 0.0, 0.0, 1.0)], &[[9.0, 9.0]]);
+        let mut open = vec![50.0f32; 200 * 200];
+        // The four 1 m cells around the centre (0, 0), on the grid from −100.
+        for (i, j) in [(99, 99), (99, 100), (100, 99), (100, 100)] {
+            open[j * 200 + i] = f32::NAN;
+        }
+        f.field = crate::system::PlannerField::from_values([-100.0, -100.0], 1.0, 200, 200, &open);
+        assert_eq!(f.eval(&StaticObstacleCost, 0), 1000.0);
+    }
 }
