@@ -8,7 +8,7 @@
 //! loops vectorise. The noise of sample k comes from its own RNG stream (seeded from the iteration
 //! and k), a sample's cost depends on its own lanes and its group of 64 (`costs::LANE_GROUP`)
 //! alone, and the weighted average sums the samples in index order: the result is bit-identical
-//! for any number of threads and any block size. Noise is drawn on knots every
+//! for any number of threads and any block size from 64 lanes up. Noise is drawn on knots every
 //! `noise_knot_interval` steps and interpolated linearly.
 
 use crate::config::{CostConfig, PlannerConfig};
