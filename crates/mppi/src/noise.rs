@@ -150,55 +150,42 @@ crate::simd::simd_fn! {
         stride: usize,
         lanes: usize,
     ) {
-        gaussians_body(b1, b2, sigma, needed, out, stride, lanes);
-    }
-}
-
-#[inline(always)]
-fn gaussians_body(
-    b1: &[u32],
-    b2: &[u32],
-    sigma: &[f32],
-    needed: &[bool],
-    out: &mut [f32],
-    stride: usize,
-    lanes: usize,
-) {
-    // (≤ 16 lanes, and slices of exactly that many: the loops have no bounds checks and
-    // vectorise.)
-    let lanes = lanes.min(MAX_LANES);
-    let n = sigma.len();
-    let half = n.div_ceil(2);
-    for i in 0..half {
-        if !needed.get(i).copied().unwrap_or(true) {
-            out[i * stride..i * stride + lanes].fill(0.0);
-            if i + half < n {
-                out[(i + half) * stride..(i + half) * stride + lanes].fill(0.0);
+        // (≤ 16 lanes, and slices of exactly that many: the loops have no bounds checks and
+        // vectorise.)
+        let lanes = lanes.min(MAX_LANES);
+        let n = sigma.len();
+        let half = n.div_ceil(2);
+        for i in 0..half {
+            if !needed.get(i).copied().unwrap_or(true) {
+                out[i * stride..i * stride + lanes].fill(0.0);
+                if i + half < n {
+                    out[(i + half) * stride..(i + half) * stride + lanes].fill(0.0);
+                }
+                continue;
             }
-            continue;
-        }
-        let (x1, x2) = (
-            &b1[i * MAX_LANES..i * MAX_LANES + lanes],
-            &b2[i * MAX_LANES..i * MAX_LANES + lanes],
-        );
-        let s_lo = sigma[i];
-        if i + half < n {
-            let s_hi = sigma[i + half];
-            // Value i + ⌈n/2⌉'s lanes come after value i's: two disjoint slices.
-            let (before, after) = out.split_at_mut((i + half) * stride);
-            let (lo, hi) = (
-                &mut before[i * stride..i * stride + lanes],
-                &mut after[..lanes],
+            let (x1, x2) = (
+                &b1[i * MAX_LANES..i * MAX_LANES + lanes],
+                &b2[i * MAX_LANES..i * MAX_LANES + lanes],
             );
-            for l in 0..lanes {
-                let (c, s) = box_muller(x1[l], x2[l]);
-                lo[l] = s_lo * c;
-                hi[l] = s_hi * s;
-            }
-        } else {
-            let lo = &mut out[i * stride..i * stride + lanes];
-            for l in 0..lanes {
-                lo[l] = s_lo * box_muller(x1[l], x2[l]).0;
+            let s_lo = sigma[i];
+            if i + half < n {
+                let s_hi = sigma[i + half];
+                // Value i + ⌈n/2⌉'s lanes come after value i's: two disjoint slices.
+                let (before, after) = out.split_at_mut((i + half) * stride);
+                let (lo, hi) = (
+                    &mut before[i * stride..i * stride + lanes],
+                    &mut after[..lanes],
+                );
+                for l in 0..lanes {
+                    let (c, s) = box_muller(x1[l], x2[l]);
+                    lo[l] = s_lo * c;
+                    hi[l] = s_hi * s;
+                }
+            } else {
+                let lo = &mut out[i * stride..i * stride + lanes];
+                for l in 0..lanes {
+                    lo[l] = s_lo * box_muller(x1[l], x2[l]).0;
+                }
             }
         }
     }

@@ -119,15 +119,9 @@ impl BlockScratch {
             lanes: Lanes::new(n_agents, lanes),
             agents: AgentLanes::new(n_agents, lanes),
             pairs: PairLanes::new(n_pairs, lanes),
-            // Only the single-lane rollout of U* reads inputs from here (`optimal_rollout`); the
-            // blocks compute theirs in the model's loop.
-            inputs: std::array::from_fn(|_| {
-                if lanes == 1 {
-                    vec![0.0; n_agents]
-                } else {
-                    Vec::new()
-                }
-            }),
+            // One lane's: only the single-lane rollout of U* reads inputs from here
+            // (`optimal_rollout`); the blocks compute theirs in the model's loop.
+            inputs: std::array::from_fn(|_| vec![0.0; n_agents]),
             noise: Vec::new(),
             rngs: XoshiroLanes::default(),
             bits: Vec::new(),
