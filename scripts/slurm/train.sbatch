@@ -4,7 +4,7 @@
 # checkpoint in $MODEL (a run of another configuration in it is refused, not overwritten).
 #   DATA=/scratch/$USER/gracht-data/dataset MODEL=/scratch/$USER/lbm sbatch scripts/slurm/train.sbatch
 #
-# Resources, from measurements (models/lbm/README.md): the shipped model (13 000 steps on the
+# Resources, from measurements (models/lbm-small/README.md): the model shipped then (13 000 steps on the
 # `small` preset) trained in 17.5 min on one core of a 2-vCPU VM; burn's CPU backend is fastest on
 # one thread for networks this small, so more cores help little (THREADS to try). Memory: the
 # map-patch cache and windows, ≈ 1–2 GB for the `paper` preset.

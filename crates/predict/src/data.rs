@@ -44,7 +44,15 @@ pub fn load_maps(
 ) -> Result<BTreeMap<String, Arc<Map>>, PredictError> {
     let mut maps = BTreeMap::new();
     if let Some(m) = over {
-        let map = gracht_world::resolve_map(m, None)?;
+        let mut map = gracht_world::resolve_map(m, None)?;
+        // Records of one map keep its name (`amsterdam-real`, not the file's `map`), so that
+        // tables name the data's map.
+        if let Some(first) = records.first().map(|r| r.map.clone())
+            && !first.is_empty()
+            && records.iter().all(|r| r.map == first)
+        {
+            map.name = first;
+        }
         for r in records.iter_mut() {
             r.map.clone_from(&map.name);
         }

@@ -61,6 +61,15 @@ pub struct MapEvaluation {
     /// ([`TURN_CLASSES`], in that order; every window in one class).
     #[serde(default)]
     pub by_turn: Vec<ClassErrors>,
+    /// The same by recorded speed at the last observed instant ([`SPEED_CLASSES`]).
+    #[serde(default)]
+    pub by_speed: Vec<ClassErrors>,
+    /// The same by distance to the nearest obstacle ([`CLEARANCE_CLASSES`]).
+    #[serde(default)]
+    pub by_clearance: Vec<ClassErrors>,
+    /// The same by neighbours in the interaction vector ([`NEIGHBOUR_CLASSES`]).
+    #[serde(default)]
+    pub by_neighbours: Vec<ClassErrors>,
 }
 
 /// FDE of both models over the windows of one motion class.
@@ -105,6 +114,52 @@ pub fn turn_class(v: Vec2, d: Vec2) -> usize {
     }
 }
 
+/// One evaluation window: where and how the vessel was at the last observed instant, and both
+/// models' displacement errors at each of the T_H steps (one row of `windows.csv`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WindowResult {
+    pub map: String,
+    pub experiment_id: u64,
+    pub vessel_id: u32,
+    /// The last observed instant, s.
+    pub t_s: f64,
+    /// Recorded speed at the last observed instant, m/s.
+    pub speed_mps: f64,
+    /// Distance from the current position to the nearest obstacle of the map, m.
+    pub clearance_m: f64,
+    /// Neighbours in the interaction vector at the last observed instant (within range, at most N).
+    pub neighbours: usize,
+    /// Index in [`TURN_CLASSES`].
+    pub turn_class: usize,
+    pub lbm: Vec<f64>,
+    pub cvm: Vec<f64>,
+}
+
+/// Speed classes of [`MapEvaluation::by_speed`] (recorded speed at the last observed instant).
+pub const SPEED_CLASSES: [(&str, f64); 5] = [
+    ("< 0.2 m/s", 0.2),
+    ("0.2–0.5 m/s", 0.5),
+    ("0.5–1 m/s", 1.0),
+    ("1–2 m/s", 2.0),
+    ("≥ 2 m/s", f64::INFINITY),
+];
+
+/// Clearance classes of [`MapEvaluation::by_clearance`] (distance to the nearest quay or obstacle).
+pub const CLEARANCE_CLASSES: [(&str, f64); 4] = [
+    ("< 5 m", 5.0),
+    ("5–10 m", 10.0),
+    ("10–20 m", 20.0),
+    ("≥ 20 m", f64::INFINITY),
+];
+
+/// The class of `x` among upper bounds (the last class takes the rest, NaN included).
+fn bin_of(x: f64, classes: &[(&str, f64)]) -> usize {
+    classes
+        .iter()
+        .position(|(_, hi)| x < *hi)
+        .unwrap_or(classes.len() - 1)
+}
+
 /// Evaluates a model on `records` (only the given experiments, if any), window ends every
 /// `stride` grid steps. The CVM holds each vessel's recorded velocity at the window's last
 /// observed instant (interpolated like the positions); the LBM sees the window's features.
@@ -117,6 +172,52 @@ pub fn evaluate(
     experiments: Option<&[u64]>,
     stride: usize,
 ) -> Result<Vec<MapEvaluation>, PredictError> {
+    let windows = evaluate_windows(predictor, records, maps, experiments, stride)?;
+    Ok(summarise(&windows, predictor.config.features.pred_steps))
+}
+
+/// Per-map summaries of window results (see [`evaluate`]).
+pub fn summarise(windows: &[WindowResult], steps: usize) -> Vec<MapEvaluation> {
+    let mut by_map: BTreeMap<&str, Vec<&WindowResult>> = BTreeMap::new();
+    for w in windows {
+        by_map.entry(w.map.as_str()).or_default().push(w);
+    }
+    by_map
+        .into_iter()
+        .map(|(map, ws)| {
+            let l: Vec<Vec<f64>> = ws.iter().map(|w| w.lbm.clone()).collect();
+            let c: Vec<Vec<f64>> = ws.iter().map(|w| w.cvm.clone()).collect();
+            let classes = |f: &dyn Fn(&WindowResult) -> usize, names: &[&str]| {
+                let k: Vec<usize> = ws.iter().map(|w| f(w)).collect();
+                class_errors(&l, &c, &k, names)
+            };
+            let speed_names: Vec<&str> = SPEED_CLASSES.iter().map(|(n, _)| *n).collect();
+            let clear_names: Vec<&str> = CLEARANCE_CLASSES.iter().map(|(n, _)| *n).collect();
+            MapEvaluation {
+                map: map.to_string(),
+                windows: ws.len(),
+                lbm: StepErrors::from_errors(&l, steps),
+                cvm: StepErrors::from_errors(&c, steps),
+                by_turn: classes(&|w| w.turn_class, &TURN_CLASSES),
+                by_speed: classes(&|w| bin_of(w.speed_mps, &SPEED_CLASSES), &speed_names),
+                by_clearance: classes(&|w| bin_of(w.clearance_m, &CLEARANCE_CLASSES), &clear_names),
+                by_neighbours: classes(&|w| w.neighbours.min(3), &NEIGHBOUR_CLASSES),
+            }
+        })
+        .collect()
+}
+
+/// Neighbour-count classes of [`MapEvaluation::by_neighbours`].
+pub const NEIGHBOUR_CLASSES: [&str; 4] = ["0", "1", "2", "3 or more"];
+
+/// The result of every window (see [`evaluate`]), in window order.
+pub fn evaluate_windows(
+    predictor: &LbmPredictor,
+    records: &[TrajectoryRecord],
+    maps: &BTreeMap<String, Arc<Map>>,
+    experiments: Option<&[u64]>,
+    stride: usize,
+) -> Result<Vec<WindowResult>, PredictError> {
     let cfg = &predictor.config;
     let fc = &cfg.features;
     let emb_dim = cfg.model.autoencoder.embedding;
@@ -141,14 +242,15 @@ pub fn evaluate(
     let velocities = recorded_velocities(records, fc, experiments);
     let th = fc.pred_steps;
     let v = predictor.normalisation.velocity_scale_mps;
-    type Errors = Vec<Vec<f64>>;
-    let mut by_map: BTreeMap<String, (Errors, Errors, Vec<usize>)> = BTreeMap::new();
+    let n = fc.neighbours;
+    let dim = fc.interaction_dim();
+    let mut out = Vec::with_capacity(windows.len());
     let cvm = ConstantVelocity { dt_s: fc.dt_s };
     for chunk in windows.chunks(64) {
         let b = tracks.batch(fc, emb_dim, chunk)?;
         let (vel, emb, inter, _) = batch_tensors(&b, fc, emb_dim, predictor.device());
-        let out = predictor.model().forward(vel, emb, inter, None);
-        let mean: Vec<f32> = out
+        let out_t = predictor.model().forward(vel, emb, inter, None);
+        let mean: Vec<f32> = out_t
             .mean
             .narrow(1, fc.obs_steps - 1, 1)
             .into_data()
@@ -204,29 +306,60 @@ pub fn evaluate(
             let cvm_err = (0..th)
                 .map(|k| f.positions[k].distance(t.track.positions[e + 1 + k]))
                 .collect();
-            let entry = by_map.entry(t.map.clone()).or_default();
-            entry.0.push(lbm_err);
-            entry.1.push(cvm_err);
-            entry
-                .2
-                .push(turn_class(vel_now, t.track.positions[e + th] - p0));
+            let masks = &t.inter[e * dim + n * features::NEIGHBOUR_FEATURES..(e + 1) * dim];
+            out.push(WindowResult {
+                map: t.map.clone(),
+                experiment_id: t.experiment_id,
+                vessel_id: t.vessel_id,
+                t_s: k_now as f64 * fc.dt_s,
+                speed_mps: vel_now.norm(),
+                clearance_m: map.clearance(p0),
+                neighbours: masks.iter().filter(|&&m| m > 0.5).count(),
+                turn_class: turn_class(vel_now, t.track.positions[e + th] - p0),
+                lbm: lbm_err,
+                cvm: cvm_err,
+            });
         }
     }
-    Ok(by_map
-        .into_iter()
-        .map(|(map, (l, c, classes))| MapEvaluation {
-            map,
-            windows: l.len(),
-            lbm: StepErrors::from_errors(&l, th),
-            cvm: StepErrors::from_errors(&c, th),
-            by_turn: class_errors(&l, &c, &classes),
-        })
-        .collect())
+    Ok(out)
 }
 
-/// FDE per [`TURN_CLASSES`] class from the per-window errors and classes.
-fn class_errors(lbm: &[Vec<f64>], cvm: &[Vec<f64>], classes: &[usize]) -> Vec<ClassErrors> {
-    TURN_CLASSES
+/// `windows.csv`: a row per window (map, experiment, vessel, time, speed, clearance,
+/// neighbours, turn class, both models' error after 0.4 s and at the last step).
+pub fn windows_csv(windows: &[WindowResult]) -> String {
+    let mut s = String::from(
+        "map,experiment_id,vessel_id,t_s,speed_mps,clearance_m,neighbours,turn_class,lbm_first_m,cvm_first_m,lbm_fde_m,cvm_fde_m\n",
+    );
+    for w in windows {
+        let first = |e: &[f64]| e.first().copied().unwrap_or(f64::NAN);
+        let last = |e: &[f64]| e.last().copied().unwrap_or(f64::NAN);
+        s.push_str(&format!(
+            "{},{},{},{:.2},{:.3},{:.2},{},{},{:.4},{:.4},{:.4},{:.4}\n",
+            w.map,
+            w.experiment_id,
+            w.vessel_id,
+            w.t_s,
+            w.speed_mps,
+            w.clearance_m,
+            w.neighbours,
+            TURN_CLASSES.get(w.turn_class).copied().unwrap_or("?"),
+            first(&w.lbm),
+            first(&w.cvm),
+            last(&w.lbm),
+            last(&w.cvm),
+        ));
+    }
+    s
+}
+
+/// FDE per class (`names`, in order) from the per-window errors and classes.
+fn class_errors(
+    lbm: &[Vec<f64>],
+    cvm: &[Vec<f64>],
+    classes: &[usize],
+    names: &[&str],
+) -> Vec<ClassErrors> {
+    names
         .iter()
         .enumerate()
         .map(|(ci, name)| {
@@ -288,12 +421,34 @@ pub fn table_md(evals: &[MapEvaluation]) -> String {
             e.map, e.windows, e.lbm.ade, e.lbm.fde, e.cvm.ade, e.cvm.fde
         ));
     }
-    if evals.iter().any(|e| !e.by_turn.is_empty()) {
-        s.push_str(
-            "\nFDE by how far the vessel turned over the horizon (the angle between its velocity at the last observed instant and its true displacement; `slow`: slower than 0.2 m/s then):\n\n| map | class | windows | LBM FDE (m) | CVM FDE (m) | LBM / CVM |\n| --- | --- | ---: | ---: | ---: | ---: |\n",
-        );
+    type Classes = fn(&MapEvaluation) -> &[ClassErrors];
+    let groups: [(&str, Classes); 4] = [
+        (
+            "FDE by how far the vessel turned over the horizon (the angle between its velocity at the last observed instant and its true displacement; `slow`: slower than 0.2 m/s then)",
+            |e| &e.by_turn,
+        ),
+        (
+            "FDE by the vessel's recorded speed at the last observed instant",
+            |e| &e.by_speed,
+        ),
+        (
+            "FDE by the distance from the vessel's position to the nearest quay or obstacle",
+            |e| &e.by_clearance,
+        ),
+        (
+            "FDE by the neighbours the model saw at the last observed instant (within its range, at most its N)",
+            |e| &e.by_neighbours,
+        ),
+    ];
+    for (title, get) in groups {
+        if evals.iter().all(|e| get(e).is_empty()) {
+            continue;
+        }
+        s.push_str(&format!(
+            "\n{title}:\n\n| map | class | windows | LBM FDE (m) | CVM FDE (m) | LBM / CVM |\n| --- | --- | ---: | ---: | ---: | ---: |\n"
+        ));
         for e in evals {
-            for c in e.by_turn.iter().filter(|c| c.windows > 0) {
+            for c in get(e).iter().filter(|c| c.windows > 0) {
                 s.push_str(&format!(
                     "| {} | {} | {} | {:.3} | {:.3} | {:.2} |\n",
                     e.map,
@@ -304,6 +459,32 @@ pub fn table_md(evals: &[MapEvaluation]) -> String {
                     c.lbm_fde / c.cvm_fde.max(1e-9)
                 ));
             }
+        }
+    }
+    if evals.iter().any(|e| e.lbm.mean.len() > 1) {
+        s.push_str("\nDisplacement error at each prediction step, LBM / CVM (the first step, a quarter, half, three quarters and the last of the horizon):\n\n| map |");
+        let steps = evals.iter().map(|e| e.lbm.mean.len()).max().unwrap_or(0);
+        let picks: Vec<usize> = [0, steps / 4, steps / 2, 3 * steps / 4, steps - 1]
+            .into_iter()
+            .filter(|&k| k > 0 || steps > 0)
+            .collect();
+        for &k in &picks {
+            s.push_str(&format!(" step {} |", k + 1));
+        }
+        s.push_str("\n| --- |");
+        for _ in &picks {
+            s.push_str(" ---: |");
+        }
+        s.push('\n');
+        for e in evals {
+            s.push_str(&format!("| {} |", e.map));
+            for &k in &picks {
+                match (e.lbm.mean.get(k), e.cvm.mean.get(k)) {
+                    (Some(l), Some(c)) => s.push_str(&format!(" {:.2} |", l / c.max(1e-9))),
+                    _ => s.push_str(" — |"),
+                }
+            }
+            s.push('\n');
         }
     }
     s
@@ -343,7 +524,7 @@ mod tests {
     fn class_errors_average_the_last_step_per_class() {
         let lbm = vec![vec![0.0, 1.0], vec![0.0, 3.0], vec![0.0, 5.0]];
         let cvm = vec![vec![0.0, 2.0], vec![0.0, 2.0], vec![0.0, 8.0]];
-        let c = class_errors(&lbm, &cvm, &[0, 0, 3]);
+        let c = class_errors(&lbm, &cvm, &[0, 0, 3], &TURN_CLASSES);
         assert_eq!(c.len(), TURN_CLASSES.len());
         assert_eq!((c[0].windows, c[0].lbm_fde, c[0].cvm_fde), (2, 2.0, 2.0));
         assert_eq!((c[3].windows, c[3].lbm_fde, c[3].cvm_fde), (1, 5.0, 8.0));
@@ -354,6 +535,9 @@ mod tests {
             lbm: StepErrors::from_errors(&lbm, 2),
             cvm: StepErrors::from_errors(&cvm, 2),
             by_turn: c,
+            by_speed: Vec::new(),
+            by_clearance: Vec::new(),
+            by_neighbours: Vec::new(),
         }]);
         assert!(
             md.contains("| m | straight (< 5°) | 2 | 2.000 | 2.000 | 1.00 |"),

@@ -36,15 +36,17 @@ pub fn folder_weights_id(dir: &Path) -> Result<String, PredictError> {
     Ok(weights_id(&model, &encoder))
 }
 
+/// The shipped model's files.
+pub fn files() -> ModelFiles {
+    ModelFiles {
+        config: include_str!("../../../models/lbm/config.json").to_string(),
+        normalisation: include_str!("../../../models/lbm/normalisation.json").to_string(),
+        encoder: ENCODER.to_vec(),
+        model: MODEL.to_vec(),
+    }
+}
+
 /// The shipped model.
 pub fn load() -> Result<LbmPredictor, PredictError> {
-    LbmPredictor::from_files(
-        ModelFiles {
-            config: include_str!("../../../models/lbm/config.json").to_string(),
-            normalisation: include_str!("../../../models/lbm/normalisation.json").to_string(),
-            encoder: ENCODER.to_vec(),
-            model: MODEL.to_vec(),
-        },
-        Path::new(DIR),
-    )
+    LbmPredictor::from_files(files(), Path::new(DIR))
 }

@@ -123,6 +123,106 @@ pub struct TrainingConfig {
     pub checkpoint_every: usize,
     /// Stop (keeping the best model) after this many minutes of training; 0 = no limit.
     pub max_wall_minutes: f64,
+    /// With `balance_maps`: the weight of a map in that draw (a map not named here weighs 1),
+    /// e.g. `{ amsterdam-real = 2.0 }` to draw real tracks twice as often as each simulated map.
+    #[serde(default)]
+    pub map_weights: BTreeMap<String, f64>,
+    /// What early stopping watches (default `nll`, the validation NLL).
+    #[serde(default)]
+    pub validation_metric: ValidationMetric,
+    /// Moored and drifting boats added to the training tracks of every training map
+    /// ([`crate::synthetic::moored`]; `None`: none, as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub moored: Option<MooredTracks>,
+    /// The weights this run started from (fine-tuning; `None`: freshly initialised from `seed`).
+    /// Their configuration, normalisation and map encoder are the run's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fine_tuned_from: Option<FineTunedFrom>,
+}
+
+/// Synthetic moored and drifting boats for training (see [`crate::synthetic::moored`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MooredTracks {
+    /// Boats per training map.
+    pub tracks_per_map: usize,
+    /// Length of each boat's track, s (sampled at 1 Hz, like a tracker).
+    pub duration_s: f64,
+    /// The largest drift speed, m/s.
+    pub max_drift_mps: f64,
+    /// Where they lie: clearance to the nearest obstacle between these, m.
+    pub clearance_min_m: f64,
+    pub clearance_max_m: f64,
+    /// Positions rounded to this, m (a tracker's resolution; 0: not rounded).
+    pub quantum_m: f64,
+}
+
+/// Experiment ids of the synthetic moored boats start here.
+pub const MOORED_EXPERIMENT_BASE: u64 = 1 << 50;
+
+/// What early stopping watches.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ValidationMetric {
+    /// The Gaussian NLL of the validation windows.
+    #[default]
+    Nll,
+    /// The worst, over the validation split's maps, of the ratio of the model's FDE to the
+    /// constant-velocity forecast's on the same windows (up to `max_validation_windows` windows
+    /// of every map, so that a small map counts as much as a large one).
+    WorstFdeRatio,
+}
+
+/// The model a fine-tuning run started from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FineTunedFrom {
+    /// Its weights id ([`crate::shipped::weights_id`]).
+    pub weights_id: String,
+}
+
+/// The starting point of a fine-tuning run: a trained model's files.
+#[derive(Clone, Debug)]
+pub struct InitModel {
+    pub config: TrainingConfig,
+    pub normalisation: Normalisation,
+    pub encoder: Vec<u8>,
+    pub model: Vec<u8>,
+    /// Where it came from (errors name it).
+    pub dir: PathBuf,
+}
+
+impl InitModel {
+    /// The files of a model folder.
+    pub fn load(dir: &Path) -> Result<Self, PredictError> {
+        Ok(Self {
+            config: read_json(&dir.join(CONFIG_FILE))?,
+            normalisation: read_json(&dir.join(NORMALISATION_FILE))?,
+            encoder: crate::error::read_bytes(&dir.join(ENCODER_FILE))?,
+            model: crate::error::read_bytes(&dir.join(MODEL_FILE))?,
+            dir: dir.to_path_buf(),
+        })
+    }
+
+    /// The shipped model's files.
+    pub fn shipped() -> Result<Self, PredictError> {
+        let f = crate::shipped::files();
+        let dir = PathBuf::from(crate::shipped::DIR);
+        Ok(Self {
+            config: crate::error::parse_json(&f.config, &dir.join(CONFIG_FILE))?,
+            normalisation: crate::error::parse_json(
+                &f.normalisation,
+                &dir.join(NORMALISATION_FILE),
+            )?,
+            encoder: f.encoder,
+            model: f.model,
+            dir,
+        })
+    }
+
+    pub fn weights_id(&self) -> String {
+        crate::shipped::weights_id(&self.model, &self.encoder)
+    }
 }
 
 impl Default for TrainingConfig {
@@ -166,6 +266,10 @@ impl Default for TrainingConfig {
             min_steps: 5000,
             checkpoint_every: 500,
             max_wall_minutes: 110.0,
+            map_weights: BTreeMap::new(),
+            validation_metric: ValidationMetric::Nll,
+            moored: None,
+            fine_tuned_from: None,
         }
     }
 }
@@ -247,6 +351,45 @@ impl TrainingConfig {
                 return Err(PredictError::config(k, format!("must be ≥ 0, got {v}")));
             }
         }
+        if let Some(m) = &self.moored {
+            for (k, v) in [
+                ("moored.duration_s", m.duration_s),
+                ("moored.clearance_max_m", m.clearance_max_m),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(PredictError::config(k, format!("must be > 0, got {v}")));
+                }
+            }
+            for (k, v) in [
+                ("moored.max_drift_mps", m.max_drift_mps),
+                ("moored.clearance_min_m", m.clearance_min_m),
+                ("moored.quantum_m", m.quantum_m),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(PredictError::config(k, format!("must be ≥ 0, got {v}")));
+                }
+            }
+            if m.clearance_min_m > m.clearance_max_m {
+                return Err(PredictError::config(
+                    "moored.clearance_min_m",
+                    "must not exceed moored.clearance_max_m",
+                ));
+            }
+            if m.tracks_per_map > 100_000 || m.duration_s > 1e5 {
+                return Err(PredictError::config(
+                    "moored",
+                    "at most 100 000 tracks per map of at most 100 000 s",
+                ));
+            }
+        }
+        for (m, w) in &self.map_weights {
+            if !(w.is_finite() && *w > 0.0) {
+                return Err(PredictError::config(
+                    &format!("map_weights.{m}"),
+                    format!("must be > 0, got {w}"),
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -257,6 +400,8 @@ pub const NORMALISATION_FILE: &str = "normalisation.json";
 pub const ENCODER_FILE: &str = "encoder.safetensors";
 pub const MODEL_FILE: &str = "model.safetensors";
 pub const CURVE_FILE: &str = "curve.csv";
+/// Every validation's FDE per map, the model's and CVM's.
+pub const VALIDATION_FILE: &str = "validation.csv";
 pub const CHECKPOINT_DIR: &str = "checkpoint";
 
 /// The data a run trains on: tracks of the training and validation splits and their maps.
@@ -279,6 +424,12 @@ pub struct CurveRow {
     pub val_nll: Option<f64>,
     pub val_ade_m: Option<f64>,
     pub val_fde_m: Option<f64>,
+    /// The worst, over the validation maps, of the FDE ratio to the constant-velocity forecast.
+    #[serde(default)]
+    pub val_worst_fde_ratio: Option<f64>,
+    /// Per validation map: windows, the model's FDE and CVM's, m (`validation.csv`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub val_by_map: BTreeMap<String, (usize, f64, f64)>,
 }
 
 /// What the progress callback sees after every step.
@@ -560,6 +711,96 @@ pub fn validate(
     Ok((nll / n, ade / n, fde / n))
 }
 
+/// Validation metrics of a model: over all windows, and per map against the constant-velocity
+/// forecast (the observed velocity of the last step held).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidationReport {
+    pub nll: f64,
+    pub ade_m: f64,
+    pub fde_m: f64,
+    /// Per map: (windows, model FDE m, CVM FDE m).
+    pub by_map: BTreeMap<String, (usize, f64, f64)>,
+    /// The largest per-map ratio of the model's FDE to CVM's.
+    pub worst_fde_ratio: f64,
+}
+
+/// [`validate`] with the per-map FDE of the model and of the constant-velocity forecast.
+pub fn validate_maps(
+    model: &Lbm,
+    tracks: &Tracks,
+    windows: &[WindowRef],
+    cfg: &TrainingConfig,
+    norm: &Normalisation,
+    device: &Device,
+) -> Result<ValidationReport, PredictError> {
+    let fc = &cfg.features;
+    let emb_dim = cfg.model.autoencoder.embedding;
+    let (mut nll, mut ade, mut fde, mut n) = (0.0, 0.0, 0.0, 0usize);
+    let mut by_map: BTreeMap<String, (usize, f64, f64)> = BTreeMap::new();
+    let scale = norm.velocity_scale_mps * fc.dt_s;
+    let (t, h) = (fc.obs_steps, fc.pred_steps);
+    for chunk in windows.chunks(64) {
+        let b = tracks.batch(fc, emb_dim, chunk)?;
+        let (vel, emb, inter, target) = batch_tensors(&b, fc, emb_dim, device);
+        let out = model.forward(vel, emb, inter, None);
+        let mean = out.mean.narrow(1, t - 1, 1);
+        let ls = out.log_sigma.narrow(1, t - 1, 1);
+        let tgt = target.narrow(1, t - 1, 1);
+        nll += loss::gaussian_nll(mean.clone(), ls, tgt.clone()).into_scalar::<f32>() as f64
+            * chunk.len() as f64;
+        let m: Vec<f32> = mean.into_data().iter::<f32>().collect();
+        let g: Vec<f32> = tgt.into_data().iter::<f32>().collect();
+        for (w, win) in chunk.iter().enumerate() {
+            let (mut px, mut py, mut gx, mut gy, mut sum) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            // The observed velocity of the last step (what CVM holds), in the window's frame.
+            let o = (w * t + t - 1) * 2;
+            let (cx, cy) = (b.vel[o] as f64 * scale, b.vel[o + 1] as f64 * scale);
+            let mut cvm_fde = 0.0;
+            for k in 0..h {
+                let i = (w * h + k) * 2;
+                px += m[i] as f64 * scale;
+                py += m[i + 1] as f64 * scale;
+                gx += g[i] as f64 * scale;
+                gy += g[i + 1] as f64 * scale;
+                let d = ((px - gx).powi(2) + (py - gy).powi(2)).sqrt();
+                sum += d;
+                if k == h - 1 {
+                    fde += d;
+                    let kk = h as f64;
+                    cvm_fde = ((cx * kk - gx).powi(2) + (cy * kk - gy).powi(2)).sqrt();
+                    let e = by_map
+                        .entry(tracks.tracks[win.track as usize].map.clone())
+                        .or_default();
+                    e.0 += 1;
+                    e.1 += d;
+                }
+            }
+            if let Some(e) = by_map.get_mut(&tracks.tracks[win.track as usize].map) {
+                e.2 += cvm_fde;
+            }
+            ade += sum / h as f64;
+        }
+        n += chunk.len();
+    }
+    for e in by_map.values_mut() {
+        let k = e.0.max(1) as f64;
+        e.1 /= k;
+        e.2 /= k;
+    }
+    let worst_fde_ratio = by_map
+        .values()
+        .map(|(_, l, c)| l / c.max(1e-9))
+        .fold(0.0, f64::max);
+    let n = n.max(1) as f64;
+    Ok(ValidationReport {
+        nll: nll / n,
+        ade_m: ade / n,
+        fde_m: fde / n,
+        by_map,
+        worst_fde_ratio,
+    })
+}
+
 fn evenly_spaced(mut w: Vec<WindowRef>, max: usize) -> Vec<WindowRef> {
     if w.len() <= max || max == 0 {
         return w;
@@ -571,11 +812,12 @@ fn evenly_spaced(mut w: Vec<WindowRef>, max: usize) -> Vec<WindowRef> {
 }
 
 fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<(), PredictError> {
-    let mut s = String::from("step,loss,nll,kl,lr,beta,val_nll,val_ade_m,val_fde_m\n");
+    let mut s =
+        String::from("step,loss,nll,kl,lr,beta,val_nll,val_ade_m,val_fde_m,val_worst_fde_ratio\n");
     let o = |v: Option<f64>| v.map(|x| format!("{x}")).unwrap_or_default();
     for r in curve {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{}\n",
             r.step,
             r.loss,
             r.nll,
@@ -584,8 +826,23 @@ fn write_curve(path: &Path, curve: &[CurveRow]) -> Result<(), PredictError> {
             r.beta,
             o(r.val_nll),
             o(r.val_ade_m),
-            o(r.val_fde_m)
+            o(r.val_fde_m),
+            o(r.val_worst_fde_ratio)
         ));
+    }
+    write_atomic(path, s.as_bytes())
+}
+
+fn write_validation(path: &Path, curve: &[CurveRow]) -> Result<(), PredictError> {
+    let mut s = String::from("step,map,windows,fde_m,cvm_fde_m,ratio\n");
+    for r in curve {
+        for (map, (n, l, c)) in &r.val_by_map {
+            s.push_str(&format!(
+                "{},{map},{n},{l:.4},{c:.4},{:.4}\n",
+                r.step,
+                l / c.max(1e-9)
+            ));
+        }
     }
     write_atomic(path, s.as_bytes())
 }
@@ -643,11 +900,51 @@ fn load_checkpoint(
 /// the config is the same (else an error says so); `progress` is called after every step.
 pub fn train(
     dir: &Path,
-    mut data: TrainingData,
+    data: TrainingData,
     cfg: &TrainingConfig,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<TrainReport, PredictError> {
+    train_from(dir, data, cfg, None, progress)
+}
+
+/// [`train`], starting from the weights, normalisation and map encoder of `init` when given
+/// (fine-tuning): `cfg.features` and `cfg.model` must be `init`'s, and `cfg.fine_tuned_from`
+/// its weights id.
+pub fn train_from(
+    dir: &Path,
+    mut data: TrainingData,
+    cfg: &TrainingConfig,
+    init_model: Option<&InitModel>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<TrainReport, PredictError> {
     cfg.validate()?;
+    if let Some(im) = init_model {
+        let cp = im.dir.join(CONFIG_FILE);
+        if im.config.features != cfg.features {
+            return Err(PredictError::file(
+                &cp,
+                "fine-tuning keeps the model's features: the training configuration's `features` differ from this model's",
+            ));
+        }
+        if im.config.model != cfg.model {
+            return Err(PredictError::file(
+                &cp,
+                "fine-tuning keeps the model's widths: the training configuration's `model` differs from this model's",
+            ));
+        }
+        let id = im.weights_id();
+        if cfg.fine_tuned_from.as_ref().map(|f| &f.weights_id) != Some(&id) {
+            return Err(PredictError::config(
+                "fine_tuned_from.weights_id",
+                format!("must be the starting model's weights id {id}"),
+            ));
+        }
+    } else if cfg.fine_tuned_from.is_some() {
+        return Err(PredictError::config(
+            "fine_tuned_from",
+            "a run from fresh weights must not name a model it was fine-tuned from",
+        ));
+    }
     std::fs::create_dir_all(dir).map_err(|e| PredictError::io(dir, e))?;
     let cfg_path = dir.join(CONFIG_FILE);
     if cfg_path.exists() {
@@ -681,15 +978,55 @@ pub fn train(
     progress(&report(Phase::Features, 0));
     data.train.check_maps(&data.maps)?;
     data.validation.check_maps(&data.maps)?;
-    let norm = data.train.normalisation(fc)?;
+    if let Some(m) = &cfg.moored {
+        let names: std::collections::BTreeSet<String> =
+            data.train.tracks.iter().map(|t| t.map.clone()).collect();
+        for (i, name) in names.iter().enumerate() {
+            let recs = crate::synthetic::moored(
+                &data.maps[name],
+                name,
+                m.tracks_per_map,
+                m.duration_s,
+                m.max_drift_mps,
+                (m.clearance_min_m, m.clearance_max_m),
+                m.quantum_m,
+                MOORED_EXPERIMENT_BASE + (i as u64) * 1_000_000,
+                0,
+                splitmix(cfg.seed ^ splitmix(i as u64 + 0x300)),
+            );
+            data.train
+                .tracks
+                .extend(crate::data::tracks_from_records(&recs, fc, None)?.tracks);
+        }
+    }
+    let norm = match init_model {
+        Some(im) => im.normalisation.clone(),
+        None => data.train.normalisation(fc)?,
+    };
     write_json(&dir.join(NORMALISATION_FILE), &norm)?;
     data.train.compute_features(fc, &norm);
     data.validation.compute_features(fc, &norm);
     let train_windows = data.train.windows(fc, cfg.train_stride);
-    let val_windows = evenly_spaced(
-        data.validation.windows(fc, cfg.validation_stride),
-        cfg.max_validation_windows,
-    );
+    let val_windows = match cfg.validation_metric {
+        ValidationMetric::Nll => evenly_spaced(
+            data.validation.windows(fc, cfg.validation_stride),
+            cfg.max_validation_windows,
+        ),
+        // Up to the limit of every map.
+        ValidationMetric::WorstFdeRatio => {
+            let mut by_map: BTreeMap<&str, Vec<WindowRef>> = BTreeMap::new();
+            for w in data.validation.windows(fc, cfg.validation_stride) {
+                by_map
+                    .entry(data.validation.tracks[w.track as usize].map.as_str())
+                    .or_default()
+                    .push(w);
+            }
+            by_map
+                .into_values()
+                .flat_map(|w| evenly_spaced(w, cfg.max_validation_windows))
+                .collect()
+        }
+    };
     if train_windows.is_empty() {
         return Err(PredictError::Data(format!(
             "no training windows: every training track is shorter than {} grid steps ({:.1} s)",
@@ -706,7 +1043,9 @@ pub fn train(
     // The frozen map encoder: pre-trained once (kept on resume).
     let plain = Device::flex();
     let enc_path = dir.join(ENCODER_FILE);
-    if !enc_path.exists() {
+    if let Some(im) = init_model {
+        write_atomic(&enc_path, &im.encoder)?;
+    } else if !enc_path.exists() {
         progress(&report(Phase::Autoencoder, 0));
         let (enc, _mse) = train_autoencoder(cfg, &data.train, &train_windows, &data.maps, &device)?;
         save_module(&enc, &enc_path)?;
@@ -729,6 +1068,10 @@ pub fn train(
     // The predictor and its optimizer, or the checkpoint's.
     let mut init = Init::new(cfg.seed, &device);
     let model = Lbm::new(&mut init, &cfg.model, fc);
+    let model = match init_model {
+        Some(im) => load_module_bytes(model, im.model.clone(), &im.dir.join(MODEL_FILE))?,
+        None => model,
+    };
     let optim = rmsprop(cfg);
     let (mut model, mut optim, mut state, resumed_from) =
         match load_checkpoint(dir, model.clone(), optim.clone())? {
@@ -761,6 +1104,39 @@ pub fn train(
         }
         m.into_values().collect()
     };
+    // With map weights, the cumulative weights of `by_map`'s maps (empty: all weigh the same,
+    // the draw of the runs before map weights existed).
+    let map_cumulative: Vec<f64> = if cfg.map_weights.is_empty() {
+        Vec::new()
+    } else {
+        let names: Vec<&str> = {
+            let mut m: std::collections::BTreeSet<&str> = Default::default();
+            for w in &train_windows {
+                m.insert(data.train.tracks[w.track as usize].map.as_str());
+            }
+            m.into_iter().collect()
+        };
+        if let Some(k) = cfg
+            .map_weights
+            .keys()
+            .find(|k| !names.contains(&k.as_str()))
+        {
+            return Err(PredictError::config(
+                &format!("map_weights.{k}"),
+                format!(
+                    "no training windows on map `{k}` (the training maps: {})",
+                    names.join(", ")
+                ),
+            ));
+        }
+        names
+            .iter()
+            .scan(0.0, |acc, n| {
+                *acc += cfg.map_weights.get(*n).copied().unwrap_or(1.0);
+                Some(*acc)
+            })
+            .collect()
+    };
     let per_epoch = n_train.div_ceil(cfg.batch_size);
     let mut order: Vec<usize> = Vec::new();
     let mut order_epoch = usize::MAX;
@@ -774,10 +1150,22 @@ pub fn train(
         if epoch != order_epoch {
             let mut rng =
                 Xoshiro256PlusPlus::seed_from_u64(splitmix(cfg.seed ^ splitmix(epoch as u64 + 1)));
-            if cfg.balance_maps {
+            if cfg.balance_maps && map_cumulative.is_empty() {
                 order = (0..n_train)
                     .map(|_| {
                         let m = &by_map[rng.random_range(0..by_map.len())];
+                        m[rng.random_range(0..m.len())]
+                    })
+                    .collect();
+            } else if cfg.balance_maps {
+                let total = map_cumulative.last().copied().unwrap_or(1.0);
+                order = (0..n_train)
+                    .map(|_| {
+                        let u = rng.random_range(0.0..total);
+                        let mi = map_cumulative
+                            .partition_point(|&c| c <= u)
+                            .min(by_map.len() - 1);
+                        let m = &by_map[mi];
                         m[rng.random_range(0..m.len())]
                     })
                     .collect();
@@ -838,18 +1226,26 @@ pub fn train(
             val_nll: None,
             val_ade_m: None,
             val_fde_m: None,
+            val_worst_fde_ratio: None,
+            val_by_map: BTreeMap::new(),
         };
         let mut stop = false;
         if state.step % cfg.eval_every == 0 || state.step == cfg.max_steps {
             let valid = model.valid();
-            let (vn, va, vf) =
-                validate(&valid, &data.validation, &val_windows, cfg, &norm, &plain)?;
+            let v = validate_maps(&valid, &data.validation, &val_windows, cfg, &norm, &plain)?;
+            let (vn, va, vf) = (v.nll, v.ade_m, v.fde_m);
             row.val_nll = Some(vn);
             row.val_ade_m = Some(va);
             row.val_fde_m = Some(vf);
+            row.val_worst_fde_ratio = Some(v.worst_fde_ratio);
+            row.val_by_map = v.by_map.clone();
             last_val = Some((vn, va, vf));
-            if vn < state.best_val_nll {
-                state.best_val_nll = vn;
+            let score = match cfg.validation_metric {
+                ValidationMetric::Nll => vn,
+                ValidationMetric::WorstFdeRatio => v.worst_fde_ratio,
+            };
+            if score < state.best_val_nll {
+                state.best_val_nll = score;
                 state.best_step = state.step;
                 state.evals_without_improvement = 0;
                 save_module(&valid, &dir.join(MODEL_FILE))?;
@@ -871,6 +1267,7 @@ pub fn train(
         if state.step % cfg.checkpoint_every == 0 || stop || state.step == cfg.max_steps {
             save_checkpoint(dir, &model, &optim, &state)?;
             write_curve(&dir.join(CURVE_FILE), &state.curve)?;
+            write_validation(&dir.join(VALIDATION_FILE), &state.curve)?;
         }
         progress(&Progress {
             phase: Phase::Training,

@@ -501,3 +501,153 @@ fn the_plain_rust_encoder_matches_burn() {
         assert!((a - b).abs() < 1e-4 * (1.0 + b.abs()), "{a} vs {b}");
     }
 }
+
+#[test]
+fn fine_tuning_starts_from_the_model_it_names() {
+    let cfg = smoke_cfg(10);
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b, c) = (
+        tmp.path().join("a"),
+        tmp.path().join("b"),
+        tmp.path().join("c"),
+    );
+    training::train(&a, smoke_data(&cfg), &cfg, &mut |_| {}).unwrap();
+    let init = training::InitModel::load(&a).unwrap();
+    let tuned = TrainingConfig {
+        seed: 9,
+        fine_tuned_from: Some(training::FineTunedFrom {
+            weights_id: init.weights_id(),
+        }),
+        ..smoke_cfg(0)
+    };
+    // No step: the starting weights, encoder and normalisation, byte for byte.
+    training::train_from(&b, smoke_data(&tuned), &tuned, Some(&init), &mut |_| {}).unwrap();
+    assert!(
+        std::fs::read(a.join("encoder.safetensors")).unwrap()
+            == std::fs::read(b.join("encoder.safetensors")).unwrap(),
+        "encoder.safetensors differs"
+    );
+    let norm = |d: &Path| -> data::Normalisation {
+        serde_json::from_str(&std::fs::read_to_string(d.join("normalisation.json")).unwrap())
+            .unwrap()
+    };
+    assert_eq!(norm(&a), norm(&b));
+    // The same weights (the file's metadata may be ordered differently): the same forecasts,
+    // bit for bit.
+    let scene_agents = [AgentHistory {
+        id: 1,
+        states: (0..60)
+            .map(|k| {
+                let t = k as f64 * 0.1;
+                (
+                    t,
+                    VesselState {
+                        x: 10.0 + 1.2 * t,
+                        y: 20.0 + 0.2 * t,
+                        heading: 0.0,
+                        vx: 1.2,
+                        vy: 0.2,
+                        yaw_rate: 0.0,
+                    },
+                )
+            })
+            .collect(),
+    }];
+    let map = load_shipped(MAP, None).unwrap();
+    let scene = PredictionScene {
+        map: &map,
+        agents: &scene_agents,
+    };
+    let forecast = |d: &Path| {
+        LbmPredictor::load(d)
+            .unwrap()
+            .predict(&scene, 0, 9.6)
+            .unwrap()
+    };
+    assert_eq!(forecast(&a), forecast(&b));
+    let written: TrainingConfig =
+        serde_json::from_str(&std::fs::read_to_string(b.join("config.json")).unwrap()).unwrap();
+    assert_eq!(written.fine_tuned_from, tuned.fine_tuned_from);
+    // Ten steps on: other weights, the same encoder.
+    let more = TrainingConfig {
+        max_steps: 10,
+        ..tuned.clone()
+    };
+    training::train_from(&c, smoke_data(&more), &more, Some(&init), &mut |_| {}).unwrap();
+    assert_ne!(forecast(&a), forecast(&c));
+    assert!(
+        std::fs::read(a.join("encoder.safetensors")).unwrap()
+            == std::fs::read(c.join("encoder.safetensors")).unwrap()
+    );
+    // Another model's id, other features or no id at all are refused.
+    let d = tmp.path().join("d");
+    let wrong_id = TrainingConfig {
+        fine_tuned_from: Some(training::FineTunedFrom {
+            weights_id: "0000".into(),
+        }),
+        ..tuned.clone()
+    };
+    let err = training::train_from(
+        &d,
+        smoke_data(&wrong_id),
+        &wrong_id,
+        Some(&init),
+        &mut |_| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("weights id"), "{err}");
+    let mut other_features = tuned.clone();
+    other_features.features.patch_size_m = 20.0;
+    let err = training::train_from(
+        &d,
+        smoke_data(&other_features),
+        &other_features,
+        Some(&init),
+        &mut |_| {},
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("features"), "{err}");
+    let err = training::train(&d, smoke_data(&tuned), &tuned, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("fine_tuned_from"), "{err}");
+}
+
+#[test]
+fn map_weights_name_training_maps_and_early_stopping_can_watch_the_fde_ratio() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = TrainingConfig {
+        balance_maps: true,
+        map_weights: [("herengracht".to_string(), 2.0)].into_iter().collect(),
+        ..smoke_cfg(5)
+    };
+    let err = training::train(&tmp.path().join("a"), smoke_data(&bad), &bad, &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("map_weights.herengracht"), "{err}");
+    let negative = TrainingConfig {
+        map_weights: [(MAP.to_string(), -1.0)].into_iter().collect(),
+        ..bad.clone()
+    };
+    assert!(negative.validate().is_err());
+    let good = TrainingConfig {
+        map_weights: [(MAP.to_string(), 2.0)].into_iter().collect(),
+        validation_metric: training::ValidationMetric::WorstFdeRatio,
+        ..bad
+    };
+    let dir = tmp.path().join("b");
+    let r = training::train(&dir, smoke_data(&good), &good, &mut |_| {}).unwrap();
+    assert_eq!(r.steps, 5);
+    // What early stopping kept is the ratio (positive, finite), recorded in the curve.
+    assert!(r.best_val_nll.is_finite() && r.best_val_nll > 0.0);
+    let curve = std::fs::read_to_string(dir.join("curve.csv")).unwrap();
+    assert!(
+        curve
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with("val_worst_fde_ratio")
+    );
+}
