@@ -161,7 +161,17 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
     // The run is written into a staging folder beside --out and moved into place when complete:
     // a run that fails or is killed leaves --out as it was.
-    let stage = OutputFolder::claim(&args.out, args.force)?;
+    let inputs: Vec<&Path> = [
+        args.map.as_deref().map(Path::new),
+        args.scenario.as_deref(),
+        args.config.as_deref(),
+        args.model.as_deref(),
+        args.save_scenario.as_deref(),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let stage = OutputFolder::claim(&args.out, args.force, &inputs)?;
     let dir = stage.path();
     write_atomic(&dir.join(files::CONFIG), cfg.to_toml()?.as_bytes())?;
 
@@ -242,40 +252,142 @@ pub fn run(args: RunArgs) -> Result<()> {
     Ok(())
 }
 
-/// A run's output folder, written in a staging folder (`.NAME.partial` beside it) and moved into
-/// place by [`OutputFolder::commit`].
+/// A run's output folder, written in a staging folder (`.NAME.partial-PID` beside it) and moved
+/// into place by [`OutputFolder::commit`], under an advisory lock (`.NAME.lock` beside it) that
+/// one process at a time holds: two runs into one folder never mix.
 #[derive(Debug)]
 struct OutputFolder {
     target: PathBuf,
     staging: PathBuf,
+    /// The lock file, locked while this value lives (removed on drop).
+    lock: Option<(PathBuf, std::fs::File)>,
+}
+
+/// A gracht run folder: what `--force` may replace (every run writes `summary.json`).
+fn is_run_folder(dir: &Path) -> bool {
+    dir.join(files::SUMMARY).is_file()
+}
+
+/// `--out` as an absolute path with `.` and `..` resolved (the existing part of it through the
+/// file system, links included), so that what is removed is what the user named.
+fn resolve_out(out: &Path) -> Result<PathBuf> {
+    let cwd = std::env::current_dir().context("cannot read the current folder")?;
+    let abs = if out.is_absolute() {
+        out.to_path_buf()
+    } else {
+        cwd.join(out)
+    };
+    // The longest existing prefix, canonicalised, then the rest lexically.
+    let mut existing = abs.clone();
+    let mut rest: Vec<std::ffi::OsString> = Vec::new();
+    while !existing.exists() {
+        match (existing.file_name(), existing.parent()) {
+            (Some(n), Some(p)) => {
+                rest.push(n.to_os_string());
+                existing = p.to_path_buf();
+            }
+            _ => break,
+        }
+    }
+    let mut resolved = existing
+        .canonicalize()
+        .with_context(|| format!("cannot resolve --out {}", out.display()))?;
+    for part in rest.iter().rev() {
+        match part.to_str() {
+            Some(".") => {}
+            Some("..") => {
+                resolved.pop();
+            }
+            _ => resolved.push(part),
+        }
+    }
+    Ok(resolved)
 }
 
 impl OutputFolder {
-    /// Refuses a non-empty `target` unless `force`; clears a stale staging folder.
-    fn claim(target: &Path, force: bool) -> Result<Self> {
-        let non_empty = std::fs::read_dir(target)
+    /// Resolves `target` and refuses what a run must never replace: `/`, the home folder, the
+    /// current folder or one above it, a folder holding one of `inputs`, and — even with
+    /// `force` — a non-empty folder that is not a gracht run folder. Refuses a non-empty run
+    /// folder unless `force`, and a folder another gracht process is writing. Clears stale
+    /// staging folders of earlier killed runs.
+    fn claim(target: &Path, force: bool, inputs: &[&Path]) -> Result<Self> {
+        let given = target;
+        let target = resolve_out(given)?;
+        let shown = || format!("--out {}", given.display());
+        let (Some(name), Some(parent)) = (target.file_name(), target.parent()) else {
+            bail!("{}: refusing to write a run into the root folder", shown());
+        };
+        let name = name.to_string_lossy().into_owned();
+        let cwd = std::env::current_dir()
+            .context("cannot read the current folder")?
+            .canonicalize()
+            .context("cannot resolve the current folder")?;
+        if cwd.starts_with(&target) {
+            bail!(
+                "{} is {} — the current folder or one that holds it; a run replaces its folder, so name a new or empty folder",
+                shown(),
+                target.display()
+            );
+        }
+        if let Some(home) = std::env::var_os("HOME").and_then(|h| Path::new(&h).canonicalize().ok())
+            && home.starts_with(&target)
+        {
+            bail!(
+                "{} is {}, the home folder or one that holds it; name a new or empty folder",
+                shown(),
+                target.display()
+            );
+        }
+        for input in inputs {
+            if let Ok(i) = input.canonicalize()
+                && i.starts_with(&target)
+            {
+                bail!(
+                    "{} holds {}, an input of this run; name another folder",
+                    shown(),
+                    input.display()
+                );
+            }
+        }
+        if target.exists() && !target.is_dir() {
+            bail!("{} is a file, not a folder", shown());
+        }
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("cannot create {}", parent.display()))?;
+        let lock = lock_beside(parent, &name, given)?;
+        let non_empty = std::fs::read_dir(&target)
             .map(|mut d| d.next().is_some())
             .unwrap_or(false);
         if non_empty && !force {
             bail!(
-                "--out {} is not empty; use another folder, or --force to replace it once the new run is complete",
-                target.display()
+                "{} is not empty; use another folder, or --force to replace it once the new run is complete",
+                shown()
             );
         }
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "run".into());
-        let staging = target.with_file_name(format!(".{name}.partial"));
-        if staging.exists() {
-            std::fs::remove_dir_all(&staging)
-                .with_context(|| format!("cannot clear {}", staging.display()))?;
+        if non_empty && !is_run_folder(&target) {
+            bail!(
+                "{} is not empty and not a gracht run folder (it has no {}): --force replaces only a run folder; name a new or empty folder",
+                shown(),
+                files::SUMMARY
+            );
         }
+        // Staging folders of earlier runs into this folder were killed (the lock is ours).
+        if let Ok(entries) = std::fs::read_dir(parent) {
+            let prefix = format!(".{name}.partial");
+            for e in entries.flatten() {
+                if e.file_name().to_string_lossy().starts_with(&prefix) && e.path().is_dir() {
+                    std::fs::remove_dir_all(e.path())
+                        .with_context(|| format!("cannot clear {}", e.path().display()))?;
+                }
+            }
+        }
+        let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
         std::fs::create_dir_all(&staging)
             .with_context(|| format!("cannot create output folder {}", staging.display()))?;
         Ok(Self {
-            target: target.to_path_buf(),
+            target,
             staging,
+            lock: Some(lock),
         })
     }
 
@@ -283,9 +395,20 @@ impl OutputFolder {
         &self.staging
     }
 
-    /// Moves the finished run into place (replacing what was there).
+    /// Moves the finished run into place (replacing the run folder, or the empty folder, that
+    /// was there).
     fn commit(self) -> Result<()> {
         if self.target.exists() {
+            let empty = std::fs::read_dir(&self.target)
+                .map(|mut d| d.next().is_none())
+                .unwrap_or(false);
+            if !empty && !is_run_folder(&self.target) {
+                bail!(
+                    "{} is no longer a gracht run folder; the run is left in {}",
+                    self.target.display(),
+                    self.staging.display()
+                );
+            }
             std::fs::remove_dir_all(&self.target)
                 .with_context(|| format!("cannot replace {}", self.target.display()))?;
         }
@@ -294,12 +417,56 @@ impl OutputFolder {
     }
 }
 
+/// Takes the advisory lock `.NAME.lock` in `parent` (refusing when another process holds it).
+/// The lock file is removed while still locked when done, so a process that opened the old file
+/// checks, after locking, that the path is still the file it locked.
+fn lock_beside(parent: &Path, name: &str, given: &Path) -> Result<(PathBuf, std::fs::File)> {
+    use std::os::unix::fs::MetadataExt;
+    let path = parent.join(format!(".{name}.lock"));
+    for _ in 0..3 {
+        let f = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&path)
+            .with_context(|| format!("cannot create the lock file {}", path.display()))?;
+        match f.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => bail!(
+                "--out {}: another gracht process is writing it (it holds {}); wait for it or name another folder",
+                given.display(),
+                path.display()
+            ),
+            Err(std::fs::TryLockError::Error(e)) => {
+                return Err(e).with_context(|| format!("cannot lock {}", path.display()));
+            }
+        }
+        let same = match (std::fs::metadata(&path), f.metadata()) {
+            (Ok(a), Ok(b)) => a.ino() == b.ino() && a.dev() == b.dev(),
+            _ => false,
+        };
+        if same {
+            return Ok((path, f));
+        }
+    }
+    bail!(
+        "--out {}: its lock file {} keeps changing (another gracht process?)",
+        given.display(),
+        path.display()
+    )
+}
+
 impl Drop for OutputFolder {
     /// A run that failed leaves no staging folder (one left by a killed run is cleared by the
     /// next `claim`).
     fn drop(&mut self) {
         if self.staging.exists() {
             let _ = std::fs::remove_dir_all(&self.staging);
+        }
+        // Removed while still locked; the lock goes with the file handle.
+        if let Some((path, file)) = self.lock.take() {
+            let _ = std::fs::remove_file(&path);
+            drop(file);
         }
     }
 }

@@ -1410,3 +1410,112 @@ fn suite_shards_from_slurm_merge_into_the_unsharded_suite() {
         stderr(&o)
     );
 }
+
+/// `run --force` never deletes what it did not write: not the current folder or one above it,
+/// not a folder holding the run's inputs, not a folder that is not a gracht run folder; and a
+/// folder another gracht process is writing is refused.
+#[test]
+fn run_out_never_destroys_a_folder_it_did_not_write() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg_src = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/tiny.toml");
+    // A first run, then run again from inside it.
+    let first = dir.path().join("first");
+    let run_in = |cwd: &Path, out: &str, extra: &[&str]| {
+        let mut a = vec![
+            "run",
+            "--map",
+            "open-crossing",
+            "--vessels",
+            "2",
+            "--regions",
+            "low",
+            "--config",
+            cfg_src,
+            "--quiet",
+            "--out",
+            out,
+        ];
+        a.extend_from_slice(extra);
+        Command::new(env!("CARGO_BIN_EXE_gracht"))
+            .current_dir(cwd)
+            .args(a)
+            .output()
+            .unwrap()
+    };
+    let o = run_in(dir.path(), "first", &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let keep = dir.path().join("keep.txt");
+    std::fs::write(&keep, "precious").unwrap();
+    let listing = |d: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let before_parent = listing(dir.path());
+    let before_run = listing(&first);
+    for out in ["..", ".", "./.", "../first/..", "/"] {
+        let e = assert_error(&run_in(&first, out, &["--force"]));
+        assert!(
+            e.contains("current folder") || e.contains("root folder") || e.contains("home"),
+            "{out}: {e}"
+        );
+        assert_eq!(listing(dir.path()), before_parent, "{out}");
+        assert_eq!(listing(&first), before_run, "{out}");
+    }
+    assert_eq!(std::fs::read_to_string(&keep).unwrap(), "precious");
+    // A folder that holds an input of the run (here its config).
+    let inputs = dir.path().join("inputs");
+    std::fs::create_dir_all(&inputs).unwrap();
+    std::fs::copy(cfg_src, inputs.join("tiny.toml")).unwrap();
+    std::fs::write(inputs.join("summary.json"), "{}").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_gracht"))
+        .args([
+            "run",
+            "--map",
+            "open-crossing",
+            "--vessels",
+            "2",
+            "--regions",
+            "low",
+            "--config",
+            inputs.join("tiny.toml").to_str().unwrap(),
+            "--quiet",
+            "--force",
+            "--out",
+            inputs.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let e = assert_error(&o);
+    assert!(e.contains("an input of this run"), "{e}");
+    assert!(inputs.join("tiny.toml").is_file());
+    // Not a gracht run folder: refused even with --force, and kept.
+    let other = dir.path().join("other");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("notes.txt"), "mine").unwrap();
+    let e = assert_error(&run_in(dir.path(), "other", &["--force"]));
+    assert!(e.contains("not a gracht run folder"), "{e}");
+    assert_eq!(
+        std::fs::read_to_string(other.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    // `DIR/.` names DIR: an earlier run there is replaced with --force.
+    let o = run_in(dir.path(), "first/.", &["--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(first.join("summary.json").is_file());
+    // Another process holds the folder's lock: refused, the folder untouched.
+    let lock = std::fs::File::create(dir.path().join(".first.lock")).unwrap();
+    lock.lock().unwrap();
+    let e = assert_error(&run_in(dir.path(), "first", &["--force"]));
+    assert!(e.contains("another gracht process"), "{e}");
+    assert!(first.join("summary.json").is_file());
+    drop(lock);
+    // Nothing left behind: no staging folder, no lock file of gracht's.
+    let o = run_in(dir.path(), "first", &["--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let names = listing(dir.path());
+    assert!(names.iter().all(|n| !n.contains(".partial")), "{names:?}");
+}
