@@ -1,9 +1,9 @@
 //! The real Slurm test (scripts/slurm/test.sh): the tiny dataset and a tiny suite as Slurm job
 //! arrays with their merge jobs on a one-node Slurm started for the test, the merged results
 //! byte-identical to unsharded runs. Runs where Slurm is installed and we are root (.ci/run
-//! installs it and sets GRACHT_REQUIRE_SLURM=1: then missing binaries fail the test); elsewhere,
-//! or where the daemons cannot start at all (the script's exit status 3, with its reason), it says
-//! it was skipped.
+//! installs it and sets GRACHT_REQUIRE_SLURM=1: then missing binaries, or daemons that cannot
+//! start, fail the test); elsewhere, or where the daemons cannot start at all (the script's exit
+//! status 3, with its reason) and the test is not required, it says it was skipped.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::path::Path;
@@ -57,10 +57,11 @@ fn dataset_and_suite_as_slurm_job_arrays() {
         Some(0) => assert!(text.contains("slurm test passed"), "{text}"),
         // Installed, but the daemons cannot run on this machine (no munged, no ports…): the
         // script says why; that is the machine's limit, not a failure of the job arrays.
-        Some(3) => eprintln!(
-            "skipped{}: Slurm is installed but could not start here:\n{text}",
-            if required { " (although required)" } else { "" }
-        ),
+        // Required means it runs: CI installs Slurm and must see the job arrays pass.
+        Some(3) if required => {
+            panic!("GRACHT_REQUIRE_SLURM=1 but the Slurm daemons could not start here:\n{text}")
+        }
+        Some(3) => eprintln!("skipped: Slurm is installed but could not start here:\n{text}"),
         _ => panic!("the Slurm test failed:\n{text}"),
     }
 }
