@@ -2,6 +2,7 @@
 //! the vessels that are not autonomous are driven by their behaviour (`gracht_world::traffic`).
 
 use crate::error::ExperimentError;
+use gracht_mppi::cooperation::{CooperationConfig, CooperationEstimator};
 use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep, Navigator, StepForecasts};
 use gracht_mppi::{CentralizedController, CostConfig, Plan, Planner, PlannerConfig};
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder};
@@ -181,6 +182,10 @@ pub fn run_centralized(
     )
 }
 
+/// Samples of the probe planner of cooperation-aware planning (its joint plan is the
+/// "it cooperates" hypothesis of every neighbour, not a command).
+pub const PROBE_SAMPLES: usize = 1024;
+
 /// How much history the navigators' predictors see, s.
 pub const HISTORY_S: f64 = 6.0;
 
@@ -206,11 +211,33 @@ pub fn run_decentralized(
             seed: setup.planner.seed ^ (0x9E37_79B9 * (v.id as u64 + 1)),
             ..setup.planner.clone()
         };
+        // Cooperation-aware planning: the estimator and the small joint planner of its
+        // cooperative hypothesis (its own noise; PROBE_SAMPLES samples).
+        let (cooperation, probe) = if coupling == Coupling::Adaptive {
+            let probe_cfg = PlannerConfig {
+                n_samples: PROBE_SAMPLES.min(cfg.n_samples),
+                seed: cfg.seed ^ 0xC0_0BE5,
+                ..cfg.clone()
+            };
+            (
+                Some(CooperationEstimator::new(CooperationConfig::default())),
+                Some(Planner::for_map(
+                    probe_cfg,
+                    setup.cost.clone(),
+                    setup.params,
+                    &setup.map,
+                )?),
+            )
+        } else {
+            (None, None)
+        };
         navigators.push(Navigator {
             id: v.id,
             planner: Planner::for_map(cfg, setup.cost.clone(), setup.params, &setup.map)?,
             estimator: estimator.clone(),
             coupling,
+            cooperation,
+            probe,
         });
     }
     let keep = (HISTORY_S / setup.sim.dt_s).round() as usize + 1;

@@ -3,7 +3,9 @@
 //!
 //! Names: `centralized` (one IA-MPPI planner for every vessel, true goals — the dataset's
 //! planner), `ia-mppi-comm` (decentralized IA-MPPI, communicated goals), `ia-mppi-<predictor>`
-//! (decentralized IA-MPPI, goals extracted from the predictor's forecasts) and
+//! (decentralized IA-MPPI, goals extracted from the predictor's forecasts), `ca-mppi-<estimator>`
+//! (cooperation-aware: IA-MPPI with the neighbours seen to react, the others fixed obstacles on
+//! their forecasts — [`gracht_mppi::cooperation`]) and
 //! `mppi-<predictor>` (decoupled: single-vessel MPPI, the others' forecasts are fixed moving
 //! obstacles). Predictors: `cvm` (constant velocity) and `lbm` (the learned model of
 //! `gracht-predict`: the shipped one, or a folder in [`PredictorOptions`]); a new [`gracht_world::predict::Predictor`] registered in
@@ -47,7 +49,7 @@ impl Method {
     pub fn parse_with(name: &str, options: &PredictorOptions) -> Result<Method, ExperimentError> {
         let unknown = || {
             ExperimentError::Invalid(format!(
-                "unknown method `{name}` (known: centralized, ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, mppi-cvm, mppi-lbm)"
+                "unknown method `{name}` (known: centralized, ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, ca-mppi-comm, ca-mppi-cvm, ca-mppi-lbm, mppi-cvm, mppi-lbm)"
             ))
         };
         if name == "centralized" {
@@ -55,6 +57,8 @@ impl Method {
         }
         let (est, coupling) = if let Some(est) = name.strip_prefix("ia-mppi-") {
             (est, Coupling::Interactive)
+        } else if let Some(est) = name.strip_prefix("ca-mppi-") {
+            (est, Coupling::Adaptive)
         } else if let Some(est) = name.strip_prefix("mppi-") {
             (est, Coupling::Decoupled)
         } else {
@@ -69,6 +73,7 @@ impl Method {
         }
         let prefix = match coupling {
             Coupling::Interactive => "ia-mppi-",
+            Coupling::Adaptive => "ca-mppi-",
             Coupling::Decoupled => "mppi-",
         };
         Ok(Method::Decentralized {

@@ -246,3 +246,83 @@ fn each_vessel_is_forecast_once_per_step_for_all_navigators() {
     );
     assert_eq!(shared.records, plain.records);
 }
+
+/// Cooperation-aware planning (`ca-mppi-*`): a stubborn vessel that holds its course head-on is
+/// seen not to react and is planned as a fixed obstacle on its forecast, and the ego gets past
+/// it; vessels that communicate are trusted outright.
+#[test]
+fn cooperation_aware_planning_does_not_count_on_a_stubborn_vessel() {
+    let (map, p, mut scenario) = head_on_scenario(0.1);
+    scenario.vessels[1].behaviour =
+        gracht_world::traffic::Behaviour::Stubborn(gracht_world::traffic::SkipperConfig::default());
+    let planner = PlannerConfig {
+        n_samples: 768,
+        seed: 7,
+        ..PlannerConfig::default()
+    };
+    let (sim, cost) = (SimConfig::default(), CostConfig::default());
+    let setup = EpisodeSetup {
+        map: map.clone(),
+        params: &p,
+        sim: &sim,
+        planner: &planner,
+        cost: &cost,
+        scenario: &scenario,
+    };
+    let mut seen: Vec<(f64, f64, bool)> = Vec::new();
+    let (r, _) = run_method(
+        &setup,
+        &Method::parse("ca-mppi-cvm").unwrap(),
+        TrajectoryRecorder::default(),
+        |world, view| {
+            if let StepView::Navigation(steps) = view {
+                for s in steps.iter().filter(|s| s.id == 0) {
+                    for &(id, c, reacts) in &s.cooperation {
+                        if id == 1 {
+                            seen.push((world.time_s, c, reacts));
+                        }
+                    }
+                }
+            }
+        },
+    )
+    .unwrap();
+    assert!(
+        matches!(r.outcome, Outcome::Success { .. }),
+        "{}",
+        r.outcome
+    );
+    assert!(seen.len() > 100, "{}", seen.len());
+    // Never planned jointly: it never reacted as the joint plan expected.
+    assert!(seen.iter().all(|(_, _, reacts)| !reacts), "{seen:?}");
+    let lowest = seen.iter().map(|s| s.1).fold(1.0, f64::min);
+    assert!(lowest < 0.05, "lowest cooperation {lowest}");
+
+    // Two autonomous vessels that communicate: each trusts the other.
+    let (_, _, scenario) = head_on_scenario(0.1);
+    let setup = EpisodeSetup {
+        scenario: &scenario,
+        ..setup
+    };
+    let mut trusted = 0;
+    let (r, _) = run_method(
+        &setup,
+        &Method::parse("ca-mppi-comm").unwrap(),
+        TrajectoryRecorder::default(),
+        |_, view| {
+            if let StepView::Navigation(steps) = view {
+                for s in steps {
+                    assert!(s.cooperation.iter().all(|c| c.1 == 1.0 && c.2), "{s:?}");
+                    trusted += s.cooperation.len();
+                }
+            }
+        },
+    )
+    .unwrap();
+    assert!(
+        matches!(r.outcome, Outcome::Success { .. }),
+        "{}",
+        r.outcome
+    );
+    assert!(trusted > 100);
+}

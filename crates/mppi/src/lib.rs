@@ -18,9 +18,11 @@
 //! - [`centralized`]: one planner for all vessels.
 //! - [`goals`]: local goals extracted from forecast trajectories (paper §III-D).
 //! - [`navigator`]: decentralized navigation, one planner per vessel with estimated goals.
+//! - [`cooperation`]: how much each neighbour reacts to the ego, estimated online.
 
 pub mod centralized;
 pub mod config;
+pub mod cooperation;
 pub mod costs;
 pub mod dynamics;
 pub mod error;

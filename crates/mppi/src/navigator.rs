@@ -4,6 +4,7 @@
 //! decoupled (the paper's MPPI-LBM baseline), its own single-vessel MPPI among the neighbours'
 //! forecast trajectories as fixed moving obstacles ([`Planner::plan_among`]).
 
+use crate::cooperation::CooperationEstimator;
 use crate::error::PlanError;
 use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states, route_goal};
 use crate::optimizer::{MovingObstacle, Plan, Planner, select_system};
@@ -43,6 +44,10 @@ pub struct NavStep {
     /// Those neighbours' true local goals (for the Goal DE metric; never used for planning).
     pub truth: Vec<(AgentId, Vec2)>,
     pub plan: Plan,
+    /// Cooperation-aware planning ([`Coupling::Adaptive`]): each neighbour within the sensing
+    /// radius with its estimated probability of cooperating and whether it was planned jointly
+    /// (`true`) or as a fixed obstacle on its forecast; empty for the other couplings.
+    pub cooperation: Vec<(AgentId, f64, bool)>,
 }
 
 /// How a navigator plans with its neighbours.
@@ -53,6 +58,12 @@ pub enum Coupling {
     /// MPPI: only the ego is sampled; the neighbours follow their forecasts whatever it does
     /// (needs a forecasting estimator).
     Decoupled,
+    /// Cooperation-aware IA-MPPI: the neighbours the ego has seen react to it
+    /// ([`CooperationEstimator`]) are planned jointly, the others are fixed obstacles on their
+    /// forecasts ([`Planner::plan_mixed`]); a small joint plan of everyone (the navigator's
+    /// `probe`) gives the estimator its "it cooperates" hypothesis. Vessels that communicate
+    /// (known autonomous vessels, with [`GoalEstimator::Communication`]) are trusted.
+    Adaptive,
 }
 
 /// Every sailing vessel's forecast at one simulator step, made once by one predictor and shared by
@@ -113,6 +124,10 @@ pub struct Navigator {
     pub planner: Planner,
     pub estimator: GoalEstimator,
     pub coupling: Coupling,
+    /// [`Coupling::Adaptive`]: the estimates of the neighbours' cooperation …
+    pub cooperation: Option<CooperationEstimator>,
+    /// … and the small joint planner whose plan is the cooperative hypothesis.
+    pub probe: Option<Planner>,
 }
 
 impl Navigator {
@@ -195,7 +210,7 @@ impl Navigator {
                                 return None;
                             }
                         };
-                        if self.coupling == Coupling::Decoupled {
+                        if self.coupling != Coupling::Interactive {
                             tracks.push((
                                 v.id,
                                 forecast_states(&v.state, &f.positions, f.dt_s, dt, n_steps),
@@ -231,8 +246,10 @@ impl Navigator {
                     .map(|i| (a.id, own(i)))
             })
             .collect();
+        let mut cooperation = Vec::new();
         let plan = match self.coupling {
             Coupling::Interactive => self.planner.plan(&system),
+            Coupling::Adaptive => self.plan_adaptive(world, &system, &tracks, &mut cooperation)?,
             Coupling::Decoupled => {
                 let obstacles: Vec<MovingObstacle> = system[1..]
                     .iter()
@@ -257,6 +274,83 @@ impl Navigator {
             estimated: system[1..].iter().map(|a| (a.id, a.goal)).collect(),
             truth,
             plan,
+            cooperation,
         }))
+    }
+
+    /// [`Coupling::Adaptive`]: the estimator settles what it predicted of every neighbour a lag
+    /// ago, the probe plans everyone jointly (what each would do if it cooperated), the
+    /// estimator records both hypotheses for a lag from now, and the ego plans jointly with the
+    /// neighbours that react and among the others' forecasts.
+    fn plan_adaptive(
+        &mut self,
+        world: &World,
+        system: &[PlanAgent],
+        tracks: &[(AgentId, Vec<gracht_world::VesselState>)],
+        cooperation: &mut Vec<(AgentId, f64, bool)>,
+    ) -> Result<Plan, PlanError> {
+        let now = world.time_s;
+        let (Some(est), Some(probe)) = (self.cooperation.as_mut(), self.probe.as_mut()) else {
+            return Err(PlanError::Config {
+                key: "coupling".into(),
+                message: "adaptive needs a cooperation estimator and a probe planner".into(),
+            });
+        };
+        let dt = self.planner.config().dt_s;
+        let lag_steps = ((est.config.lag_s / dt).round() as usize).max(1);
+        let alive: Vec<AgentId> = world
+            .vessels
+            .iter()
+            .filter(|v| v.is_active())
+            .map(|v| v.id)
+            .collect();
+        est.retain(&alive);
+        for a in &system[1..] {
+            let v = world.vessels.iter().find(|v| v.id == a.id);
+            if matches!(self.estimator, GoalEstimator::Communication)
+                && v.is_some_and(|v| v.kind.is_autonomous())
+            {
+                est.trust(a.id, now);
+            }
+            est.observe(a.id, now, a.state.position());
+        }
+        let joint = probe.plan(system);
+        for a in &system[1..] {
+            let coop = joint
+                .agents
+                .iter()
+                .find(|p| p.id == a.id)
+                .filter(|_| joint.failure.is_none())
+                .and_then(|p| p.trajectory.get(lag_steps))
+                .map(|s| s.position());
+            if let Some(ignore) = tracks
+                .iter()
+                .find(|(id, _)| *id == a.id)
+                .and_then(|(_, t)| t.get(lag_steps).or(t.last()))
+                .map(|s| s.position())
+            {
+                est.predict(a.id, now, coop, ignore);
+            }
+        }
+        let mut free = vec![system[0]];
+        let mut obstacles = Vec::new();
+        for a in &system[1..] {
+            let reacts = est.reacts(a.id);
+            cooperation.push((a.id, est.cooperation(a.id), reacts));
+            let track = tracks.iter().find(|(id, _)| *id == a.id);
+            match track {
+                Some((_, states)) if !reacts => obstacles.push(MovingObstacle {
+                    id: a.id,
+                    goal: a.goal,
+                    states: states.clone(),
+                }),
+                // Reacting, or no forecast to fix it on (a trusted vessel that communicates).
+                _ => free.push(*a),
+            }
+        }
+        let mut plan = self.planner.plan_mixed(&free, &obstacles);
+        // The step's planning time includes the probe's.
+        plan.timings.total_ms += joint.timings.total_ms;
+        Ok(plan)
     }
 }

@@ -259,7 +259,20 @@ impl Planner {
     /// the navigation rules) are evaluated against those trajectories. The plan lists the ego,
     /// then the obstacles with their given trajectories.
     pub fn plan_among(&mut self, ego: &PlanAgent, obstacles: &[MovingObstacle]) -> Plan {
-        let mut agents = vec![*ego];
+        self.plan_mixed(std::slice::from_ref(ego), obstacles)
+    }
+
+    /// IA-MPPI among some fixed vessels: `free` (the ego first, then the neighbours that react)
+    /// are sampled and planned jointly, as [`Planner::plan`] does; every obstacle moves along its
+    /// given trajectory whatever they do, as in [`Planner::plan_among`]. With no obstacles it is
+    /// `plan(free)`, with only the ego free `plan_among`. The plan lists the free vessels, then
+    /// the obstacles.
+    pub fn plan_mixed(&mut self, free: &[PlanAgent], obstacles: &[MovingObstacle]) -> Plan {
+        if free.is_empty() {
+            // Nothing to sample (an obstacle must not become the ego): no agents.
+            return self.plan_with_fixed(&[], Vec::new());
+        }
+        let mut agents = free.to_vec();
         let mut fixed = Vec::with_capacity(obstacles.len());
         for o in obstacles {
             let Some(first) = o.states.first() else {

@@ -295,3 +295,62 @@ fn decoupled_planning_avoids_a_fixed_moving_obstacle() {
         assert!(q.position().distance(blocker.position()) < 1e-5, "{q:?}");
     }
 }
+
+#[test]
+fn mixed_planning_is_joint_with_the_free_vessels_and_decoupled_from_the_fixed() {
+    let (map, agents) = agents_pg();
+    assert!(agents.len() >= 3, "{}", agents.len());
+    // No obstacle: exactly plan(); only the ego free: exactly plan_among.
+    let (mut a, mut b) = (planner(&map, 1), planner(&map, 1));
+    let (pa, pb) = (a.plan(&agents), b.plan_mixed(&agents, &[]));
+    assert_eq!(pa.command, pb.command);
+    assert_eq!(pa.agents[0].trajectory, pb.agents[0].trajectory);
+    let track = |s: VesselState| -> Vec<VesselState> {
+        // Holding its velocity for the horizon.
+        (0..=60)
+            .map(|t| {
+                let dt = 0.1 * t as f64;
+                VesselState {
+                    x: s.x + s.vx * dt,
+                    y: s.y + s.vy * dt,
+                    ..s
+                }
+            })
+            .collect()
+    };
+    let obstacles: Vec<MovingObstacle> = agents[1..]
+        .iter()
+        .map(|o| MovingObstacle {
+            id: o.id,
+            goal: o.goal,
+            states: track(o.state),
+        })
+        .collect();
+    let (mut c, mut d) = (planner(&map, 1), planner(&map, 1));
+    let (pc, pd) = (
+        c.plan_among(&agents[0], &obstacles),
+        d.plan_mixed(&agents[..1], &obstacles),
+    );
+    assert_eq!(pc.command, pd.command);
+    assert_eq!(pc.agents.len(), pd.agents.len());
+    // Ego and the first neighbour free, the others fixed: the neighbour is planned (its
+    // trajectory is the optimizer's, not the given track), the others keep their tracks.
+    let mut e = planner(&map, 1);
+    let pe = e.plan_mixed(&agents[..2], &obstacles[1..]);
+    assert!(pe.failure.is_none());
+    assert_eq!(pe.agents.len(), agents.len());
+    assert_eq!(pe.agents[1].id, agents[1].id);
+    assert!(!pe.agents[1].inputs.is_empty());
+    for (plan, given) in pe.agents[2..].iter().zip(&obstacles[1..]) {
+        assert_eq!(plan.id, given.id);
+        for (q, g) in plan.trajectory.iter().zip(&given.states) {
+            assert!(q.position().distance(g.position()) < 1e-4, "{q:?} vs {g:?}");
+        }
+    }
+    // Nothing free: no agents (an obstacle never becomes the ego).
+    let mut f = planner(&map, 1);
+    assert_eq!(
+        f.plan_mixed(&[], &obstacles).failure,
+        Some(PlanError::NoAgents)
+    );
+}
