@@ -82,7 +82,8 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
 
 #[derive(Debug, Args)]
 pub struct StepBench {
-    /// The method: ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, mppi-cvm, mppi-lbm or centralized.
+    /// The method: ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, ca-mppi-comm, ca-mppi-cvm, ca-mppi-lbm,
+    /// mppi-cvm, mppi-lbm or centralized.
     #[arg(long, default_value = "ia-mppi-cvm")]
     pub method: String,
     /// Map of the encounter.

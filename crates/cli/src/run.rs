@@ -54,8 +54,9 @@ pub struct RunArgs {
     pub threads: Option<usize>,
     /// centralized (one planner for all, true goals), or decentralized: ia-mppi-comm
     /// (communicated goals), ia-mppi-cvm / ia-mppi-lbm (goals from constant-velocity or learned
-    /// forecasts) or mppi-cvm / mppi-lbm (decoupled: single-vessel MPPI among the others'
-    /// forecasts).
+    /// forecasts), ca-mppi-comm / ca-mppi-cvm / ca-mppi-lbm (cooperation-aware: jointly only
+    /// with the neighbours seen to react, the others fixed on their forecasts) or mppi-cvm /
+    /// mppi-lbm (decoupled: single-vessel MPPI among the others' forecasts).
     #[arg(long, default_value = "centralized")]
     pub method: String,
     /// Model folder of the learned predictor for the `-lbm` methods (default: the shipped model,

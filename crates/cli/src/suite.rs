@@ -27,7 +27,8 @@ pub struct SuiteArgs {
     /// SLURM_ARRAY_TASK_COUNT). Join the shards with `gracht suite merge`.
     #[arg(long, default_value = "0/1", value_parser = Shard::parse_arg)]
     pub shard: Shard,
-    /// Methods, comma-separated: ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, mppi-cvm, mppi-lbm,
+    /// Methods, comma-separated: ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, ca-mppi-comm, ca-mppi-cvm,
+    /// ca-mppi-lbm, mppi-cvm, mppi-lbm,
     /// centralized (default: the suite's).
     #[arg(long, value_delimiter = ',')]
     pub methods: Option<Vec<String>>,

@@ -663,7 +663,7 @@ pub fn train_autoencoder(
 }
 
 /// Validation: deterministic forecasts (z = μ_q) of the windows' last steps. Returns
-/// `(NLL, ADE m, FDE m)`.
+/// `(NLL, ADE m, FDE m)` (see [`validate_maps`] for the per-map comparison with CVM).
 pub fn validate(
     model: &Lbm,
     tracks: &Tracks,
@@ -672,43 +672,8 @@ pub fn validate(
     norm: &Normalisation,
     device: &Device,
 ) -> Result<(f64, f64, f64), PredictError> {
-    let fc = &cfg.features;
-    let emb_dim = cfg.model.autoencoder.embedding;
-    let (mut nll, mut ade, mut fde, mut n) = (0.0, 0.0, 0.0, 0usize);
-    let scale = norm.velocity_scale_mps * fc.dt_s;
-    for chunk in windows.chunks(64) {
-        let b = tracks.batch(fc, emb_dim, chunk)?;
-        let (vel, emb, inter, target) = batch_tensors(&b, fc, emb_dim, device);
-        let out = model.forward(vel, emb, inter, None);
-        let t = fc.obs_steps;
-        let mean = out.mean.narrow(1, t - 1, 1);
-        let ls = out.log_sigma.narrow(1, t - 1, 1);
-        let tgt = target.narrow(1, t - 1, 1);
-        nll += loss::gaussian_nll(mean.clone(), ls, tgt.clone()).into_scalar::<f32>() as f64
-            * chunk.len() as f64;
-        let m: Vec<f32> = mean.into_data().iter::<f32>().collect();
-        let g: Vec<f32> = tgt.into_data().iter::<f32>().collect();
-        let h = fc.pred_steps;
-        for w in 0..chunk.len() {
-            let (mut px, mut py, mut gx, mut gy, mut sum) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            for k in 0..h {
-                let i = (w * h + k) * 2;
-                px += m[i] as f64 * scale;
-                py += m[i + 1] as f64 * scale;
-                gx += g[i] as f64 * scale;
-                gy += g[i + 1] as f64 * scale;
-                let d = ((px - gx).powi(2) + (py - gy).powi(2)).sqrt();
-                sum += d;
-                if k == h - 1 {
-                    fde += d;
-                }
-            }
-            ade += sum / h as f64;
-        }
-        n += chunk.len();
-    }
-    let n = n.max(1) as f64;
-    Ok((nll / n, ade / n, fde / n))
+    let v = validate_maps(model, tracks, windows, cfg, norm, device)?;
+    Ok((v.nll, v.ade_m, v.fde_m))
 }
 
 /// Validation metrics of a model: over all windows, and per map against the constant-velocity
