@@ -346,3 +346,53 @@ fn the_shipped_mixed_traffic_example_sails() {
         "{s}"
     );
 }
+
+/// Cooperation-aware planning writes every step's estimates into `plans.json` (each neighbour,
+/// its estimate, joint or fixed) and the HTML replay carries them; other methods write none.
+#[test]
+fn cooperation_estimates_are_in_the_plans_and_the_replay() {
+    let dir = tempfile::tempdir().unwrap();
+    let example = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/mixed-canal/mixed.toml"
+    );
+    let sail = |method: &str| {
+        let out = dir.path().join(method);
+        let o = gracht(&[
+            "run",
+            "--scenario",
+            example,
+            "--method",
+            method,
+            "--config",
+            TINY,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{method}: {}", stderr(&o));
+        out
+    };
+    let ca = sail("ca-mppi-cvm");
+    let plans = json(&ca.join("plans.json"));
+    let mut estimates = 0;
+    for f in plans["frames"].as_array().unwrap() {
+        for v in f["vessels"].as_array().unwrap() {
+            for c in v["cooperation"].as_array().into_iter().flatten() {
+                let e = c["estimate"].as_f64().unwrap();
+                assert!((0.0..=1.0).contains(&e), "{c}");
+                assert!(c["joint"].is_boolean() && c["of"].is_u64(), "{c}");
+                estimates += 1;
+            }
+        }
+    }
+    assert!(estimates > 0, "no cooperation estimates in plans.json");
+    let page = std::fs::read_to_string(ca.join("run.html")).unwrap();
+    assert!(
+        page.contains("\"cooperation\":[{"),
+        "the replay has no estimates"
+    );
+    let ia = sail("ia-mppi-cvm");
+    let text = std::fs::read_to_string(ia.join("plans.json")).unwrap();
+    assert!(!text.contains("cooperation"), "ia-mppi writes no estimates");
+}

@@ -8,7 +8,7 @@ use crate::methods::{Method, StepView, method_label, run_method};
 use gracht_world::files::write_atomic;
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder, write_csv};
 use gracht_world::run_folder::{
-    PlanFrame, PlannerTimes, PlansFile, RuleViolations, RunFiles, RunSummary,
+    CooperationEstimate, PlanFrame, PlannerTimes, PlansFile, RuleViolations, RunFiles, RunSummary,
     SUMMARY_FORMAT_VERSION, VesselPlan, VesselSummary, files,
 };
 use gracht_world::{RegionTag, VesselState, VesselStatus, World};
@@ -54,6 +54,7 @@ fn plan_frame(world: &World, view: StepView<'_>) -> Option<PlanFrame> {
                     goal: [a.goal.x, a.goal.y],
                     planned: thin(&a.trajectory),
                     estimated: Vec::new(),
+                    cooperation: Vec::new(),
                 })
                 .collect(),
         }),
@@ -72,6 +73,15 @@ fn plan_frame(world: &World, view: StepView<'_>) -> Option<PlanFrame> {
                         .map(|a| thin(&a.trajectory))
                         .unwrap_or_default(),
                     estimated: s.estimated.iter().map(|(o, g)| (*o, [g.x, g.y])).collect(),
+                    cooperation: s
+                        .cooperation
+                        .iter()
+                        .map(|&(of, estimate, joint)| CooperationEstimate {
+                            of,
+                            estimate,
+                            joint,
+                        })
+                        .collect(),
                 })
                 .collect(),
         }),

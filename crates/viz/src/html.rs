@@ -105,6 +105,7 @@ pub fn replay_json(map: &Map, replay: &Replay) -> Value {
                     "goal": [round2(p.goal[0]), round2(p.goal[1])],
                     "planned": p.planned.iter().map(|q| [round2(q[0]), round2(q[1])]).collect::<Vec<_>>(),
                     "estimated": p.estimated.iter().map(|(o, g)| json!({"of": o, "goal": [round2(g[0]), round2(g[1])]})).collect::<Vec<_>>(),
+                    "cooperation": p.cooperation.iter().map(|c| json!({"of": c.of, "c": round2(c.estimate), "joint": c.joint})).collect::<Vec<_>>(),
                 })).collect::<Vec<_>>(),
             })
         })

@@ -246,6 +246,21 @@ pub struct VesselPlan {
     /// The local goals it estimated for the other vessels: `(other id, goal)`.
     #[serde(default)]
     pub estimated: Vec<(AgentId, [f64; 2])>,
+    /// Cooperation-aware planning (`ca-mppi-*`): how much it estimated each neighbour within its
+    /// sensing radius to cooperate, and whether it planned it jointly; absent otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cooperation: Vec<CooperationEstimate>,
+}
+
+/// One neighbour's estimated cooperation, as a vessel saw it at one step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CooperationEstimate {
+    /// The neighbour.
+    pub of: AgentId,
+    /// The estimated probability that it cooperates (reacts as the joint plan expects), 0–1.
+    pub estimate: f64,
+    /// Planned jointly (`true`) or as a fixed obstacle on its forecast.
+    pub joint: bool,
 }
 
 /// Every vessel's plan at one step.
