@@ -273,7 +273,8 @@ fn train(a: TrainArgs) -> Result<()> {
                     )
                 })?;
         }
-        let real_maps = load_maps(&mut rec, Some(map))?;
+        let real_maps =
+            load_maps(&mut rec, Some(map)).map_err(|e| anyhow::anyhow!("--real-map {map}: {e}"))?;
         for name in real_maps.keys() {
             if maps.contains_key(name) {
                 bail!(
@@ -392,7 +393,10 @@ fn eval(a: EvalArgs) -> Result<()> {
             );
         }
     }
-    let maps = load_maps(&mut records, a.map.as_deref())?;
+    let maps = load_maps(&mut records, a.map.as_deref()).map_err(|e| match &a.map {
+        Some(m) => anyhow::anyhow!("--map {m}: {e}"),
+        None => e.into(),
+    })?;
     let windows = metrics::evaluate_windows(&predictor, &records, &maps, ids.as_deref(), a.stride)?;
     let evals = metrics::summarise(&windows, predictor.config.features.pred_steps);
     let out = match (a.out, &a.model) {

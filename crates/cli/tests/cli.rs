@@ -1230,6 +1230,50 @@ fn predictor_train_eval_and_bench_on_the_tiny_dataset() {
         eval.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+    let windows = std::fs::read_to_string(eval.join("windows.csv")).unwrap();
+    assert!(
+        windows.starts_with("map,experiment_id,vessel_id,t_s,speed_mps"),
+        "{windows}"
+    );
+    assert!(windows.lines().count() > 1);
+    // A map that does not exist is named as the option it came from; a time range with no
+    // records is refused naming the file; the shipped model needs --out.
+    let data = ds.join("trajectories.parquet");
+    let e = assert_error(&gracht(&[
+        "predictor",
+        "eval",
+        "--data",
+        data.to_str().unwrap(),
+        "--map",
+        "nowhere",
+        "--out",
+        eval.to_str().unwrap(),
+    ]));
+    assert!(
+        e.contains("--map nowhere") && e.contains("unknown map"),
+        "{e}"
+    );
+    let e = assert_error(&gracht(&[
+        "predictor",
+        "eval",
+        "--data",
+        data.to_str().unwrap(),
+        "--time-s",
+        "1e9..",
+        "--out",
+        eval.to_str().unwrap(),
+    ]));
+    assert!(
+        e.contains("--time-s") && e.contains("trajectories.parquet"),
+        "{e}"
+    );
+    let e = assert_error(&gracht(&[
+        "predictor",
+        "eval",
+        "--data",
+        data.to_str().unwrap(),
+    ]));
+    assert!(e.contains("--out"), "{e}");
     // One decentralized episode with the model just trained (and its refusal for a method that
     // uses no model).
     let run = dir.path().join("run");
