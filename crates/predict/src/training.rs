@@ -720,7 +720,6 @@ pub fn validate_maps(
             // The observed velocity of the last step (what CVM holds), in the window's frame.
             let o = (w * t + t - 1) * 2;
             let (cx, cy) = (b.vel[o] as f64 * scale, b.vel[o + 1] as f64 * scale);
-            let mut cvm_fde = 0.0;
             for k in 0..h {
                 let i = (w * h + k) * 2;
                 px += m[i] as f64 * scale;
@@ -732,16 +731,14 @@ pub fn validate_maps(
                 if k == h - 1 {
                     fde += d;
                     let kk = h as f64;
-                    cvm_fde = ((cx * kk - gx).powi(2) + (cy * kk - gy).powi(2)).sqrt();
+                    let cvm_fde = ((cx * kk - gx).powi(2) + (cy * kk - gy).powi(2)).sqrt();
                     let e = by_map
                         .entry(tracks.tracks[win.track as usize].map.clone())
                         .or_default();
                     e.0 += 1;
                     e.1 += d;
+                    e.2 += cvm_fde;
                 }
-            }
-            if let Some(e) = by_map.get_mut(&tracks.tracks[win.track as usize].map) {
-                e.2 += cvm_fde;
             }
             ade += sum / h as f64;
         }
