@@ -345,6 +345,24 @@ impl OrientedRect {
         true
     }
 
+    /// The gap between the two rectangles, m: 0 when they overlap (or touch), else the shortest
+    /// distance between their boundaries (corner to edge, both ways, for convex shapes).
+    pub fn gap(&self, other: &OrientedRect) -> f64 {
+        if self.overlaps(other) {
+            return 0.0;
+        }
+        let (a, b) = (self.corners(), other.corners());
+        let mut best = f64::INFINITY;
+        for (pts, edges) in [(&a, &b), (&b, &a)] {
+            for p in pts.iter() {
+                for k in 0..4 {
+                    best = best.min(point_segment_distance(*p, edges[k], edges[(k + 1) % 4]));
+                }
+            }
+        }
+        best
+    }
+
     /// Radius of the circumscribed circle.
     pub fn circumradius(&self) -> f64 {
         self.half_length.hypot(self.half_beam)
@@ -374,6 +392,31 @@ mod tests {
         assert!((wrap_angle(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
         assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-12);
         assert!((wrap_angle(7.0) - (7.0 - std::f64::consts::TAU)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn gap_between_hulls() {
+        let r = |x: f64, y: f64, h: f64| OrientedRect {
+            center: Vec2::new(x, y),
+            heading: h,
+            half_length: 2.0,
+            half_beam: 1.0,
+        };
+        // Side by side, 3 m between centres: 1 m between the beams.
+        assert!((r(0.0, 0.0, 0.0).gap(&r(0.0, 3.0, 0.0)) - 1.0).abs() < 1e-12);
+        // Bow to stern, 5 m apart: 1 m.
+        assert!((r(0.0, 0.0, 0.0).gap(&r(5.0, 0.0, 0.0)) - 1.0).abs() < 1e-12);
+        // Overlapping: 0.
+        assert_eq!(r(0.0, 0.0, 0.0).gap(&r(1.0, 1.0, 0.7)), 0.0);
+        // Crossed at right angles, a corner of neither inside the other: symmetric.
+        let (a, b) = (r(0.0, 0.0, 0.0), r(4.0, 4.0, std::f64::consts::FRAC_PI_2));
+        assert!((a.gap(&b) - b.gap(&a)).abs() < 1e-12);
+        // Corner (2, 1) to corner (3, 2).
+        assert!(
+            (a.gap(&b) - std::f64::consts::SQRT_2).abs() < 1e-12,
+            "{}",
+            a.gap(&b)
+        );
     }
 
     #[test]

@@ -59,6 +59,24 @@ pub struct ScenarioVessel {
     /// Who steers it (default: the planners); not part of a sampled scenario's serialised form.
     #[serde(skip)]
     pub behaviour: Behaviour,
+    /// A hull of its own, `[length, beam]` m (vessels that are not autonomous, from a scenario
+    /// file); `None`: the scenario's vessel preset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hull_m: Option<[f64; 2]>,
+}
+
+impl ScenarioVessel {
+    /// Its parameters: `preset`, with its own hull size if it has one.
+    pub fn own_params(&self, preset: &VesselParams) -> VesselParams {
+        match self.hull_m {
+            Some([length_m, beam_m]) => VesselParams {
+                length_m,
+                beam_m,
+                ..preset.clone()
+            },
+            None => preset.clone(),
+        }
+    }
 }
 
 /// A sampled scenario with each vessel's route.
@@ -78,7 +96,7 @@ impl Scenario {
             .iter()
             .map(|v| SimVessel {
                 kind: v.behaviour.kind(),
-                ..SimVessel::new(v.id, params.clone(), v.start, v.goal)
+                ..SimVessel::new(v.id, v.own_params(params), v.start, v.goal)
             })
             .collect()
     }
@@ -159,6 +177,7 @@ pub fn sample_scenario(
                         start_region: map.regions[start_idx].name.clone(),
                         goal_region: map.regions[goal_idx].name.clone(),
                         behaviour: Default::default(),
+                        hull_m: None,
                     });
                     routes.push(route);
                     placed = true;

@@ -42,7 +42,15 @@
 //!
 //! A replayed vessel's route (for its local goal, which the planners never see) is planned from
 //! the track's first to its last position, or is the straight line between them when there is
-//! none. Its start hull must be clear of land and of the other starts like any vessel's.
+//! none. Its start hull must be clear of land like any vessel's. Vessels that are not autonomous
+//! may start overlapping each other (boats moored side by side in a recording, as hulls of the
+//! preset's size; they pass through each other anyway): only an autonomous vessel's start must
+//! be clear of every other hull. A vessel that is not autonomous may have a hull of its own size:
+//!
+//! ```toml
+//! length_m = 7.5             # optional, with beam_m: its hull (default: the preset's)
+//! beam_m = 2.4
+//! ```
 
 use crate::error::WorldError;
 use crate::geometry::Vec2;
@@ -110,6 +118,12 @@ pub struct FileVessel {
     /// Replay: where in the track to start, s after its first sample.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub track_start_s: Option<f64>,
+    /// Not autonomous: its hull's length, m (default: the preset's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length_m: Option<f64>,
+    /// Not autonomous: its hull's beam, m (default: the preset's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beam_m: Option<f64>,
 }
 
 impl FileVessel {
@@ -256,6 +270,8 @@ impl ScenarioFile {
                         start: Some([v.start.x, v.start.y]),
                         heading_rad: Some(v.start.heading),
                         goal: Some([v.goal.x, v.goal.y]),
+                        length_m: v.hull_m.map(|h| h[0]),
+                        beam_m: v.hull_m.map(|h| h[1]),
                         ..Default::default()
                     };
                     match &v.behaviour {
@@ -369,6 +385,41 @@ impl ScenarioFile {
                     "only a stubborn vessel or a skipper sails at a set speed",
                 ));
             }
+            // Its hull: the preset's, or (not autonomous) a size of its own.
+            let mut hull_size = None;
+            if v.length_m.is_some() || v.beam_m.is_some() {
+                if v.kind == VesselKind::Autonomous {
+                    let what = if v.length_m.is_some() {
+                        "length_m"
+                    } else {
+                        "beam_m"
+                    };
+                    return Err(refuse(
+                        what,
+                        "an autonomous vessel is the scenario's vessel preset (`vessel`)",
+                    ));
+                }
+                let size = |what: &str, x: Option<f64>, preset: f64| match x {
+                    None => Ok(preset),
+                    Some(x) if x.is_finite() && (0.1..=100.0).contains(&x) => Ok(x),
+                    Some(x) => Err(err(
+                        format!("{key}.{what}"),
+                        format!("{x} m: expected 0.1 to 100 m"),
+                    )),
+                };
+                hull_size = Some([
+                    size("length_m", v.length_m, params.length_m)?,
+                    size("beam_m", v.beam_m, params.beam_m)?,
+                ]);
+            }
+            let own = match hull_size {
+                Some([length_m, beam_m]) => VesselParams {
+                    length_m,
+                    beam_m,
+                    ..params.clone()
+                },
+                None => params.clone(),
+            };
             // What steers it, and a replay's start and goal from its track.
             let mut replay: Option<std::sync::Arc<ReplayTrack>> = None;
             let behaviour = match v.kind {
@@ -459,7 +510,7 @@ impl ScenarioFile {
                 (None, None) => (route.point_at(3.0) - start).angle(),
                 _ => return Err(err(key.clone(), "the heading must be finite".into())),
             };
-            let hull = params.hull(start, heading);
+            let hull = own.hull(start, heading);
             if map.hull_collides(&hull) {
                 return Err(err(
                     format!("{key}.start"),
@@ -472,8 +523,13 @@ impl ScenarioFile {
                     ),
                 ));
             }
+            let autonomous = v.kind == VesselKind::Autonomous;
             for (j, o) in vessels.iter().enumerate() {
-                if params
+                // Traffic may overlap traffic (moored side by side in a recording).
+                if !autonomous && !o.behaviour.kind().is_autonomous() {
+                    continue;
+                }
+                if o.own_params(params)
                     .hull(o.start.position(), o.start.heading)
                     .overlaps(&hull)
                 {
@@ -493,6 +549,7 @@ impl ScenarioFile {
                 start_region: FILE_REGION.into(),
                 goal_region: FILE_REGION.into(),
                 behaviour,
+                hull_m: hull_size,
             });
             routes.push(route);
         }
@@ -593,5 +650,76 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("kind"), "{e}");
+    }
+
+    #[test]
+    fn traffic_may_overlap_traffic_but_not_an_autonomous_start_and_may_have_its_own_hull() {
+        let (map, p, rp) = fixture();
+        let s = sample_scenario(
+            &map,
+            &rp,
+            &p,
+            &ScenarioRequest::new(1, RegionTag::Low, 3, &p),
+        )
+        .unwrap();
+        let v = &s.vessels[0];
+        let ok = FileVessel::autonomous([v.start.x, v.start.y], [v.goal.x, v.goal.y]);
+        let stubborn = FileVessel {
+            kind: VesselKind::Stubborn,
+            ..ok.clone()
+        };
+        let check = |vessels: Vec<FileVessel>| {
+            ScenarioFile {
+                map: None,
+                vessel: None,
+                vessels,
+            }
+            .scenario("my.toml", &map, &rp, &p, &mut csv_tracks(Path::new(".")))
+            .map_err(|e| e.to_string())
+        };
+        // Two non-autonomous vessels on the same spot: allowed.
+        check(vec![stubborn.clone(), stubborn.clone()]).unwrap();
+        // An autonomous start on a traffic hull, either order: refused.
+        let e = check(vec![stubborn.clone(), ok.clone()]).unwrap_err();
+        assert!(
+            e.contains("vessels[1].start` overlaps the hull of vessels[0]"),
+            "{e}"
+        );
+        let e = check(vec![ok.clone(), stubborn.clone()]).unwrap_err();
+        assert!(
+            e.contains("vessels[1].start` overlaps the hull of vessels[0]"),
+            "{e}"
+        );
+        // A hull of its own size, kept in the scenario and written back.
+        let big = FileVessel {
+            length_m: Some(8.0),
+            beam_m: Some(2.5),
+            ..stubborn.clone()
+        };
+        let sc = check(vec![big.clone()]).unwrap();
+        assert_eq!(sc.vessels[0].hull_m, Some([8.0, 2.5]));
+        assert_eq!(sc.vessels[0].own_params(&p).length_m, 8.0);
+        assert_eq!(sc.sim_vessels(&p)[0].params.beam_m, 2.5);
+        let back = ScenarioFile::from_scenario(&sc, None, None);
+        assert_eq!(
+            (back.vessels[0].length_m, back.vessels[0].beam_m),
+            (Some(8.0), Some(2.5))
+        );
+        // Only for traffic, and within range.
+        let e = check(vec![FileVessel {
+            length_m: Some(8.0),
+            ..ok.clone()
+        }])
+        .unwrap_err();
+        assert!(
+            e.contains("vessels[0].length_m") && e.contains("preset"),
+            "{e}"
+        );
+        let e = check(vec![FileVessel {
+            beam_m: Some(-1.0),
+            ..stubborn
+        }])
+        .unwrap_err();
+        assert!(e.contains("vessels[0].beam_m"), "{e}");
     }
 }
