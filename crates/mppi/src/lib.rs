@@ -19,11 +19,13 @@
 //! - [`goals`]: local goals extracted from forecast trajectories (paper §III-D).
 //! - [`navigator`]: decentralized navigation, one planner per vessel with estimated goals.
 //! - [`cooperation`]: how much each neighbour reacts to the ego, estimated online.
+//! - [`defence`]: the last line of defence, the chosen plan checked against constant velocity.
 
 pub mod centralized;
 pub mod config;
 pub mod cooperation;
 pub mod costs;
+pub mod defence;
 pub mod dynamics;
 pub mod error;
 pub mod fastmath;
@@ -40,6 +42,6 @@ pub use centralized::CentralizedController;
 pub use config::{CostConfig, PlannerConfig};
 pub use error::PlanError;
 pub use optimizer::{
-    AgentPlan, MovingObstacle, Plan, PlanTimings, Planner, TermCost, select_system,
+    AgentPlan, MovingObstacle, Plan, PlanTimings, Planner, TermCost, WarmStart, select_system,
 };
 pub use system::{PlanAgent, PlannerField};

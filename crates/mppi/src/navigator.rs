@@ -5,6 +5,10 @@
 //! forecast trajectories as fixed moving obstacles ([`Planner::plan_among`]).
 
 use crate::cooperation::CooperationEstimator;
+use crate::defence::{
+    DefenceConfig, DefenceReport, MANOEUVRES, closest_approach, constant_turn_track,
+    constant_velocity_track, manoeuvre_track, safer,
+};
 use crate::error::PlanError;
 use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states, route_goal};
 use crate::optimizer::{MovingObstacle, Plan, Planner, select_system};
@@ -48,6 +52,10 @@ pub struct NavStep {
     /// radius with its estimated probability of cooperating and whether it was planned jointly
     /// (`true`) or as a fixed obstacle on its forecast; empty for the other couplings.
     pub cooperation: Vec<(AgentId, f64, bool)>,
+    /// The last line of defence ([`Navigator::defence`]), when it fired at this step: the chosen
+    /// plan's closest approach to a neighbour holding its velocity, and whether the evasive plan
+    /// was taken instead (then `plan` is the evasive one).
+    pub defence: Option<DefenceReport>,
 }
 
 /// How a navigator plans with its neighbours.
@@ -128,6 +136,9 @@ pub struct Navigator {
     pub cooperation: Option<CooperationEstimator>,
     /// … and the small joint planner whose plan is the cooperative hypothesis.
     pub probe: Option<Planner>,
+    /// The last line of defence ([`crate::defence`]): every plan checked against the
+    /// neighbours' constant-velocity tracks, an evasive plan when it would come too close.
+    pub defence: Option<DefenceConfig>,
 }
 
 impl Navigator {
@@ -267,6 +278,12 @@ impl Navigator {
                 self.planner.plan_among(&ego, &obstacles)
             }
         };
+        let (plan, defence) = match &self.defence {
+            Some(d) if system.len() > 1 && plan.failure.is_none() => {
+                self.defend(world, &ego, &system[1..], plan, &d.clone())
+            }
+            _ => (plan, None),
+        };
         Ok(Some(NavStep {
             id: self.id,
             command: plan.command,
@@ -275,7 +292,154 @@ impl Navigator {
             truth,
             plan,
             cooperation,
+            defence,
         }))
+    }
+
+    /// The last line of defence: checks `plan` against every neighbour of `others` holding its
+    /// velocity; when it would come within the margin, plans once more with all of them fixed on
+    /// those tracks and takes the evasive plan if it keeps a wider gap (see [`crate::defence`]).
+    fn defend(
+        &mut self,
+        world: &World,
+        ego: &PlanAgent,
+        others: &[PlanAgent],
+        plan: Plan,
+        config: &DefenceConfig,
+    ) -> (Plan, Option<DefenceReport>) {
+        let (dt, n_steps) = (self.planner.config().dt_s, self.planner.config().n_steps);
+        let Some(ego_params) = world
+            .vessels
+            .iter()
+            .find(|v| v.id == ego.id)
+            .map(|v| &v.params)
+        else {
+            return (plan, None);
+        };
+        // Each neighbour holding its course, and — when it is turning — also holding its turn.
+        let mut tracks: Vec<(
+            AgentId,
+            &gracht_world::VesselParams,
+            Vec<gracht_world::VesselState>,
+        )> = Vec::new();
+        let mut goals = Vec::new();
+        for a in others {
+            let Some(v) = world.vessels.iter().find(|v| v.id == a.id) else {
+                continue;
+            };
+            tracks.push((
+                a.id,
+                &v.params,
+                constant_velocity_track(&a.state, dt, n_steps),
+            ));
+            goals.push(a.goal);
+            if a.state.yaw_rate.abs() > config.min_yaw_rate {
+                tracks.push((
+                    a.id,
+                    &v.params,
+                    constant_turn_track(&a.state, dt, n_steps, config.max_yaw_rate),
+                ));
+                goals.push(a.goal);
+            }
+        }
+        let view: Vec<(
+            AgentId,
+            &gracht_world::VesselParams,
+            &[gracht_world::VesselState],
+        )> = tracks
+            .iter()
+            .map(|(id, p, t)| (*id, *p, t.as_slice()))
+            .collect();
+        let Some(ego_plan) = plan.agents.first() else {
+            return (plan, None);
+        };
+        let Some(threat) = closest_approach(
+            &ego_plan.trajectory,
+            ego_params,
+            &view,
+            dt,
+            config.horizon_s,
+        ) else {
+            return (plan, None);
+        };
+        if threat.gap_m >= config.margin_m {
+            return (plan, None);
+        }
+        let saved = self.planner.warm_start();
+        let obstacles: Vec<MovingObstacle> = tracks
+            .iter()
+            .zip(&goals)
+            .map(|((id, _, states), goal)| MovingObstacle {
+                id: *id,
+                goal: *goal,
+                states: states.clone(),
+            })
+            .collect();
+        let mut evasive = self.planner.plan_among(ego, &obstacles);
+        let evasive_threat = match (&evasive.failure, evasive.agents.first()) {
+            (None, Some(e)) => {
+                closest_approach(&e.trajectory, ego_params, &view, dt, config.horizon_s)
+            }
+            _ => None,
+        };
+        let acted = evasive_threat.is_some_and(|e| e.gap_m >= threat.gap_m + config.improvement_m);
+        let mut best = if acted {
+            evasive_threat.unwrap_or(threat)
+        } else {
+            threat
+        };
+        // Neither keeps the margin: the emergency manoeuvres, each held over the horizon.
+        let mut manoeuvre = None;
+        if best.gap_m < config.margin_m {
+            let steps = (config.horizon_s / dt).round() as usize;
+            let m = ego_params.max_thrust_n;
+            for (i, (_, frac)) in MANOEUVRES.iter().enumerate() {
+                let u = frac.map(|f| f * m);
+                let Some(track) =
+                    manoeuvre_track(&world.map, ego_params, &ego.state, &u, dt, steps)
+                else {
+                    continue;
+                };
+                if let Some(t) = closest_approach(&track, ego_params, &view, dt, config.horizon_s)
+                    && safer(&t, &best, config.margin_m)
+                {
+                    best = t;
+                    manoeuvre = Some((i, u, track));
+                }
+            }
+        }
+        let report = DefenceReport {
+            threat,
+            evasive: evasive_threat,
+            acted: acted || manoeuvre.is_some(),
+            manoeuvre: manoeuvre.as_ref().map(|m| MANOEUVRES[m.0].0),
+        };
+        if let Some((_, u, track)) = manoeuvre {
+            // The manoeuvre is the command; the evasive plan (everyone fixed) warm-starts the
+            // next step.
+            let mut plan = if evasive.failure.is_none() {
+                evasive.timings.total_ms += plan.timings.total_ms;
+                evasive
+            } else {
+                plan
+            };
+            plan.command = u;
+            if let Some(a) = plan.agents.first_mut() {
+                a.inputs = vec![u; track.len() - 1];
+                a.trajectory = track;
+            }
+            return (plan, Some(report));
+        }
+        if acted {
+            // The step's planning time includes the plan it replaced.
+            evasive.timings.total_ms += plan.timings.total_ms;
+            (evasive, Some(report))
+        } else {
+            self.planner.restore(saved);
+            let mut plan = plan;
+            plan.timings.total_ms += evasive.timings.total_ms;
+            (plan, Some(report))
+        }
     }
 
     /// [`Coupling::Adaptive`]: the estimator settles what it predicted of every neighbour a lag

@@ -100,6 +100,13 @@ impl Plan {
     }
 }
 
+/// A planner's warm starts at one moment ([`Planner::warm_start`]).
+#[derive(Clone, Debug)]
+pub struct WarmStart {
+    priors: Vec<(AgentId, Vec<[f32; 4]>)>,
+    iteration: u64,
+}
+
 #[derive(Debug)]
 struct BlockScratch {
     lanes: Lanes,
@@ -229,6 +236,22 @@ impl Planner {
     /// velocity, as a new one), e.g. to reuse one planner for unrelated episodes.
     pub fn reset(&mut self) {
         self.priors.clear();
+    }
+
+    /// What the next call starts from (every vessel's warm start and the iteration count that
+    /// seeds its noise), to [`Planner::restore`] after a trial plan that was not taken.
+    pub fn warm_start(&self) -> WarmStart {
+        WarmStart {
+            priors: self.priors.clone(),
+            iteration: self.iteration,
+        }
+    }
+
+    /// Puts back what [`Planner::warm_start`] saved: the next call plans as if the calls made
+    /// since had not been.
+    pub fn restore(&mut self, w: WarmStart) {
+        self.priors = w.priors;
+        self.iteration = w.iteration;
     }
 
     fn ensure_buffers(&mut self, n_agents: usize) {

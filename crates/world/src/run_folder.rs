@@ -149,6 +149,9 @@ pub struct VesselSummary {
     /// autonomous, m: `[other id, distance]` (mixed traffic only).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub closest_approach_m: Vec<(AgentId, f64)>,
+    /// The methods with the last line of defence (`ia-mppi-*`): how often it fired.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub defence: Option<DefenceSteps>,
 }
 
 /// The other files of the folder, by role.
@@ -250,6 +253,30 @@ pub struct VesselPlan {
     /// sensing radius to cooperate, and whether it planned it jointly; absent otherwise.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cooperation: Vec<CooperationEstimate>,
+    /// The last line of defence (`ia-mppi-*`), at a step where it fired: the chosen plan came
+    /// within the margin of a neighbour holding its velocity; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub defence: Option<DefenceEvent>,
+}
+
+/// A step at which a vessel's last line of defence fired.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DefenceEvent {
+    /// The neighbour its chosen plan came closest to, holding its velocity.
+    pub other: AgentId,
+    /// The gap between the hulls, m, and when, s from then.
+    pub gap_m: f64,
+    pub in_s: f64,
+    /// Whether it took the evasive plan (planned as if nobody reacted); `planned` is then that.
+    pub evasive: bool,
+}
+
+/// How often a vessel's last line of defence fired over a run (steps).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DefenceSteps {
+    pub fired: usize,
+    /// Of those, the steps at which it took the evasive plan.
+    pub acted: usize,
 }
 
 /// One neighbour's estimated cooperation, as a vessel saw it at one step.
@@ -328,6 +355,7 @@ mod tests {
                 route_length_m: 49.0,
                 kind: VesselKind::Autonomous,
                 closest_approach_m: Vec::new(),
+                defence: None,
             }],
             files: RunFiles::default(),
         }
