@@ -5,7 +5,7 @@ use crate::config::RunConfig;
 use anyhow::{Result, bail};
 use clap::{Args, Subcommand};
 use gracht_mppi::{Planner, fixtures};
-use gracht_world::{VesselParams, resolve_map};
+use gracht_world::{RegionTag, VesselParams, resolve_map};
 use std::path::PathBuf;
 
 #[derive(Debug, Subcommand)]
@@ -82,8 +82,9 @@ pub fn run(cmd: BenchCommand) -> Result<()> {
 
 #[derive(Debug, Args)]
 pub struct StepBench {
-    /// The method: ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, ca-mppi-comm, ca-mppi-cvm, ca-mppi-lbm,
-    /// mppi-cvm, mppi-lbm or centralized.
+    /// The method: ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm (cooperation-aware, with the last line
+    /// of defence), ia-mppi-joint-* (the paper's joint IA-MPPI), ca-mppi-* (cooperation-aware,
+    /// no defence), mppi-cvm, mppi-lbm or centralized.
     #[arg(long, default_value = "ia-mppi-cvm")]
     pub method: String,
     /// Map of the encounter.
@@ -104,6 +105,12 @@ pub struct StepBench {
     /// Which copy of the hot loops to run: auto, avx2 or avx512.
     #[arg(long, default_value = "auto")]
     pub simd: String,
+    /// Vessels of the encounter (each ego then has up to N − 1 neighbours in range).
+    #[arg(long, default_value_t = 4)]
+    pub vessels: usize,
+    /// Regions the starts and goals are drawn in.
+    #[arg(long, default_value = "high", value_parser = crate::run::parse_tag)]
+    pub regions: RegionTag,
 }
 
 fn simd_level(name: &str) -> Result<gracht_mppi::simd::Level> {
@@ -123,7 +130,7 @@ fn simd_level(name: &str) -> Result<gracht_mppi::simd::Level> {
 
 fn step(b: StepBench) -> Result<()> {
     use gracht_experiments::{EpisodeSetup, Method};
-    use gracht_world::{RegionTag, RouteConfig, RoutePlanner, ScenarioRequest, sample_scenario};
+    use gracht_world::{RouteConfig, RoutePlanner, ScenarioRequest, sample_scenario};
     use std::time::Instant;
     if b.steps == 0 {
         bail!("--steps must be at least 1");
@@ -144,7 +151,10 @@ fn step(b: StepBench) -> Result<()> {
     let map = std::sync::Arc::new(resolve_map(&b.map, None)?);
     let params = VesselParams::preset(&map.vessel)?;
     let rp = RoutePlanner::new(&map, RouteConfig::for_beam(params.beam_m));
-    let req = ScenarioRequest::new(4, RegionTag::High, b.seed, &params);
+    if b.vessels == 0 {
+        bail!("--vessels must be at least 1");
+    }
+    let req = ScenarioRequest::new(b.vessels, b.regions, b.seed, &params);
     let scenario = sample_scenario(&map, &rp, &params, &req)?;
     let setup = EpisodeSetup {
         map: map.clone(),
@@ -155,11 +165,28 @@ fn step(b: StepBench) -> Result<()> {
         scenario: &scenario,
     };
     let mut stamps = vec![Instant::now()];
+    // Per ego and step (decentralized methods): its planning time and neighbours in range.
+    let mut ego: Vec<(f64, usize)> = Vec::new();
+    let mut step = 0usize;
     let (result, _) = gracht_experiments::run_method(
         &setup,
         &method,
         gracht_world::log::TrajectoryRecorder::new(0, 0.0, 0),
-        |_, _| stamps.push(Instant::now()),
+        |_, view| {
+            stamps.push(Instant::now());
+            step += 1;
+            if let gracht_experiments::StepView::Navigation(steps) = view
+                && step > WARMUP
+                && step <= WARMUP + b.steps
+            {
+                for s in steps {
+                    ego.push((
+                        s.plan.timings.total_ms,
+                        s.plan.agents.len().saturating_sub(1),
+                    ));
+                }
+            }
+        },
     )?;
     let mut step_ms: Vec<f64> = stamps
         .windows(2)
@@ -196,6 +223,21 @@ fn step(b: StepBench) -> Result<()> {
         step_ms[0],
         planner_ms[planner_ms.len() / 2],
     )?;
+    if !ego.is_empty() {
+        let most = ego.iter().map(|e| e.1).max().unwrap_or(0);
+        // The egos with the most neighbours in range: median and 99th percentile.
+        let mut full: Vec<f64> = ego.iter().filter(|e| e.1 == most).map(|e| e.0).collect();
+        full.sort_by(f64::total_cmp);
+        let pct = |q: f64| full[((q * full.len() as f64).ceil() as usize).clamp(1, full.len()) - 1];
+        crate::say!(
+            "per ego plan with {most} neighbours in range: median {:.1} ms, p99 {:.1} ms, max {:.1} ms ({} ego-steps of {}; fewer neighbours in the rest)",
+            pct(0.5),
+            pct(0.99),
+            full[full.len() - 1],
+            full.len(),
+            ego.len()
+        )?;
+    }
     Ok(())
 }
 

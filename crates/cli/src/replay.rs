@@ -24,6 +24,9 @@ pub struct AnimateArgs {
     /// Simulated seconds per second of animation.
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
+    /// Write only the frame at this time of the run, s, as a PNG (--out F.png) instead of the GIF.
+    #[arg(long)]
+    pub at: Option<f64>,
 }
 
 #[derive(Debug, Args)]
@@ -76,6 +79,19 @@ pub fn animate(a: AnimateArgs) -> Result<()> {
     refuse_input_as_output(&a.run_dir, &a.out)?;
     let (map, replay) = load(&a.run_dir)?;
     ensure_parent(&a.out)?;
+    if let Some(at) = a.at {
+        let end = replay.duration_s();
+        if !(at.is_finite() && (0.0..=end).contains(&at)) {
+            anyhow::bail!("--at {at}: the run lasts 0 to {end:.1} s");
+        }
+        let opts = gracht_viz::RenderOptions {
+            width_px: a.width,
+            ..gracht_viz::RenderOptions::default()
+        };
+        gracht_viz::render_map(&map, Some(&replay.scene(Some(at))), &opts, &a.out)?;
+        crate::say!("{}: the frame at {at:.1} s", a.out.display())?;
+        return Ok(());
+    }
     let t = Instant::now();
     let r = write_gif(
         &map,

@@ -52,11 +52,13 @@ pub struct RunArgs {
     /// Override planner.n_threads.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// centralized (one planner for all, true goals), or decentralized: ia-mppi-comm
-    /// (communicated goals), ia-mppi-cvm / ia-mppi-lbm (goals from constant-velocity or learned
-    /// forecasts), ca-mppi-comm / ca-mppi-cvm / ca-mppi-lbm (cooperation-aware: jointly only
-    /// with the neighbours seen to react, the others fixed on their forecasts) or mppi-cvm /
-    /// mppi-lbm (decoupled: single-vessel MPPI among the others' forecasts).
+    /// centralized (one planner for all, true goals), or decentralized, the neighbours' goals
+    /// communicated (-comm) or from constant-velocity (-cvm) or learned (-lbm) forecasts:
+    /// ia-mppi-comm / ia-mppi-cvm / ia-mppi-lbm (recommended: cooperation-aware — jointly only
+    /// with the neighbours seen to react, the others fixed on their forecasts — with the last
+    /// line of defence against vessels that hold their course), ia-mppi-joint-* (the paper's
+    /// IA-MPPI: every neighbour jointly), ca-mppi-* (cooperation-aware, no defence) or
+    /// mppi-cvm / mppi-lbm (decoupled: single-vessel MPPI among the others' forecasts).
     #[arg(long, default_value = "centralized")]
     pub method: String,
     /// Model folder of the learned predictor for the `-lbm` methods (default: the shipped model,

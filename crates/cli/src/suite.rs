@@ -16,20 +16,25 @@ use std::time::Instant;
 pub struct SuiteArgs {
     /// high (HG, PG, BG × 20, Table I), low (five maps × 40, Table II), decoupled (100 low
     /// experiments over the five maps, Table IV) or mixed (five maps × 12: two autonomous vessels
-    /// among two replayed, skipper or stubborn ones, the kinds in turn); or `merge`: join the shard folders given after
+    /// among two replayed, skipper or stubborn ones, the kinds in turn); `real`: the scenario
+    /// files given after it (recorded traffic around autonomous vessels, e.g.
+    /// scenarios/real/*.toml), every method on each, with each encounter's closest approach and
+    /// time to collision; or `merge`: join the shard folders given after
     /// it into --out; or `report`: tables, paired comparisons and box plots of the finished suite
     /// folders given after it, into --out.
     pub suite: String,
-    /// With `merge`: the shard folders (from `--shard i/n`); with `report`: suite folders.
+    /// With `merge`: the shard folders (from `--shard i/n`); with `report`: suite folders; with
+    /// `real`: scenario files.
     pub shards: Vec<PathBuf>,
     /// Run only the episodes (experiment × method, in plan order) whose number k has
     /// k mod n = i, or `slurm`: the shard of this Slurm array task (SLURM_ARRAY_TASK_ID of
     /// SLURM_ARRAY_TASK_COUNT). Join the shards with `gracht suite merge`.
     #[arg(long, default_value = "0/1", value_parser = Shard::parse_arg)]
     pub shard: Shard,
-    /// Methods, comma-separated: ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, ca-mppi-comm, ca-mppi-cvm,
-    /// ca-mppi-lbm, mppi-cvm, mppi-lbm,
-    /// centralized (default: the suite's).
+    /// Methods, comma-separated: ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm (recommended),
+    /// ia-mppi-joint-comm, ia-mppi-joint-cvm, ia-mppi-joint-lbm (the paper's joint IA-MPPI, which
+    /// the committed tables that say ia-mppi-* were sailed with), ca-mppi-* (cooperation-aware,
+    /// no defence), mppi-cvm, mppi-lbm, centralized (default: the suite's).
     #[arg(long, value_delimiter = ',')]
     pub methods: Option<Vec<String>>,
     /// Experiments per map (default: the suite's).
@@ -109,6 +114,9 @@ pub fn run(a: SuiteArgs) -> Result<()> {
     }
     if a.suite == "report" {
         return report(&a);
+    }
+    if a.suite == "real" {
+        return real(&a);
     }
     if !a.shards.is_empty() {
         anyhow::bail!(
@@ -221,6 +229,111 @@ pub fn run(a: SuiteArgs) -> Result<()> {
         report.skipped,
         report.ran,
         wall
+    )?;
+    Ok(())
+}
+
+/// The methods of `gracht suite real` by default: the recommended ones, the paper's joint
+/// IA-MPPI and decoupled MPPI.
+pub const REAL_METHODS: [&str; 4] = [
+    "ia-mppi-cvm",
+    "ia-mppi-lbm",
+    "ia-mppi-joint-cvm",
+    "mppi-lbm",
+];
+
+/// `gracht suite real SCENARIO.toml… --out DIR`: recorded traffic replayed around autonomous
+/// vessels, every method on every scenario file (`gracht_experiments::suite::real`).
+fn real(a: &SuiteArgs) -> Result<()> {
+    use gracht_experiments::suite::real::{self, RealRow, RealSuiteConfig};
+    if a.shards.is_empty() {
+        anyhow::bail!(
+            "gracht suite real SCENARIO.toml… --out DIR: give the scenario files (the repository's are scenarios/real/*.toml)"
+        );
+    }
+    for (what, given) in [
+        ("--experiments", a.experiments.is_some()),
+        ("--maps", a.maps.is_some()),
+        ("--import", a.import.is_some()),
+        ("--rescore", a.rescore),
+        ("--shard", !a.shard.is_all()),
+    ] {
+        if given {
+            anyhow::bail!(
+                "{what} is not for `gracht suite real`: its scenario files decide the episodes"
+            );
+        }
+    }
+    let run_cfg = crate::config::RunConfig::load(a.config.as_deref())?;
+    let mut planner = run_cfg.planner.clone();
+    a.planner.apply(&mut planner);
+    planner.n_threads = 1;
+    planner
+        .validate()
+        .map_err(anyhow::Error::msg)
+        .context("command line")?;
+    let methods: Vec<String> = match &a.methods {
+        Some(m) => m.iter().map(|s| s.trim().to_string()).collect(),
+        None => REAL_METHODS.iter().map(|s| s.to_string()).collect(),
+    };
+    let names: Vec<&str> = methods.iter().map(String::as_str).collect();
+    let predictors = crate::config::predictor_options(a.model.as_deref(), &names)?;
+    let mut scenarios = Vec::new();
+    for p in &a.shards {
+        scenarios.push(real::load_scenario(p, &run_cfg.vessel)?);
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for s in &scenarios {
+        if !seen.insert(s.name.clone()) {
+            anyhow::bail!(
+                "{}: another scenario file is also named `{}`; the rows are named by the file's stem",
+                s.path.display(),
+                s.name
+            );
+        }
+    }
+    let cfg = RealSuiteConfig {
+        suite: "real".into(),
+        scenarios: a.shards.clone(),
+        methods,
+        sim: run_cfg.sim.clone(),
+        planner,
+        cost: run_cfg.cost.clone(),
+        predictors,
+    };
+    let total = scenarios.len() * cfg.methods.len();
+    let bar = progress::bar(total as u64, "episodes", a.quiet);
+    let counts = OutcomeCounts::default();
+    let progress = |row: &RealRow| {
+        bar.set_message(counts.add(row.outcome));
+        let (gap, ttc) = row.closest();
+        bar.println(format!(
+            "{} {}: {} after {:.1} s, {} / {} arrived, closest gap {}, min. TTC {} ({:.0} s wall)",
+            row.scenario,
+            row.method,
+            row.outcome,
+            row.sim_time_s,
+            row.arrived,
+            row.autonomous,
+            gap.map(|g| format!("{g:.2} m")).unwrap_or("—".into()),
+            ttc.map(|t| format!("{t:.1} s")).unwrap_or("—".into()),
+            row.wall_s
+        ));
+        bar.inc(1);
+    };
+    let pool = progress::worker_pool(a.threads)?;
+    let t0 = Instant::now();
+    let rows = pool.install(|| real::run_real_suite(&a.out, &cfg, &scenarios, &progress))?;
+    bar.finish_and_clear();
+    crate::say_raw!(
+        "{}",
+        std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
+    )?;
+    crate::say!(
+        "suite real in {}: {} episodes in {:.1} s; wrote runs.csv, encounters.csv, table.md, trajectories/, config.toml",
+        a.out.display(),
+        rows.len(),
+        t0.elapsed().as_secs_f64()
     )?;
     Ok(())
 }

@@ -392,7 +392,94 @@ fn cooperation_estimates_are_in_the_plans_and_the_replay() {
         page.contains("\"cooperation\":[{"),
         "the replay has no estimates"
     );
+    // The recommended method is cooperation-aware too, and counts its last line of defence in
+    // the summary; the paper's joint IA-MPPI writes neither.
     let ia = sail("ia-mppi-cvm");
     let text = std::fs::read_to_string(ia.join("plans.json")).unwrap();
-    assert!(!text.contains("cooperation"), "ia-mppi writes no estimates");
+    assert!(
+        text.contains("\"cooperation\""),
+        "ia-mppi-cvm writes its estimates"
+    );
+    let summary = json(&ia.join("summary.json"));
+    for v in summary["vessels"].as_array().unwrap() {
+        let autonomous = v.get("kind").is_none();
+        assert_eq!(v.get("defence").is_some(), autonomous, "{v}");
+    }
+    let joint = sail("ia-mppi-joint-cvm");
+    let text = std::fs::read_to_string(joint.join("plans.json")).unwrap();
+    assert!(
+        !text.contains("cooperation"),
+        "ia-mppi-joint writes no estimates"
+    );
+    let text = std::fs::read_to_string(joint.join("summary.json")).unwrap();
+    assert!(!text.contains("defence"), "ia-mppi-joint has no defence");
+}
+
+/// The real-traffic suite: the repository's scenario files replay the recorded boats of the real
+/// development data (read from `../shared/data`) around two autonomous vessels; every
+/// encounter's closest approach and time to collision are in the tables, a second run resumes
+/// without sailing again, and a missing scenario file is named.
+#[test]
+fn the_real_traffic_suite_sails_the_repository_scenarios_and_tabulates_the_encounters() {
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/real/t0150-east.toml"
+    );
+    let data = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/amsterdam-real-dev/trajectories.parquet"
+    );
+    assert!(
+        Path::new(data).exists(),
+        "{data} is missing: the real development data lives in shared/data (see its README)"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("real");
+    let args = [
+        "suite",
+        "real",
+        scenario,
+        "--methods",
+        "ia-mppi-cvm,mppi-cvm",
+        "--config",
+        TINY,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    let o = gracht(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let lines: Vec<&str> = runs.lines().collect();
+    assert!(lines[0].starts_with("scenario,method,outcome"), "{runs}");
+    assert_eq!(lines.len(), 3, "{runs}");
+    assert!(lines[1].starts_with("t0150-east,ia-mppi-cvm,"), "{runs}");
+    assert!(lines[2].starts_with("t0150-east,mppi-cvm,"), "{runs}");
+    let enc = std::fs::read_to_string(out.join("encounters.csv")).unwrap();
+    // The recorded boats come within 20 m of the autonomous vessels.
+    assert!(enc.lines().count() > 1, "{enc}");
+    for l in enc.lines().skip(1) {
+        let f: Vec<&str> = l.split(',').collect();
+        let gap: f64 = f[4].parse().unwrap();
+        assert!((0.0..=20.0).contains(&gap), "{l}");
+        // The other vessel is a recorded boat, never an autonomous one.
+        assert!(f[3].parse::<u32>().unwrap() >= 2, "{l}");
+    }
+    let table = std::fs::read_to_string(out.join("table.md")).unwrap();
+    assert!(table.contains("| t0150-east | IA-MPPI-CVM |"), "{table}");
+    assert!(out.join("trajectories/t0150-east.ia-mppi-cvm.csv").exists());
+    // Resumed: nothing sailed again, the same table.
+    let o = gracht(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(out.join("runs.csv")).unwrap(), runs);
+    // A missing scenario file is named.
+    let o = gracht(&[
+        "suite",
+        "real",
+        "nowhere.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("nowhere.toml"), "{}", stderr(&o));
 }

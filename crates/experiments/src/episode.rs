@@ -3,6 +3,7 @@
 
 use crate::error::ExperimentError;
 use gracht_mppi::cooperation::{CooperationConfig, CooperationEstimator};
+use gracht_mppi::defence::DefenceConfig;
 use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep, Navigator, StepForecasts};
 use gracht_mppi::{CentralizedController, CostConfig, Plan, Planner, PlannerConfig};
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder};
@@ -41,6 +42,18 @@ pub struct EpisodeResult {
     /// Mixed traffic: each autonomous vessel's closest approach (centre to centre) to each vessel
     /// that is not autonomous, m, over the frames both were sailing: `(autonomous, other, m)`.
     pub closest_approach: Vec<(AgentId, AgentId, f64)>,
+    /// The last line of defence (methods that have it): vessel-steps at which it fired, and at
+    /// which of them the evasive plan was taken; `None` for the other methods.
+    pub defence: Option<DefenceCount>,
+}
+
+/// How often the last line of defence fired in an episode (`gracht_mppi::defence`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DefenceCount {
+    /// Vessel-steps whose chosen plan came within the margin of a constant-velocity track.
+    pub fired: usize,
+    /// Vessel-steps that took the evasive plan instead.
+    pub acted: usize,
 }
 
 /// What one control step produced, for the episode loop.
@@ -49,6 +62,8 @@ struct Control<S> {
     /// Planner time of the step (summed over planners), ms.
     ms: f64,
     failures: usize,
+    /// Vessels whose last line of defence fired, and acted, at this step.
+    defence: DefenceCount,
     /// What the caller's `on_step` sees (the plan, or every vessel's navigation step).
     detail: S,
 }
@@ -56,6 +71,7 @@ struct Control<S> {
 /// The episode loop shared by both modes: control, step, record, report, until an outcome.
 fn drive<S>(
     setup: &EpisodeSetup<'_>,
+    defended: bool,
     mut recorder: TrajectoryRecorder,
     mut control: impl FnMut(&World) -> Result<Control<S>, ExperimentError>,
     mut on_step: impl FnMut(&World, &S),
@@ -80,9 +96,12 @@ fn drive<S>(
     recorder.record(&world);
     let mut planner_ms = Vec::new();
     let mut failures = 0;
+    let mut defence = DefenceCount::default();
     let outcome = loop {
         let c = control(&world)?;
         failures += c.failures;
+        defence.fired += c.defence.fired;
+        defence.acted += c.defence.acted;
         planner_ms.push(c.ms);
         if mixed {
             placed.clear();
@@ -143,6 +162,7 @@ fn drive<S>(
         planner_ms,
         failures,
         closest_approach: closest.into_iter().map(|((a, o), d)| (a, o, d)).collect(),
+        defence: defended.then_some(defence),
     })
 }
 
@@ -168,6 +188,7 @@ pub fn run_centralized(
     let mut ctl = CentralizedController::new(planner);
     drive(
         setup,
+        false,
         recorder,
         |world| {
             let (inputs, plan) = ctl.control(world);
@@ -175,6 +196,7 @@ pub fn run_centralized(
                 inputs,
                 ms: plan.timings.total_ms,
                 failures: plan.failure.is_some() as usize,
+                defence: DefenceCount::default(),
                 detail: plan,
             })
         },
@@ -199,6 +221,22 @@ pub fn run_decentralized(
     recorder: TrajectoryRecorder,
     on_step: impl FnMut(&World, &[NavStep]),
 ) -> Result<EpisodeResult, ExperimentError> {
+    run_decentralized_with(setup, estimator, coupling, None, recorder, on_step)
+}
+
+/// [`run_decentralized`], every navigator with the last line of defence `defence`
+/// (`gracht_mppi::defence`) when one is given.
+pub fn run_decentralized_with(
+    setup: &EpisodeSetup<'_>,
+    estimator: &GoalEstimator,
+    coupling: Coupling,
+    defence: Option<&DefenceConfig>,
+    recorder: TrajectoryRecorder,
+    on_step: impl FnMut(&World, &[NavStep]),
+) -> Result<EpisodeResult, ExperimentError> {
+    if let Some(d) = defence {
+        d.validate().map_err(ExperimentError::Invalid)?;
+    }
     let mut navigators = Vec::with_capacity(setup.scenario.vessels.len());
     for v in setup
         .scenario
@@ -238,6 +276,7 @@ pub fn run_decentralized(
             coupling,
             cooperation,
             probe,
+            defence: defence.cloned(),
         });
     }
     let keep = (HISTORY_S / setup.sim.dt_s).round() as usize + 1;
@@ -246,6 +285,7 @@ pub fn run_decentralized(
     let mut on_step = on_step;
     drive(
         setup,
+        defence.is_some(),
         recorder,
         |world| {
             // Every vessel's recent states, for the predictors.
@@ -296,6 +336,13 @@ pub fn run_decentralized(
                 inputs,
                 ms: steps.iter().map(|s| s.plan.timings.total_ms).sum(),
                 failures: steps.iter().filter(|s| s.plan.failure.is_some()).count(),
+                defence: DefenceCount {
+                    fired: steps.iter().filter(|s| s.defence.is_some()).count(),
+                    acted: steps
+                        .iter()
+                        .filter(|s| s.defence.is_some_and(|d| d.acted))
+                        .count(),
+                },
                 detail: steps,
             })
         },

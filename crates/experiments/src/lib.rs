@@ -17,7 +17,10 @@ pub mod suite;
 pub mod traffic;
 mod util;
 
-pub use episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralized};
+pub use episode::{
+    DefenceCount, EpisodeResult, EpisodeSetup, run_centralized, run_decentralized,
+    run_decentralized_with,
+};
 pub use error::ExperimentError;
 pub use methods::{EpisodeMetrics, Method, StepView, method_label, run_method};
 pub use record::{RecordedRun, RunInfo, record_run};

@@ -2,20 +2,28 @@
 //! measured with the metrics of SPEC §8.
 //!
 //! Names: `centralized` (one IA-MPPI planner for every vessel, true goals — the dataset's
-//! planner), `ia-mppi-comm` (decentralized IA-MPPI, communicated goals), `ia-mppi-<predictor>`
-//! (decentralized IA-MPPI, goals extracted from the predictor's forecasts), `ca-mppi-<estimator>`
-//! (cooperation-aware: IA-MPPI with the neighbours seen to react, the others fixed obstacles on
-//! their forecasts — [`gracht_mppi::cooperation`]) and
-//! `mppi-<predictor>` (decoupled: single-vessel MPPI, the others' forecasts are fixed moving
-//! obstacles). Predictors: `cvm` (constant velocity) and `lbm` (the learned model of
+//! planner); decentralized, every vessel its own planner with the neighbours' goals communicated
+//! (`-comm`) or extracted from a predictor's forecasts (`-cvm`, `-lbm`):
+//! - `ia-mppi-<estimator>` — the recommended one: cooperation-aware IA-MPPI (the neighbours seen
+//!   to react are planned jointly, the others are fixed obstacles on their forecasts,
+//!   [`gracht_mppi::cooperation`]) with the last line of defence ([`gracht_mppi::defence`]);
+//! - `ia-mppi-joint-<estimator>` — the paper's IA-MPPI: every neighbour planned jointly (what
+//!   `ia-mppi-*` meant before cooperation-aware planning; the committed tables that say
+//!   `ia-mppi-*` were sailed with it);
+//! - `ca-mppi-<estimator>` — cooperation-aware IA-MPPI without the last line of defence;
+//! - `mppi-<predictor>` — decoupled: single-vessel MPPI, the others' forecasts are fixed moving
+//!   obstacles.
+//!
+//! Predictors: `cvm` (constant velocity) and `lbm` (the learned model of
 //! `gracht-predict`: the shipped one, or a folder in [`PredictorOptions`]); a new [`gracht_world::predict::Predictor`] registered in
-//! [`predictor_by_name`] is usable by both families with no other code. The registry lives here,
+//! [`predictor_by_name`] is usable by every family with no other code. The registry lives here,
 //! the one crate that sees both the planner and the predictors.
 
-use crate::episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralized};
+use crate::episode::{EpisodeResult, EpisodeSetup, run_centralized, run_decentralized_with};
 use crate::error::ExperimentError;
 use crate::metrics::{GoalDe, RuleMonitor};
 use gracht_mppi::Plan;
+use gracht_mppi::defence::DefenceConfig;
 use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep};
 use gracht_predict::LbmPredictor;
 use gracht_world::log::TrajectoryRecorder;
@@ -36,8 +44,13 @@ pub enum Method {
         name: String,
         estimator: GoalEstimator,
         coupling: Coupling,
+        /// The last line of defence (`ia-mppi-*`), or none.
+        defence: Option<DefenceConfig>,
     },
 }
+
+/// The method names a user can give, for messages and help.
+pub const METHOD_NAMES: &str = "centralized, ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm (cooperation-aware with the last line of defence), ia-mppi-joint-comm, ia-mppi-joint-cvm, ia-mppi-joint-lbm (the paper's IA-MPPI), ca-mppi-comm, ca-mppi-cvm, ca-mppi-lbm (cooperation-aware, no defence), mppi-cvm, mppi-lbm (decoupled)";
 
 impl Method {
     /// Parses a method name (see the module docs), with the shipped learned model.
@@ -47,23 +60,28 @@ impl Method {
 
     /// Parses a method name, its predictor loaded as `options` say.
     pub fn parse_with(name: &str, options: &PredictorOptions) -> Result<Method, ExperimentError> {
-        let unknown = || {
-            ExperimentError::Invalid(format!(
-                "unknown method `{name}` (known: centralized, ia-mppi-comm, ia-mppi-cvm, ia-mppi-lbm, ca-mppi-comm, ca-mppi-cvm, ca-mppi-lbm, mppi-cvm, mppi-lbm)"
-            ))
-        };
+        let unknown =
+            || ExperimentError::Invalid(format!("unknown method `{name}` (known: {METHOD_NAMES})"));
         if name == "centralized" {
             return Ok(Method::Centralized);
         }
-        let (est, coupling) = if let Some(est) = name.strip_prefix("ia-mppi-") {
-            (est, Coupling::Interactive)
-        } else if let Some(est) = name.strip_prefix("ca-mppi-") {
-            (est, Coupling::Adaptive)
-        } else if let Some(est) = name.strip_prefix("mppi-") {
-            (est, Coupling::Decoupled)
-        } else {
-            return Err(unknown());
-        };
+        let (prefix, est, coupling, defence) =
+            if let Some(est) = name.strip_prefix("ia-mppi-joint-") {
+                ("ia-mppi-joint-", est, Coupling::Interactive, None)
+            } else if let Some(est) = name.strip_prefix("ia-mppi-") {
+                (
+                    "ia-mppi-",
+                    est,
+                    Coupling::Adaptive,
+                    Some(DefenceConfig::default()),
+                )
+            } else if let Some(est) = name.strip_prefix("ca-mppi-") {
+                ("ca-mppi-", est, Coupling::Adaptive, None)
+            } else if let Some(est) = name.strip_prefix("mppi-") {
+                ("mppi-", est, Coupling::Decoupled, None)
+            } else {
+                return Err(unknown());
+            };
         let estimator = goal_estimator(est, options)
             .map_err(|e| ExperimentError::Invalid(format!("method `{name}`: {e}")))?;
         if coupling == Coupling::Decoupled && matches!(estimator, GoalEstimator::Communication) {
@@ -71,16 +89,12 @@ impl Method {
                 "method `{name}`: decoupled planning needs forecast trajectories, and communication gives only goals (use mppi-cvm)"
             )));
         }
-        let prefix = match coupling {
-            Coupling::Interactive => "ia-mppi-",
-            Coupling::Adaptive => "ca-mppi-",
-            Coupling::Decoupled => "mppi-",
-        };
         Ok(Method::Decentralized {
             // The estimator's own name (the predictor's), so that aliases read the same in rows.
             name: format!("{prefix}{}", estimator.name()),
             estimator,
             coupling,
+            defence,
         })
     }
 
@@ -173,7 +187,7 @@ pub fn goal_estimator(name: &str, options: &PredictorOptions) -> Result<GoalEsti
 /// Whether the method named `name` plans with the neighbours' true goals (its Goal DE is 0 by
 /// construction), without loading its predictor.
 pub fn knows_goals(name: &str) -> bool {
-    name == "centralized" || name == "ia-mppi-comm"
+    name == "centralized" || (name.ends_with("-comm") && name != "mppi-comm")
 }
 
 /// How the paper writes a method's name (`IA-MPPI-CVM`, `IA-MPPI-w/comm.`, …).
@@ -181,7 +195,12 @@ pub fn method_label(name: &str) -> String {
     match name {
         "centralized" => "centralized IA-MPPI".into(),
         "ia-mppi-comm" => "IA-MPPI-w/comm.".into(),
-        other => other.to_uppercase(),
+        other => match other.strip_prefix("ia-mppi-joint-") {
+            Some("comm") => "IA-MPPI-w/comm. (joint)".into(),
+            Some(est) => format!("IA-MPPI-{} (joint)", est.to_uppercase()),
+            None if other == "ca-mppi-comm" => "CA-MPPI-w/comm.".into(),
+            None => other.to_uppercase(),
+        },
     }
 }
 
@@ -278,16 +297,24 @@ pub fn run_method(
         Method::Decentralized {
             estimator,
             coupling,
+            defence,
             ..
-        } => run_decentralized(setup, estimator, *coupling, recorder, |world, steps| {
-            rules.observe(&active_states(world));
-            for s in steps {
-                for ((_, est), (_, truth)) in s.estimated.iter().zip(&s.truth) {
-                    goal_de.add(*est, *truth);
+        } => run_decentralized_with(
+            setup,
+            estimator,
+            *coupling,
+            defence.as_ref(),
+            recorder,
+            |world, steps| {
+                rules.observe(&active_states(world));
+                for s in steps {
+                    for ((_, est), (_, truth)) in s.estimated.iter().zip(&s.truth) {
+                        goal_de.add(*est, *truth);
+                    }
                 }
-            }
-            on_step(world, StepView::Navigation(steps));
-        })?,
+                on_step(world, StepView::Navigation(steps));
+            },
+        )?,
     };
     rules.finish();
     let end = result.world.time_s;
@@ -340,6 +367,24 @@ mod tests {
         let m = Method::parse("ia-mppi-cvm").unwrap();
         assert_eq!(m.name(), "ia-mppi-cvm");
         assert!(!m.knows_goals());
+        // The recommended method is cooperation-aware with the last line of defence; the paper's
+        // IA-MPPI is `ia-mppi-joint-*`, cooperation-aware without the defence `ca-mppi-*`.
+        for (name, want, defended) in [
+            ("ia-mppi-cvm", Coupling::Adaptive, true),
+            ("ia-mppi-joint-cvm", Coupling::Interactive, false),
+            ("ca-mppi-cvm", Coupling::Adaptive, false),
+            ("mppi-cvm", Coupling::Decoupled, false),
+        ] {
+            let Method::Decentralized {
+                coupling, defence, ..
+            } = Method::parse(name).unwrap()
+            else {
+                panic!("{name} is decentralized");
+            };
+            assert_eq!((coupling, defence.is_some()), (want, defended), "{name}");
+        }
+        assert!(knows_goals("ia-mppi-joint-comm") && !knows_goals("ia-mppi-joint-cvm"));
+        assert_eq!(method_label("ia-mppi-joint-lbm"), "IA-MPPI-LBM (joint)");
         assert!(Method::parse("ia-mppi-comm").unwrap().knows_goals());
         let d = Method::parse("mppi-cvm").unwrap();
         assert!(matches!(
@@ -355,7 +400,7 @@ mod tests {
                 .to_string()
                 .contains("forecast")
         );
-        for bad in ["ia-mppi-xyz", "mppi", "foo", "mppi-xyz"] {
+        for bad in ["ia-mppi-xyz", "mppi", "foo", "mppi-xyz", "ia-mppi-joint-"] {
             let e = Method::parse(bad).unwrap_err().to_string();
             assert!(e.contains(bad), "{e}");
         }

@@ -8,10 +8,10 @@ use crate::methods::{Method, StepView, method_label, run_method};
 use gracht_world::files::write_atomic;
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder, write_csv};
 use gracht_world::run_folder::{
-    CooperationEstimate, PlanFrame, PlannerTimes, PlansFile, RuleViolations, RunFiles, RunSummary,
-    SUMMARY_FORMAT_VERSION, VesselPlan, VesselSummary, files,
+    CooperationEstimate, DefenceEvent, DefenceSteps, PlanFrame, PlannerTimes, PlansFile,
+    RuleViolations, RunFiles, RunSummary, SUMMARY_FORMAT_VERSION, VesselPlan, VesselSummary, files,
 };
-use gracht_world::{RegionTag, VesselState, VesselStatus, World};
+use gracht_world::{AgentId, RegionTag, VesselState, VesselStatus, World};
 use std::path::Path;
 use std::time::Instant;
 
@@ -55,6 +55,7 @@ fn plan_frame(world: &World, view: StepView<'_>) -> Option<PlanFrame> {
                     planned: thin(&a.trajectory),
                     estimated: Vec::new(),
                     cooperation: Vec::new(),
+                    defence: None,
                 })
                 .collect(),
         }),
@@ -82,6 +83,12 @@ fn plan_frame(world: &World, view: StepView<'_>) -> Option<PlanFrame> {
                             joint,
                         })
                         .collect(),
+                    defence: s.defence.map(|d| DefenceEvent {
+                        other: d.threat.other,
+                        gap_m: d.threat.gap_m,
+                        in_s: d.threat.in_s,
+                        evasive: d.acted,
+                    }),
                 })
                 .collect(),
         }),
@@ -98,6 +105,14 @@ pub fn record_run(
 ) -> Result<RecordedRun, ExperimentError> {
     let wall = Instant::now();
     let mut plans = PlansFile::default();
+    let mut defence: std::collections::BTreeMap<AgentId, DefenceSteps> = Default::default();
+    let defended = matches!(
+        method,
+        Method::Decentralized {
+            defence: Some(_),
+            ..
+        }
+    );
     let (result, metrics) = run_method(
         setup,
         method,
@@ -105,6 +120,15 @@ pub fn record_run(
         |world, view| {
             if let Some(f) = plan_frame(world, view) {
                 plans.frames.push(f);
+            }
+            if let StepView::Navigation(steps) = view {
+                for st in steps {
+                    if let Some(d) = st.defence {
+                        let e = defence.entry(st.id).or_default();
+                        e.fired += 1;
+                        e.acted += d.acted as usize;
+                    }
+                }
             }
             progress(world, view.planner_ms(), view.failure());
         },
@@ -135,6 +159,8 @@ pub fn record_run(
                 .filter(|(a, _, _)| *a == v.id)
                 .map(|(_, o, d)| (*o, *d))
                 .collect(),
+            defence: (defended && v.kind.is_autonomous())
+                .then(|| defence.get(&v.id).copied().unwrap_or_default()),
         })
         .collect();
     let summary = RunSummary {

@@ -33,6 +33,7 @@ fn head_on_scenario(resolution_m: f64) -> (Arc<Map>, VesselParams, Scenario) {
             start_region: String::new(),
             goal_region: String::new(),
             behaviour: Default::default(),
+            hull_m: None,
         });
         routes.push(route);
     }
@@ -193,6 +194,7 @@ fn each_vessel_is_forecast_once_per_step_for_all_navigators() {
         start_region: String::new(),
         goal_region: String::new(),
         behaviour: Default::default(),
+        hull_m: None,
     });
     scenario.routes.push(rp.plan(s, g).unwrap());
     let planner = PlannerConfig {
@@ -325,4 +327,123 @@ fn cooperation_aware_planning_does_not_count_on_a_stubborn_vessel() {
         r.outcome
     );
     assert!(trusted > 100);
+}
+
+/// The last line of defence: a stubborn vessel bearing down head-on, 14 m away at 1.5 m/s each.
+/// The joint plan counts on it to share the avoidance and keeps less than the margin against its
+/// constant-velocity track: the check fires and the ego takes a plan that keeps a wider gap.
+/// With the other vessel far away it does not fire.
+#[test]
+fn the_last_line_of_defence_fires_when_the_plan_counts_on_a_vessel_that_holds_its_course() {
+    use gracht_mppi::Planner;
+    use gracht_mppi::defence::{DefenceConfig, closest_approach, constant_velocity_track};
+    use gracht_mppi::navigator::{Coupling, GoalEstimator, Navigator};
+    use gracht_world::predict::AgentHistory;
+    let (map, p, mut scenario) = head_on_scenario(0.1);
+    scenario.vessels[1].behaviour =
+        gracht_world::traffic::Behaviour::Stubborn(gracht_world::traffic::SkipperConfig::default());
+    let planner = PlannerConfig {
+        n_samples: 512,
+        seed: 3,
+        ..PlannerConfig::default()
+    };
+    let (sim, cost) = (SimConfig::default(), CostConfig::default());
+    let navigator = || Navigator {
+        id: 0,
+        planner: Planner::for_map(planner.clone(), cost.clone(), &p, &map).unwrap(),
+        estimator: GoalEstimator::Forecast(Arc::new(ConstantVelocity::default())),
+        coupling: Coupling::Interactive,
+        cooperation: None,
+        probe: None,
+        defence: Some(DefenceConfig::default()),
+    };
+    let at = |gap_x: f64| {
+        let mut world = World::new(
+            map.clone(),
+            sim.clone(),
+            scenario.sim_vessels(&p),
+            scenario.routes.clone(),
+        )
+        .unwrap();
+        // On the same line, bow to bow, both at 1.5 m/s.
+        world.vessels[0].state = VesselState {
+            vx: 1.5,
+            ..VesselState::at_rest(Vec2::new(40.0, 20.0), 0.0)
+        };
+        world.vessels[1].state = VesselState {
+            vx: -1.5,
+            ..VesselState::at_rest(Vec2::new(40.0 + gap_x, 20.0), std::f64::consts::PI)
+        };
+        let histories: Vec<AgentHistory> = world
+            .vessels
+            .iter()
+            .map(|v| AgentHistory {
+                id: v.id,
+                states: vec![(world.time_s - 0.1, v.state), (world.time_s, v.state)],
+            })
+            .collect();
+        let mut nav = navigator();
+        let step = nav.step(&world, &histories).unwrap().unwrap();
+        (world, step)
+    };
+    let (world, step) = at(14.0);
+    let d = step.defence.expect("the check fires");
+    assert_eq!(d.threat.other, 1);
+    assert!(d.threat.gap_m < 0.5 && d.threat.in_s <= 4.0, "{d:?}");
+    assert!(d.acted, "{d:?}");
+    // What it sails now keeps a wider gap against the other holding its course.
+    let track = constant_velocity_track(&world.vessels[1].state, 0.1, 100);
+    let kept = closest_approach(
+        &step.plan.agents[0].trajectory,
+        &p,
+        &[(1, &p, track.as_slice())],
+        0.1,
+        4.0,
+    )
+    .unwrap();
+    assert!(kept.gap_m >= d.threat.gap_m + 0.1, "{kept:?} against {d:?}");
+    // 80 m apart: no threat within 4 s, nothing fires.
+    let (_, far) = at(80.0);
+    assert!(far.defence.is_none(), "{:?}", far.defence);
+}
+
+/// The recommended `ia-mppi-*` methods count the defence's firings in the episode; the paper's
+/// joint IA-MPPI has none to count.
+#[test]
+fn defended_methods_count_the_defence_and_the_joint_one_does_not() {
+    let (map, p, scenario) = head_on_scenario(0.2);
+    let planner = PlannerConfig {
+        n_samples: 64,
+        n_steps: 30,
+        seed: 7,
+        ..PlannerConfig::default()
+    };
+    let sim = SimConfig {
+        min_timeout_s: 5.0,
+        timeout_route_factor: 1e-3,
+        ..SimConfig::default()
+    };
+    let cost = CostConfig::default();
+    let setup = EpisodeSetup {
+        map: map.clone(),
+        params: &p,
+        sim: &sim,
+        planner: &planner,
+        cost: &cost,
+        scenario: &scenario,
+    };
+    let count = |m: &str| {
+        run_method(
+            &setup,
+            &Method::parse(m).unwrap(),
+            TrajectoryRecorder::default(),
+            |_, _| {},
+        )
+        .unwrap()
+        .0
+        .defence
+    };
+    assert!(count("ia-mppi-cvm").is_some());
+    assert!(count("ia-mppi-joint-cvm").is_none());
+    assert!(count("ca-mppi-cvm").is_none());
 }

@@ -323,6 +323,27 @@ fn a_suite_resumes_from_a_kept_runs_csv() {
     for f in ["runs.csv", "timings.csv"] {
         std::fs::copy(a.path().join(f), kept.path().join(f)).unwrap();
     }
+    // Without the defence counts beside it, an `ia-mppi-*` row is one of the joint IA-MPPI of
+    // before: it imports as `ia-mppi-joint-*`.
+    let joint = SuiteConfig {
+        methods: vec!["ia-mppi-joint-comm".into()],
+        ..tiny()
+    };
+    let j = tempfile::tempdir().unwrap();
+    let r = import_csv(j.path(), &joint, &kept.path().join("runs.csv")).unwrap();
+    assert_eq!((r.imported, r.outside), (2, 0));
+    let r = import_csv(
+        tempfile::tempdir().unwrap().path(),
+        &one,
+        &kept.path().join("runs.csv"),
+    )
+    .unwrap();
+    assert_eq!((r.imported, r.outside), (0, 2));
+    std::fs::copy(
+        a.path().join("defence.csv"),
+        kept.path().join("defence.csv"),
+    )
+    .unwrap();
     // Both methods, starting from the kept table of the first.
     let both = tiny();
     let b = tempfile::tempdir().unwrap();
@@ -411,7 +432,7 @@ fn a_suite_refuses_rows_of_other_predictor_weights() {
     // Imported from the kept tables: the -lbm rows come along only when the kept config.toml
     // records the same weights; other or unrecorded weights leave them out, to be sailed again.
     let kept = tempfile::tempdir().unwrap();
-    for f in ["runs.csv", "timings.csv", "config.toml"] {
+    for f in ["runs.csv", "timings.csv", "config.toml", "defence.csv"] {
         std::fs::copy(dir.path().join(f), kept.path().join(f)).unwrap();
     }
     let csv = kept.path().join("runs.csv");

@@ -149,6 +149,14 @@ impl Replay {
                         .unwrap_or_default(),
                     local_goal: p.map(|p| Vec2::new(p.goal[0], p.goal[1])),
                     autonomous: v.kind.is_autonomous(),
+                    cooperation: p
+                        .map(|p| {
+                            p.cooperation
+                                .iter()
+                                .map(|c| (c.of, c.estimate, c.joint))
+                                .collect()
+                        })
+                        .unwrap_or_default(),
                 }
             })
             .collect();

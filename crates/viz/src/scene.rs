@@ -85,6 +85,11 @@ pub struct VesselTrack {
     /// Planned by the method (`true`), or non-cooperative traffic steered by its own behaviour
     /// (mixed traffic): drawn with a dashed track and a hollow hull.
     pub autonomous: bool,
+    /// Cooperation-aware planning, at the scene's time: how much this vessel estimated each
+    /// neighbour to cooperate (0–1) and whether it planned it jointly — drawn as a ring around
+    /// the neighbour in this vessel's colour (solid: joint, dashed: a fixed obstacle) with the
+    /// estimate in per cent. Empty: none drawn.
+    pub cooperation: Vec<(AgentId, f64, bool)>,
 }
 
 impl VesselTrack {
@@ -107,6 +112,7 @@ impl VesselTrack {
             planned: Vec::new(),
             local_goal: None,
             autonomous: true,
+            cooperation: Vec::new(),
         }
     }
 

@@ -173,6 +173,32 @@ fn png_of_a_polygon_map_with_a_scene() {
 }
 
 #[test]
+fn cooperation_estimates_are_drawn_around_the_rated_neighbour() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = straight();
+    let opts = RenderOptions {
+        width_px: 900,
+        ..RenderOptions::default()
+    };
+    // At t = 20 s vessel 1 is at (45, 16); vessel 0 rates it 20 % and plans it jointly: a solid
+    // ring in vessel 0's colour, 1 m outside vessel 1's circumscribed circle.
+    let plain = scene(10.0, 22.0, Some(20.0));
+    let mut rated = plain.clone();
+    rated.vessels[0].cooperation = vec![(1, 0.2, true)];
+    let r = 0.5 * 4.0_f64.hypot(2.0) + 1.0;
+    let on_ring = Vec2::new(45.0 - r, 16.0);
+    let mut seen = Vec::new();
+    for (name, sc) in [("plain.png", &plain), ("rated.png", &rated)] {
+        let path = dir.path().join(name);
+        render_map(&map, Some(sc), &opts, &path).unwrap();
+        let img = decode(&path);
+        let at = pixel_of(&map, Some(sc), &opts, on_ring);
+        seen.push(has_colour_near(&img, at, 1, style::vessel_colour(0), 30));
+    }
+    assert_eq!(seen, vec![false, true]);
+}
+
+#[test]
 fn png_and_svg_of_a_grid_map() {
     let dir = tempfile::tempdir().unwrap();
     let map = grid_map();

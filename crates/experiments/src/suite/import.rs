@@ -49,6 +49,7 @@ pub fn import_csv(
     let mut lines = text.lines();
     check_header(csv, lines.next(), CSV_HEADER)?;
     let timings = read_timings(&csv.with_file_name("timings.csv"))?;
+    let defence = read_defence(&csv.with_file_name("defence.csv"))?;
     let plan: HashMap<String, SuiteExperiment> =
         cfg.plan().into_iter().map(|e| (e.key(), e)).collect();
     let hash = cfg.experiments_hash();
@@ -65,6 +66,14 @@ pub fn import_csv(
             continue;
         }
         let mut row = parse_line(line).map_err(at)?;
+        // An `ia-mppi-*` row is of the recommended method when `defence.csv` has its counts;
+        // without them it was sailed before, by the joint IA-MPPI that is `ia-mppi-joint-*` now.
+        if is_defended(&row.method) {
+            match defence.get(&(row.experiment.clone(), row.method.clone())) {
+                Some(d) => row.defence = Some(*d),
+                None => row.method = format!("ia-mppi-joint-{}", &row.method["ia-mppi-".len()..]),
+            }
+        }
         let Some(e) = plan.get(&row.experiment) else {
             report.outside += 1;
             continue;
@@ -141,6 +150,49 @@ fn check_header(path: &Path, first: Option<&str>, header: &str) -> Result<(), Ex
         path,
         format!("line 1: not a suite table of this kind (the header must be `{header}`)"),
     ))
+}
+
+/// `(experiment, method)` → `(fired, acted)`.
+type DefenceCounts = HashMap<(String, String), (usize, usize)>;
+
+/// The counts of `defence.csv` (none when there is no such file).
+fn read_defence(path: &Path) -> Result<DefenceCounts, ExperimentError> {
+    let mut out = HashMap::new();
+    if !path.exists() {
+        return Ok(out);
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::io(path, e))?;
+    let mut lines = text.lines();
+    check_header(path, lines.next(), DEFENCE_HEADER)?;
+    for (i, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let f: Vec<&str> = line.trim_end().split(',').collect();
+        match f.as_slice() {
+            [e, m, fired, acted] => match (fired.parse(), acted.parse()) {
+                (Ok(fired), Ok(acted)) => {
+                    out.insert((e.to_string(), m.to_string()), (fired, acted));
+                }
+                _ => {
+                    return Err(ExperimentError::dataset(
+                        path,
+                        format!(
+                            "line {}: `defence_fired` and `defence_acted` must be whole numbers",
+                            i + 2
+                        ),
+                    ));
+                }
+            },
+            _ => {
+                return Err(ExperimentError::dataset(
+                    path,
+                    format!("line {}: expected 4 fields ({DEFENCE_HEADER})", i + 2),
+                ));
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// `(experiment, method)` → `(planner_ms, wall_s)`.
@@ -252,6 +304,7 @@ fn parse_line(line: &str) -> Result<RunRow, String> {
         traffic: None,
         min_approach_m: None,
         lbm_weights: None,
+        defence: None,
     };
     if uint(8)? != row.rule_violations() {
         return Err(format!(

@@ -30,6 +30,7 @@
 mod config;
 mod import;
 mod merge;
+pub mod real;
 mod rescore;
 mod rows;
 mod table;
@@ -40,12 +41,14 @@ pub use gracht_world::map_code;
 pub use import::{ImportReport, import_csv};
 pub use merge::merge;
 pub use rescore::{rescore, rescore_rules};
-pub use rows::{CSV_HEADER, RunRow, TIMINGS_HEADER, load_rows, read_config, trajectory_path};
+pub use rows::{
+    CSV_HEADER, DEFENCE_HEADER, RunRow, TIMINGS_HEADER, load_rows, read_config, trajectory_path,
+};
 pub use table::{
     Aggregate, Paired, aggregate, common_successes, paired, paired_markdown, table_markdown,
 };
 
-use rows::{claim, claim_shard, refuse_other_weights, row_path, write_csv};
+use rows::{claim, claim_shard, is_defended, refuse_other_weights, row_path, write_csv};
 
 use crate::error::ExperimentError;
 use crate::methods::{Method, run_method};
@@ -134,6 +137,7 @@ pub fn run_one(
         planner_ms: result.planner_ms.iter().sum::<f64>() / result.planner_ms.len().max(1) as f64,
         wall_s: wall.elapsed().as_secs_f64(),
         config_hash: Some(cfg.experiments_hash()),
+        defence: result.defence.map(|d| (d.fired, d.acted)),
     };
     Ok((row, result.records))
 }

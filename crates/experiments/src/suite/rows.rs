@@ -56,6 +56,12 @@ pub struct RunRow {
     /// resumed with other weights refuses the row.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lbm_weights: Option<String>,
+    /// The last line of defence (`ia-mppi-*`): vessel-steps at which it fired and at which the
+    /// evasive plan was taken (`defence.csv`); absent for the methods without it — and in rows
+    /// an `ia-mppi-*` method wrote before it had one, which [`load_rows`] refuses: those were
+    /// sailed by the joint IA-MPPI that is `ia-mppi-joint-*` now.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub defence: Option<(usize, usize)>,
 }
 
 impl RunRow {
@@ -73,6 +79,10 @@ pub const CSV_HEADER: &str = "experiment,map,index,seed,method,outcome,sim_time_
 /// The header of `timings.csv`: per row, the mean planner time per step and the episode's wall
 /// time (they depend on the machine and its load).
 pub const TIMINGS_HEADER: &str = "experiment,method,planner_ms,wall_s";
+
+/// The header of `defence.csv`: per row of a method with the last line of defence, the
+/// vessel-steps at which it fired and at which the evasive plan was taken.
+pub const DEFENCE_HEADER: &str = "experiment,method,defence_fired,defence_acted";
 
 /// The two columns a mixed-traffic suite's `runs.csv` has after [`CSV_HEADER`]'s.
 pub const MIXED_COLUMNS: &str = "traffic,min_approach_m";
@@ -257,6 +267,27 @@ pub(super) fn refuse_other_weights(dir: &Path, cfg: &SuiteConfig) -> Result<(), 
     Ok(())
 }
 
+/// Whether `method` is one of the recommended `ia-mppi-*` methods, which have the last line of
+/// defence (before it they were the joint IA-MPPI of `ia-mppi-joint-*`).
+pub(super) fn is_defended(method: &str) -> bool {
+    method.starts_with("ia-mppi-") && !method.starts_with("ia-mppi-joint-")
+}
+
+/// Refuses a row that an `ia-mppi-*` method wrote before it became cooperation-aware.
+fn check_revision(p: &Path, row: &RunRow) -> Result<(), ExperimentError> {
+    if is_defended(&row.method) && row.defence.is_none() {
+        let rest = &row.method["ia-mppi-".len()..];
+        return Err(ExperimentError::dataset(
+            p,
+            format!(
+                "this row of `{}` was sailed by the joint IA-MPPI of before (now `ia-mppi-joint-{rest}`; `{}` is cooperation-aware with the last line of defence): sail it again in a new folder, or take the old rows into one with `--methods ia-mppi-joint-{rest} --import …/runs.csv`",
+                row.method, row.method
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The rows of the selection that exist in `dir`, in plan order (experiment, then method).
 pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, ExperimentError> {
     let hash = cfg.experiments_hash();
@@ -277,6 +308,7 @@ pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, Experimen
                     ));
                 }
                 check_weights(&p, &row, cfg)?;
+                check_revision(&p, &row)?;
                 rows.push(row);
             }
         }
@@ -303,5 +335,19 @@ pub(super) fn write_csv(dir: &Path, rows: &[RunRow]) -> Result<(), ExperimentErr
         ));
     }
     write_atomic(&dir.join("runs.csv"), s.as_bytes())?;
+    // How often the last line of defence fired, for the methods that have it.
+    let defended: Vec<&RunRow> = rows.iter().filter(|r| r.defence.is_some()).collect();
+    let defence_path = dir.join("defence.csv");
+    if !defended.is_empty() {
+        let mut d = String::from(DEFENCE_HEADER);
+        d.push('\n');
+        for r in defended {
+            let (fired, acted) = r.defence.unwrap_or_default();
+            d.push_str(&format!("{},{},{fired},{acted}\n", r.experiment, r.method));
+        }
+        write_atomic(&defence_path, d.as_bytes())?;
+    } else if defence_path.exists() {
+        std::fs::remove_file(&defence_path).map_err(|e| ExperimentError::io(&defence_path, e))?;
+    }
     Ok(write_atomic(&dir.join("timings.csv"), t.as_bytes())?)
 }

@@ -283,6 +283,7 @@ mod tests {
             traffic: None,
             min_approach_m: None,
             lbm_weights: None,
+            defence: None,
         }
     }
 

@@ -1,14 +1,15 @@
 //! The scene layer: each vessel's track, faded hulls, planned trajectory, start, goal, local goal
 //! and current pose, and the marker shapes the legend shares.
 
-use super::paint::{draw_dashed, draw_filled, fill, stroke};
+use super::paint::{draw_dashed, draw_filled, fill, stroke, text_style};
 use super::{DrawResult, Picture};
 use crate::scene::{Scene, VesselTrack};
 use crate::style;
 use gracht_world::{Vec2, VesselState};
 use plotters::coord::Shift;
-use plotters::element::{Circle, PathElement};
+use plotters::element::{Circle, PathElement, Text};
 use plotters::prelude::{DrawingArea, DrawingBackend};
+use plotters::style::text_anchor::{HPos, VPos};
 
 /// The marker shapes of a scene, which the legend shows too.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -103,6 +104,43 @@ impl Picture<'_> {
             }
             if let Some(g) = v.local_goal {
                 self.draw_marker(root, Marker::LocalGoal, l.pxi(g), c)?;
+            }
+        }
+        // Cooperation estimates: around each rated neighbour, a ring per rater in the rater's
+        // colour (solid: planned jointly, dashed: a fixed obstacle) and the estimate in per cent.
+        let mut rings: std::collections::BTreeMap<gracht_world::AgentId, usize> =
+            Default::default();
+        for (i, v) in scene.vessels.iter().enumerate() {
+            let c = style::vessel_colour(i);
+            for &(of, estimate, joint) in &v.cooperation {
+                let Some(o) = scene.vessels.iter().find(|o| o.id == of) else {
+                    continue;
+                };
+                let Some(s) = current_state(o, t) else {
+                    continue;
+                };
+                let k = rings.entry(of).or_default();
+                let r = 0.5 * o.length_m.hypot(o.beam_m) + 1.0 + 1.2 * *k as f64;
+                *k += 1;
+                let n = 48;
+                let circle: Vec<(i32, i32)> = (0..=n)
+                    .map(|j| {
+                        let a = std::f64::consts::TAU * j as f64 / n as f64;
+                        l.pxi(s.position() + Vec2::from_angle(a) * r)
+                    })
+                    .collect();
+                let line = stroke(c, 0.9, l.lw(1.4));
+                if joint {
+                    root.draw(&PathElement::new(circle, line))?;
+                } else {
+                    draw_dashed(root, circle, l.sz(3.0), l.sz(3.0), line)?;
+                }
+                let at = l.pxi(s.position() + Vec2::new(r * 0.71, r * 0.71));
+                root.draw(&Text::new(
+                    format!("{:.0}%", 100.0 * estimate.clamp(0.0, 1.0)),
+                    (at.0 + l.sz(2.0) as i32, at.1),
+                    text_style(l.fonts.tick, c, HPos::Left, VPos::Bottom),
+                ))?;
             }
         }
         Ok(())
