@@ -72,22 +72,9 @@ impl SuiteConfig {
                 12,
                 &["ia-mppi-cvm", "ia-mppi-lbm", "mppi-lbm", "ia-mppi-comm"],
             ),
-            // Where joint planning should pay: six vessels at once through the junctions, the
-            // arches and the narrow reaches of the three junction maps.
-            "dense" => (
-                "high",
-                all[..3].to_vec(),
-                10,
-                &[
-                    "ia-mppi-lbm",
-                    "ia-mppi-joint-lbm",
-                    "mppi-lbm",
-                    "ia-mppi-cvm",
-                ],
-            ),
             other => {
                 return Err(ExperimentError::Invalid(format!(
-                    "unknown suite `{other}` (expected high, low, decoupled, mixed or dense)"
+                    "unknown suite `{other}` (expected high, low, decoupled or mixed)"
                 )));
             }
         };
@@ -106,7 +93,7 @@ impl SuiteConfig {
             maps,
             experiments,
             methods: methods.iter().map(|m| m.to_string()).collect(),
-            n_vessels: if suite == "dense" { 6 } else { 4 },
+            n_vessels: 4,
             vessel: "roboat-full".into(),
             sim: SimConfig::default(),
             planner: PlannerConfig {
