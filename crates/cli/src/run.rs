@@ -238,9 +238,13 @@ pub fn run(args: RunArgs) -> Result<()> {
 
     let s = &run.summary;
     crate::say!(
-        "{} ({}), {} vessels, {}, seed {}: {}; planner {:.1} ms/step (median), {:.1} s wall; wrote {}",
+        "{}{}, {} vessels, {}, seed {}: {}; planner {:.1} ms/step (median), {:.1} s wall; wrote {}",
         map.name,
-        map.code,
+        if map.code.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", map.code)
+        },
         scenario.vessels.len(),
         match &args.scenario {
             Some(p) => format!("scenario {}", p.display()),

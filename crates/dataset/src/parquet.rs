@@ -5,7 +5,7 @@
 
 use crate::error::DatasetError;
 use arrow_array::{
-    Array, ArrayRef, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array,
+    Array, ArrayRef, Float32Array, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array,
 };
 use arrow_schema::{DataType, Field, Schema};
 use gracht_world::log::{COLUMNS, TrajectoryRecord};
@@ -151,6 +151,13 @@ pub fn write(path: &Path, records: &[TrajectoryRecord]) -> Result<(), DatasetErr
 
 /// Reads a dataset file. A missing column, a column of the wrong type, a null or a non-finite
 /// number is an error naming the file, the column and the row (0-based, over the whole file).
+///
+/// Besides the types it writes, it takes what pandas and pyarrow write by default: any integer
+/// type for `vessel_id` and `experiment_id` (non-negative, in range), `Float32` for the numbers,
+/// `LargeUtf8` or `Utf8View` for `map`. `yaw_rate`, `goal_x` and `goal_y` may be left out (a
+/// recorded track has no goal): a vessel's goal is then its last position in the file, and its
+/// yaw rate the backward difference of its heading (the first row copying the second), as a
+/// tracker would report it.
 pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, DatasetError> {
     let file = std::fs::File::open(path).map_err(|e| DatasetError::io(path, e))?;
     let bad = |m: String| DatasetError::format(path, m);
@@ -159,83 +166,187 @@ pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, DatasetError> {
         .build()
         .map_err(|e| bad(e.to_string()))?;
     let mut out = Vec::new();
+    let (mut has_goal, mut has_yaw) = (true, true);
     for batch in reader {
         let batch = batch.map_err(|e| bad(e.to_string()))?;
         let row0 = out.len();
-        let col = |name: &str| -> Result<&ArrayRef, DatasetError> {
-            let c = batch
-                .column_by_name(name)
-                .ok_or_else(|| bad(format!("missing column `{name}`")))?;
-            if c.data_type() != &data_type(name) {
-                return Err(bad(format!(
-                    "column `{name}` is {:?}, expected {:?}",
-                    c.data_type(),
-                    data_type(name)
-                )));
-            }
+        let n = batch.num_rows();
+        let col = |name: &str| -> Result<Option<&ArrayRef>, DatasetError> {
+            let Some(c) = batch.column_by_name(name) else {
+                return Ok(None);
+            };
             if let Some(row) = (0..c.len()).find(|i| c.is_null(*i)) {
                 return Err(bad(format!("column `{name}`, row {}: null", row0 + row)));
             }
-            Ok(c)
+            Ok(Some(c))
         };
-        let f = |name: &str| -> Result<Float64Array, DatasetError> {
-            let a = col(name)?
-                .as_any()
-                .downcast_ref::<Float64Array>()
-                .cloned()
-                .ok_or_else(|| bad(format!("column `{name}` is not f64")))?;
-            if let Some(row) = a.values().iter().position(|v| !v.is_finite()) {
+        let need = |name: &str| -> Result<&ArrayRef, DatasetError> {
+            col(name)?.ok_or_else(|| bad(format!("missing column `{name}`")))
+        };
+        let floats = |name: &str, c: &ArrayRef| -> Result<Vec<f64>, DatasetError> {
+            let v: Vec<f64> = if let Some(a) = c.as_any().downcast_ref::<Float64Array>() {
+                a.values().to_vec()
+            } else if let Some(a) = c.as_any().downcast_ref::<Float32Array>() {
+                a.values().iter().map(|v| *v as f64).collect()
+            } else {
+                return Err(bad(format!(
+                    "column `{name}` is {:?}, expected Float64 (or Float32)",
+                    c.data_type()
+                )));
+            };
+            if let Some(row) = v.iter().position(|v| !v.is_finite()) {
                 return Err(bad(format!(
                     "column `{name}`, row {}: non-finite value",
                     row0 + row
                 )));
             }
-            Ok(a)
+            Ok(v)
         };
-        let (t, x, y, vx, vy, h, r, gx, gy) = (
+        let f = |name: &str| floats(name, need(name)?);
+        let opt = |name: &str| -> Result<Option<Vec<f64>>, DatasetError> {
+            col(name)?.map(|c| floats(name, c)).transpose()
+        };
+        let ints = |name: &str, max: u64| -> Result<Vec<u64>, DatasetError> {
+            let c = need(name)?;
+            let v = integers(c).ok_or_else(|| {
+                bad(format!(
+                    "column `{name}` is {:?}, expected an integer type",
+                    c.data_type()
+                ))
+            })?;
+            if let Some(row) = v.iter().position(|x| *x < 0 || *x as u64 > max) {
+                return Err(bad(format!(
+                    "column `{name}`, row {}: {} is not a valid id (0 to {max})",
+                    row0 + row,
+                    v[row]
+                )));
+            }
+            Ok(v.into_iter().map(|x| x as u64).collect())
+        };
+        let (t, x, y, vx, vy, h) = (
             f("timestamp")?,
             f("x")?,
             f("y")?,
             f("vx")?,
             f("vy")?,
             f("heading")?,
-            f("yaw_rate")?,
-            f("goal_x")?,
-            f("goal_y")?,
         );
-        let ids = col("vessel_id")?
-            .as_any()
-            .downcast_ref::<UInt32Array>()
-            .cloned()
-            .ok_or_else(|| bad("vessel_id is not u32".into()))?;
-        let exp = col("experiment_id")?
-            .as_any()
-            .downcast_ref::<UInt64Array>()
-            .cloned()
-            .ok_or_else(|| bad("experiment_id is not u64".into()))?;
-        let maps = col("map")?
-            .as_any()
-            .downcast_ref::<StringArray>()
-            .cloned()
-            .ok_or_else(|| bad("map is not a string".into()))?;
-        for i in 0..batch.num_rows() {
+        let (r, gx, gy) = (opt("yaw_rate")?, opt("goal_x")?, opt("goal_y")?);
+        if gx.is_some() != gy.is_some() {
+            return Err(bad(
+                "give both goal_x and goal_y, or neither (a goal is then each vessel's last position)"
+                    .into(),
+            ));
+        }
+        has_goal &= gx.is_some();
+        has_yaw &= r.is_some();
+        let ids = ints("vessel_id", u32::MAX as u64)?;
+        let exp = ints("experiment_id", i64::MAX as u64)?;
+        let maps = strings(need("map")?).ok_or_else(|| {
+            bad("column `map` is not a string column (Utf8, LargeUtf8 or Utf8View)".into())
+        })?;
+        for i in 0..n {
             out.push(TrajectoryRecord {
-                timestamp: t.value(i),
-                vessel_id: ids.value(i),
-                x: x.value(i),
-                y: y.value(i),
-                vx: vx.value(i),
-                vy: vy.value(i),
-                map: maps.value(i).to_string(),
-                experiment_id: exp.value(i),
-                heading: h.value(i),
-                yaw_rate: r.value(i),
-                goal_x: gx.value(i),
-                goal_y: gy.value(i),
+                timestamp: t[i],
+                vessel_id: ids[i] as u32,
+                x: x[i],
+                y: y[i],
+                vx: vx[i],
+                vy: vy[i],
+                map: maps[i].clone(),
+                experiment_id: exp[i],
+                heading: h[i],
+                yaw_rate: r.as_ref().map_or(0.0, |r| r[i]),
+                goal_x: gx.as_ref().map_or(0.0, |g| g[i]),
+                goal_y: gy.as_ref().map_or(0.0, |g| g[i]),
             });
         }
     }
+    if !has_goal || !has_yaw {
+        fill_track_columns(&mut out, !has_goal, !has_yaw);
+    }
     Ok(out)
+}
+
+/// Any integer column's values (`None` for another type).
+fn integers(c: &ArrayRef) -> Option<Vec<i128>> {
+    use arrow_array::PrimitiveArray;
+    use arrow_array::types::*;
+    fn get<T: arrow_array::ArrowPrimitiveType>(c: &ArrayRef) -> Option<Vec<i128>>
+    where
+        T::Native: Into<i128>,
+    {
+        c.as_any()
+            .downcast_ref::<PrimitiveArray<T>>()
+            .map(|a| a.values().iter().map(|v| (*v).into()).collect())
+    }
+    get::<UInt32Type>(c)
+        .or_else(|| get::<UInt64Type>(c))
+        .or_else(|| get::<Int64Type>(c))
+        .or_else(|| get::<Int32Type>(c))
+        .or_else(|| get::<Int16Type>(c))
+        .or_else(|| get::<Int8Type>(c))
+        .or_else(|| get::<UInt16Type>(c))
+        .or_else(|| get::<UInt8Type>(c))
+}
+
+/// Any string column's values (`None` for another type).
+fn strings(c: &ArrayRef) -> Option<Vec<String>> {
+    use arrow_array::{LargeStringArray, StringViewArray};
+    let any = c.as_any();
+    if let Some(a) = any.downcast_ref::<StringArray>() {
+        return Some(
+            a.iter()
+                .map(|s| s.unwrap_or_default().to_string())
+                .collect(),
+        );
+    }
+    if let Some(a) = any.downcast_ref::<LargeStringArray>() {
+        return Some(
+            a.iter()
+                .map(|s| s.unwrap_or_default().to_string())
+                .collect(),
+        );
+    }
+    any.downcast_ref::<StringViewArray>().map(|a| {
+        a.iter()
+            .map(|s| s.unwrap_or_default().to_string())
+            .collect()
+    })
+}
+
+/// Fills the columns a file left out, per vessel track (experiment and vessel, in time order):
+/// the goal as the track's last position, the yaw rate as the heading's backward difference
+/// (wrapped; the first row copies the second).
+fn fill_track_columns(records: &mut [TrajectoryRecord], goal: bool, yaw: bool) {
+    let mut tracks: std::collections::BTreeMap<(u64, u32), Vec<usize>> = Default::default();
+    for (i, r) in records.iter().enumerate() {
+        tracks
+            .entry((r.experiment_id, r.vessel_id))
+            .or_default()
+            .push(i);
+    }
+    for rows in tracks.values_mut() {
+        rows.sort_by(|a, b| records[*a].timestamp.total_cmp(&records[*b].timestamp));
+        if goal && let Some(&last) = rows.last() {
+            let (gx, gy) = (records[last].x, records[last].y);
+            for &i in rows.iter() {
+                records[i].goal_x = gx;
+                records[i].goal_y = gy;
+            }
+        }
+        if yaw {
+            for k in 1..rows.len() {
+                let (a, b) = (&records[rows[k - 1]], &records[rows[k]]);
+                let dt = b.timestamp - a.timestamp;
+                let dh = gracht_world::wrap_angle(b.heading - a.heading);
+                records[rows[k]].yaw_rate = if dt > 0.0 { dh / dt } else { 0.0 };
+            }
+            if rows.len() > 1 {
+                records[rows[0]].yaw_rate = records[rows[1]].yaw_rate;
+            }
+        }
+    }
 }
 
 #[cfg(test)]
@@ -282,5 +393,75 @@ mod tests {
         write(&p, &recs).unwrap();
         let e = read(&p).unwrap_err().to_string();
         assert!(e.contains("column `x`, row 6"), "{e}");
+    }
+
+    /// What pandas writes by default: Int64 ids, LargeUtf8 strings, Float32 where the frame had
+    /// float32; a recorded track with no goal and no yaw rate.
+    #[test]
+    fn pandas_types_and_a_track_without_goal_or_yaw_rate_are_read() {
+        use arrow_array::{Float32Array, Int64Array, LargeStringArray};
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("pandas.parquet");
+        let write_batch = |cols: Vec<(&str, ArrayRef)>| {
+            let fields: Vec<Field> = cols
+                .iter()
+                .map(|(n, a)| Field::new(*n, a.data_type().clone(), true))
+                .collect();
+            let batch = RecordBatch::try_new(
+                Arc::new(Schema::new(fields)),
+                cols.into_iter().map(|(_, a)| a).collect(),
+            )
+            .unwrap();
+            let file = std::fs::File::create(&p).unwrap();
+            let mut w = ArrowWriter::try_new(file, batch.schema(), None).unwrap();
+            w.write(&batch).unwrap();
+            w.close().unwrap();
+        };
+        // Vessel 3: three rows 1 s apart, turning 0.1 rad/s; vessel 4: one row.
+        let f64s = |v: &[f64]| Arc::new(Float64Array::from(v.to_vec())) as ArrayRef;
+        let base = |ids: ArrayRef| -> Vec<(&'static str, ArrayRef)> {
+            vec![
+                ("timestamp", f64s(&[0.0, 1.0, 2.0, 5.0])),
+                ("vessel_id", ids),
+                (
+                    "x",
+                    Arc::new(Float32Array::from(vec![0.0f32, 1.0, 2.0, 9.0])) as ArrayRef,
+                ),
+                ("y", f64s(&[0.0, 0.0, 0.5, 9.0])),
+                ("vx", f64s(&[1.0, 1.0, 1.0, 0.0])),
+                ("vy", f64s(&[0.0, 0.0, 0.5, 0.0])),
+                (
+                    "map",
+                    Arc::new(LargeStringArray::from(vec!["real"; 4])) as ArrayRef,
+                ),
+                (
+                    "experiment_id",
+                    Arc::new(Int64Array::from(vec![0i64; 4])) as ArrayRef,
+                ),
+                ("heading", f64s(&[0.0, 0.1, 0.2, 1.0])),
+            ]
+        };
+        write_batch(base(Arc::new(Int64Array::from(vec![3i64, 3, 3, 4]))));
+        let r = read(&p).unwrap();
+        assert_eq!(r.len(), 4);
+        assert_eq!(r[0].vessel_id, 3);
+        assert_eq!(r[3].vessel_id, 4);
+        assert_eq!(r[1].x, 1.0);
+        assert_eq!(r[0].map, "real");
+        // The goal: each vessel's last position; the yaw rate: the heading's difference.
+        assert_eq!((r[0].goal_x, r[0].goal_y), (2.0, 0.5));
+        assert_eq!((r[3].goal_x, r[3].goal_y), (9.0, 9.0));
+        for row in &r[..3] {
+            assert!((row.yaw_rate - 0.1).abs() < 1e-12, "{row:?}");
+        }
+        // A negative id, or one goal column without the other, is named.
+        write_batch(base(Arc::new(Int64Array::from(vec![3i64, -1, 3, 4]))));
+        let e = read(&p).unwrap_err().to_string();
+        assert!(e.contains("vessel_id") && e.contains("row 1"), "{e}");
+        let mut cols = base(Arc::new(Int64Array::from(vec![3i64, 3, 3, 4])));
+        cols.push(("goal_x", f64s(&[1.0; 4])));
+        write_batch(cols);
+        let e = read(&p).unwrap_err().to_string();
+        assert!(e.contains("goal_x and goal_y"), "{e}");
     }
 }

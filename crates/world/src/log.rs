@@ -1,4 +1,4 @@
-//! Trajectory logs in the dataset format (SPEC §6): one row per vessel per frame at 10 Hz, CSV with
+//! Trajectory logs in the dataset format (`docs/trajectory-schema.md`): one row per vessel per frame at 10 Hz, CSV with
 //! a header. Floats are written in Rust's shortest round-trip form, so reading a log back gives the
 //! same bits.
 

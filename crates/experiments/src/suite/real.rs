@@ -462,7 +462,7 @@ pub fn write_tables(dir: &Path, rows: &[RealRow]) -> Result<(), ExperimentError>
         ));
     }
     md.push_str(&format!(
-        "\nEncounters: an autonomous vessel and a recorded boat whose hulls came within {ENCOUNTER_GAP_M} m. Closest gap: the smallest gap between their hulls over the episode; min. TTC: the smallest time until the hulls would touch if both held their velocity (searched over {TTC_HORIZON_S} s; — never). Per encounter in `encounters.csv`.\n"
+        "\nEncounters: an autonomous vessel and a recorded boat whose hulls came within {ENCOUNTER_GAP_M} m. Closest gap: the smallest gap between their hulls over the episode; min. TTC: the smallest time until the hulls would touch if both held their velocity (searched over {TTC_HORIZON_S} s; — never). Per encounter in `encounters.csv`; definitions in gracht's docs/metrics.md.\n"
     ));
     write_atomic(&dir.join("runs.csv"), runs.as_bytes())?;
     write_atomic(&dir.join("encounters.csv"), enc.as_bytes())?;

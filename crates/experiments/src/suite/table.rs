@@ -156,7 +156,7 @@ pub fn table_markdown(cfg: &SuiteConfig, rows: &[RunRow]) -> String {
     }
     let missing = cfg.plan().len() * cfg.methods.len() - rows.len();
     s.push('\n');
-    s.push_str("Succ. / Deadl. / Coll. count every experiment; Rule Viol. (summed per ordered pair, as SPEC §8 counts them) and Viol. / encounter (each encounter with a violation once), Goal DE, distance and time (means per vessel) are over the experiments that succeeded with every method (Common succ.). Goal DE is blank for methods that know the true goals.\n");
+    s.push_str("Succ. / Deadl. / Coll. count every experiment; Rule Viol. (summed per ordered pair; definitions in gracht's docs/metrics.md) and Viol. / encounter (each encounter with a violation once), Goal DE, distance and time (means per vessel) are over the experiments that succeeded with every method (Common succ.). Goal DE is blank for methods that know the true goals.\n");
     if !all.is_empty() {
         s.push_str("**All**: every map of the selection together (outcomes summed; the rest over each map's common successes).\n");
     }
