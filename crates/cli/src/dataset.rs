@@ -17,9 +17,11 @@ pub enum DatasetCommand {
         /// Dataset folder.
         dir: PathBuf,
     },
-    /// Validate a dataset: files, schema, records, counts and splits.
+    /// Validate a dataset: files, schema, records, counts and splits — or a single trajectory
+    /// file (.parquet or .csv in the trajectory schema, docs/trajectory-schema.md): its columns,
+    /// cells and tracks, with a summary.
     Check {
-        /// Dataset folder.
+        /// Dataset folder, or a trajectory file.
         dir: PathBuf,
     },
     /// Draw a few random experiments of each map of a dataset, one PNG per map.
@@ -90,6 +92,7 @@ pub fn run(cmd: DatasetCommand) -> Result<()> {
             crate::say_raw!("{}", dataset::stats_table(&dir)?)?;
             Ok(())
         }
+        DatasetCommand::Check { dir } if dir.is_file() => check_file(&dir),
         DatasetCommand::Check { dir } => {
             let problems = dataset::check(&dir)?;
             if problems.is_empty() {
@@ -360,5 +363,74 @@ fn show(
         )?;
         crate::say!("{}", path.display())?;
     }
+    Ok(())
+}
+
+/// `gracht dataset check FILE`: one trajectory file read as a scenario's replayed track or the
+/// predictor would read it, its tracks checked, and what it holds summarised.
+fn check_file(path: &std::path::Path) -> Result<()> {
+    use std::collections::BTreeMap;
+    let records = match path.extension().and_then(|e| e.to_str()) {
+        Some("parquet") => gracht_dataset::parquet::read(path)?,
+        Some("csv") => gracht_world::log::read_csv(path)?,
+        _ => bail!(
+            "{}: a trajectory file is .parquet or .csv (docs/trajectory-schema.md); a dataset is a folder",
+            path.display()
+        ),
+    };
+    if records.is_empty() {
+        bail!("{}: no rows", path.display());
+    }
+    let mut tracks: BTreeMap<(u64, u32), Vec<f64>> = BTreeMap::new();
+    let mut maps: BTreeMap<&str, usize> = BTreeMap::new();
+    for r in &records {
+        tracks
+            .entry((r.experiment_id, r.vessel_id))
+            .or_default()
+            .push(r.timestamp);
+        *maps.entry(r.map.as_str()).or_default() += 1;
+    }
+    let mut problems = Vec::new();
+    let mut steps = Vec::new();
+    for ((e, v), ts) in tracks.iter_mut() {
+        ts.sort_by(f64::total_cmp);
+        if let Some(w) = ts.windows(2).find(|w| w[1] == w[0]) {
+            problems.push(format!(
+                "experiment {e}, vessel {v}: two rows at t = {} s",
+                w[0]
+            ));
+        }
+        steps.extend(ts.windows(2).map(|w| w[1] - w[0]));
+    }
+    steps.sort_by(f64::total_cmp);
+    let (t0, t1) = records
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
+            (a.min(r.timestamp), b.max(r.timestamp))
+        });
+    let experiments: std::collections::BTreeSet<u64> = tracks.keys().map(|k| k.0).collect();
+    if !problems.is_empty() {
+        bail!(
+            "{}: {} problem(s): {}",
+            path.display(),
+            problems.len(),
+            problems.join("; ")
+        )
+    }
+    crate::say!(
+        "{}: {} rows, {} vessel tracks in {} experiment(s), t = {t0:.1} to {t1:.1} s, {} between rows (median), maps: {}; valid",
+        path.display(),
+        records.len(),
+        tracks.len(),
+        experiments.len(),
+        steps
+            .get(steps.len() / 2)
+            .map(|d| format!("{d:.2} s"))
+            .unwrap_or_else(|| "one row per track, no step".into()),
+        maps.iter()
+            .map(|(m, n)| format!("{m} ({n} rows)"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )?;
     Ok(())
 }

@@ -1563,3 +1563,43 @@ fn run_out_never_destroys_a_folder_it_did_not_write() {
     let names = listing(dir.path());
     assert!(names.iter().all(|n| !n.contains(".partial")), "{names:?}");
 }
+
+/// `dataset check FILE`: a single trajectory file (the real recording's Parquet, or a CSV) is
+/// read, summarised and checked; two rows of one vessel at one instant are a problem.
+#[test]
+fn dataset_check_takes_a_single_trajectory_file() {
+    let real = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/amsterdam-real-dev/trajectories.parquet"
+    );
+    assert!(
+        Path::new(real).exists(),
+        "{real} is missing (see shared/data)"
+    );
+    let o = gracht(&["dataset", "check", real]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("15116 rows") && out.contains("55 vessel tracks") && out.contains("valid"),
+        "{out}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("twice.csv");
+    let header = "timestamp,vessel_id,x,y,vx,vy,map,experiment_id,heading,yaw_rate,goal_x,goal_y";
+    std::fs::write(
+        &csv,
+        format!(
+            "{header}\n0.0,1,0,0,1,0,m,0,0,0,5,0\n1.0,1,1,0,1,0,m,0,0,0,5,0\n1.0,1,1,0,1,0,m,0,0,0,5,0\n"
+        ),
+    )
+    .unwrap();
+    let e = assert_error(&gracht(&["dataset", "check", csv.to_str().unwrap()]));
+    assert!(
+        e.contains("two rows at t = 1") && e.contains("twice.csv"),
+        "{e}"
+    );
+    let txt = dir.path().join("tracks.txt");
+    std::fs::write(&txt, "x").unwrap();
+    let e = assert_error(&gracht(&["dataset", "check", txt.to_str().unwrap()]));
+    assert!(e.contains(".parquet or .csv"), "{e}");
+}
