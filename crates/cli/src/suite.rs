@@ -155,7 +155,7 @@ pub fn run(a: SuiteArgs) -> Result<()> {
         }
         let r = suite::import_csv(&a.out, &cfg, csv)?;
         crate::say!(
-            "imported {} finished episodes from {} into {} ({} already there, {} outside this selection)",
+            "imported {} finished episodes from {} into {} ({} already there, {} outside this selection; imported rows have no trajectory logs, so --rescore recounts only the episodes sailed here)",
             r.imported,
             csv.display(),
             a.out.display(),

@@ -385,6 +385,26 @@ fn a_suite_resumes_from_a_kept_runs_csv() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("line 2") && err.contains("outcome"), "{err}");
+    // Values no episode has, and the same episode twice: refused naming the lines.
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut f: Vec<String> = lines[1].split(',').map(str::to_string).collect();
+    f[13] = format!("-{}", f[13]);
+    let negative = [lines[0].clone(), f.join(",")].join("\n");
+    std::fs::write(kept.path().join("runs.csv"), negative).unwrap();
+    let err = import_csv(d.path(), &both, &kept.path().join("runs.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("line 2") && err.contains("distance_m"),
+        "{err}"
+    );
+    lines.push(lines[1].clone());
+    std::fs::write(kept.path().join("runs.csv"), lines.join("\n")).unwrap();
+    let err = import_csv(d.path(), &both, &kept.path().join("runs.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("also on line 2"), "{err}");
+    assert!(!d.path().join("config.toml").exists());
 }
 
 /// Rows of the learned predictor record its weights; a suite resumed with other weights refuses

@@ -42,7 +42,8 @@
 //!
 //! A replayed vessel's route (for its local goal, which the planners never see) is planned from
 //! the track's first to its last position, or is the straight line between them when there is
-//! none. Its start hull must be clear of land like any vessel's. Vessels that are not autonomous
+//! none. Its start hull must be clear of land like any vessel's, and no position of its track may
+//! lie more than [`TRACK_LAND_TOLERANCE_M`] inside land or off the map. Vessels that are not autonomous
 //! may start overlapping each other (boats moored side by side in a recording, as hulls of the
 //! preset's size; they pass through each other anyway): only an autonomous vessel's start must
 //! be clear of every other hull. A vessel that is not autonomous may have a hull of its own size:
@@ -63,6 +64,9 @@ use crate::traffic::{Behaviour, ReplayTrack, SkipperConfig, VesselKind};
 use crate::vessel::{VesselParams, VesselState};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+/// How far a replayed track's positions may lie inside land or off the map, m.
+pub const TRACK_LAND_TOLERANCE_M: f64 = 3.0;
 
 /// The region name that vessels of a scenario file carry in summaries.
 pub const FILE_REGION: &str = "file";
@@ -467,6 +471,26 @@ impl ScenarioFile {
                             e => e,
                         },
                     )?);
+                    // A recorded track may graze the quay (tracker noise, a coarse map), not
+                    // sail through land or off the map.
+                    if let Some((k, q)) = t
+                        .states
+                        .iter()
+                        .enumerate()
+                        .find(|(_, q)| map.clearance(q.position()) < -TRACK_LAND_TOLERANCE_M)
+                    {
+                        return Err(err(
+                            format!("{key}.track"),
+                            format!(
+                                "sample {k} of the track (t = {:.1} s into it) at ({:.1}, {:.1}) is {:.1} m inside land or off {} (tolerance {TRACK_LAND_TOLERANCE_M} m): is it a track of this map?",
+                                t.times[k],
+                                q.x,
+                                q.y,
+                                -map.clearance(q.position()),
+                                map.name
+                            ),
+                        ));
+                    }
                     replay = Some(t.clone());
                     Behaviour::Replay(t)
                 }
@@ -650,6 +674,55 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("kind"), "{e}");
+    }
+
+    #[test]
+    fn a_replayed_track_through_land_is_refused_naming_the_sample() {
+        let (map, p, rp) = fixture();
+        let dir = tempfile::tempdir().unwrap();
+        let header = crate::log::COLUMNS.join(",");
+        // Along the canal at y = 20, then 15 m into the quay (the water ends at y = 8).
+        let row = |t: f64, x: f64, y: f64| format!("{t},1,{x},{y},1,0,straight,0,0,0,0,0");
+        let good = [
+            row(0.0, 20.0, 20.0),
+            row(1.0, 21.0, 20.0),
+            row(2.0, 22.0, 20.0),
+        ];
+        let bad = [
+            row(0.0, 20.0, 20.0),
+            row(1.0, 21.0, 20.0),
+            row(2.0, 22.0, -7.0),
+        ];
+        std::fs::write(
+            dir.path().join("good.csv"),
+            format!("{header}\n{}\n", good.join("\n")),
+        )
+        .unwrap();
+        std::fs::write(
+            dir.path().join("bad.csv"),
+            format!("{header}\n{}\n", bad.join("\n")),
+        )
+        .unwrap();
+        let check = |track: &str| {
+            ScenarioFile {
+                map: None,
+                vessel: None,
+                vessels: vec![FileVessel {
+                    kind: VesselKind::Replay,
+                    track: Some(track.into()),
+                    ..Default::default()
+                }],
+            }
+            .scenario("my.toml", &map, &rp, &p, &mut csv_tracks(dir.path()))
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+        };
+        check("good.csv").unwrap();
+        let e = check("bad.csv").unwrap_err();
+        assert!(
+            e.contains("vessels[0].track") && e.contains("sample 2") && e.contains("inside land"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -59,6 +59,7 @@ pub fn import_csv(
         _ => false,
     };
     let mut rows = Vec::new();
+    let mut seen: HashMap<(String, String), usize> = HashMap::new();
     let mut report = ImportReport::default();
     for (i, line) in lines.enumerate() {
         let at = |msg: String| ExperimentError::dataset(csv, format!("line {}: {msg}", i + 2));
@@ -96,6 +97,35 @@ pub fn import_csv(
             return Err(at(format!(
                 "experiment {} has {} vessels here and {} in this suite",
                 row.experiment, row.n_vessels, cfg.n_vessels
+            )));
+        }
+        // Values no episode can have, and a second line for the same episode.
+        let negative = [
+            ("sim_time_s", Some(row.sim_time_s)),
+            ("goal_de_m", row.goal_de_m),
+        ]
+        .into_iter()
+        .chain(row.distance_m.iter().map(|d| ("distance_m", Some(*d))))
+        .chain(row.time_s.iter().map(|t| ("time_s", Some(*t))))
+        .find(|(_, v)| v.is_some_and(|v| v < 0.0));
+        if let Some((what, v)) = negative {
+            return Err(at(format!(
+                "`{what}` is {}: no episode has a negative one",
+                v.unwrap_or_default()
+            )));
+        }
+        if row.distance_m.len() != row.time_s.len() {
+            return Err(at(format!(
+                "{} distances but {} times: one of each per vessel",
+                row.distance_m.len(),
+                row.time_s.len()
+            )));
+        }
+        let key = (row.experiment.clone(), row.method.clone());
+        if let Some(first) = seen.insert(key, i + 2) {
+            return Err(at(format!(
+                "experiment {} with {} is also on line {first}: one line per episode",
+                row.experiment, row.method
             )));
         }
         if let Some((ms, wall)) = timings.get(&(row.experiment.clone(), row.method.clone())) {
