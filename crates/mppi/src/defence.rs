@@ -287,10 +287,11 @@ mod tests {
         // Capped: at most max_yaw_rate; none: a straight line.
         assert!((constant_turn_track(&q, dt, 50, 0.1)[50].heading - 0.5).abs() < 1e-9);
         let straight = VesselState { yaw_rate: 0.0, ..q };
-        assert_eq!(
+        let (a, b) = (
             constant_turn_track(&straight, dt, 50, 0.5)[50].position(),
-            constant_velocity_track(&straight, dt, 50)[50].position()
+            constant_velocity_track(&straight, dt, 50)[50].position(),
         );
+        assert!(a.distance(b) < 1e-9, "{a:?} {b:?}");
     }
 
     #[test]
