@@ -378,11 +378,7 @@ pub fn run_real_suite(
     for s in scenarios {
         for m in &methods {
             let p = row_path(dir, &s.name, m.name());
-            let text = std::fs::read_to_string(&p).map_err(|e| ExperimentError::io(&p, e))?;
-            rows.push(
-                serde_json::from_str(&text)
-                    .map_err(|e| ExperimentError::dataset(&p, e.to_string()))?,
-            );
+            rows.push(super::rows::read_row(&p)?);
         }
     }
     write_tables(dir, &rows)?;

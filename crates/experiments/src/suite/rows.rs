@@ -227,8 +227,8 @@ pub(super) fn claim_shard(dir: &Path, shard: Shard) -> Result<(), ExperimentErro
     Ok(write_atomic(&dir.join("shard.json"), json.as_bytes())?)
 }
 
-/// One finished episode's row file.
-fn read_row(p: &Path) -> Result<RunRow, ExperimentError> {
+/// One finished episode's row file (a suite's [`RunRow`], or the real suite's row).
+pub(super) fn read_row<T: serde::de::DeserializeOwned>(p: &Path) -> Result<T, ExperimentError> {
     let text = std::fs::read_to_string(p).map_err(|err| ExperimentError::io(p, err))?;
     serde_json::from_str(&text).map_err(|err| ExperimentError::dataset(p, err.to_string()))
 }
@@ -259,7 +259,7 @@ pub(super) fn refuse_other_weights(dir: &Path, cfg: &SuiteConfig) -> Result<(), 
         for m in cfg.methods.iter().filter(|m| m.ends_with("-lbm")) {
             let p = row_path(dir, &e, m);
             if p.exists() {
-                let row = read_row(&p)?;
+                let row: RunRow = read_row(&p)?;
                 check_weights(&p, &row, cfg)?;
             }
         }
@@ -296,7 +296,7 @@ pub fn load_rows(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, Experimen
         for m in &cfg.methods {
             let p = row_path(dir, &e, m);
             if p.exists() {
-                let row = read_row(&p)?;
+                let row: RunRow = read_row(&p)?;
                 if let Some(h) = &row.config_hash
                     && *h != hash
                 {
