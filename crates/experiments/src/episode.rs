@@ -4,7 +4,9 @@
 use crate::error::ExperimentError;
 use gracht_mppi::cooperation::{CooperationConfig, CooperationEstimator};
 use gracht_mppi::defence::DefenceConfig;
-use gracht_mppi::navigator::{Coupling, GoalEstimator, NavStep, Navigator, StepForecasts};
+use gracht_mppi::navigator::{
+    Coupling, GoalEstimator, NavScene, NavStep, Navigator, SeenVessel, StepForecasts,
+};
 use gracht_mppi::{CentralizedController, CostConfig, Plan, Planner, PlannerConfig};
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder};
 use gracht_world::predict::AgentHistory;
@@ -305,19 +307,24 @@ pub fn run_decentralized_with(
                     h.states.remove(0);
                 }
             }
+            // What every navigator sees: the vessels with their own local goals, once per step.
+            let seen = SeenVessel::of_world(world, &setup.planner);
+            let scene = NavScene {
+                map: &world.map,
+                time_s: world.time_s,
+                vessels: &seen,
+                histories: &histories,
+            };
             // Each vessel forecast once per step, for every navigator that plans with it.
             let shared = match estimator {
-                GoalEstimator::Forecast(p) => Some(StepForecasts::compute(
-                    p.as_ref(),
-                    world,
-                    &histories,
-                    horizon_s,
-                )),
+                GoalEstimator::Forecast(p) => {
+                    Some(StepForecasts::compute(p.as_ref(), &scene, horizon_s))
+                }
                 GoalEstimator::Communication => None,
             };
             let mut steps: Vec<NavStep> = Vec::with_capacity(navigators.len());
             for n in navigators.iter_mut() {
-                if let Some(s) = n.step_shared(world, &histories, shared.as_ref())? {
+                if let Some(s) = n.step_scene(&scene, shared.as_ref())? {
                     steps.push(s);
                 }
             }

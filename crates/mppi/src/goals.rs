@@ -9,18 +9,30 @@
 //! A vessel's *own* local goal comes from its route instead: [`route_goal`].
 
 use crate::config::PlannerConfig;
-use gracht_world::{Map, Vec2, VesselState, World};
+use gracht_world::route::RouteFollower;
+use gracht_world::{Map, Vec2, VesselParams, VesselState, World};
 
 /// Vessel `i`'s own local goal in `world`: the farthest point of its route within r_pg that it
 /// can sail to in a straight line with clearance (`RouteFollower::goal_in_sight`). The centralized
 /// planner, every navigator and the communicated goals all use it.
 pub fn route_goal(world: &World, i: usize, config: &PlannerConfig) -> Vec2 {
     let v = &world.vessels[i];
-    world.followers[i].goal_in_sight(
-        &world.map,
-        v.state.position(),
-        v.params.local_goal_radius_m,
-        0.5 * v.params.beam_m + config.goal_sight_margin_m,
+    follower_goal(&world.map, &world.followers[i], &v.state, &v.params, config)
+}
+
+/// [`route_goal`] of a vessel in `state` following `follower` on `map`, outside a simulator.
+pub fn follower_goal(
+    map: &Map,
+    follower: &RouteFollower,
+    state: &VesselState,
+    params: &VesselParams,
+    config: &PlannerConfig,
+) -> Vec2 {
+    follower.goal_in_sight(
+        map,
+        state.position(),
+        params.local_goal_radius_m,
+        0.5 * params.beam_m + config.goal_sight_margin_m,
         config.goal_sight_step_m,
     )
 }

@@ -14,7 +14,9 @@ use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states, route_
 use crate::optimizer::{MovingObstacle, Plan, Planner, select_system};
 use crate::system::PlanAgent;
 use gracht_world::predict::{AgentHistory, Forecast, PredictionScene, Predictor};
-use gracht_world::{AgentId, ConstantVelocity, Thrust, Vec2, World};
+use gracht_world::{
+    AgentId, ConstantVelocity, Map, Thrust, Vec2, VesselParams, VesselState, World,
+};
 use std::sync::Arc;
 
 /// How a vessel learns the others' local goals.
@@ -74,6 +76,53 @@ pub enum Coupling {
     Adaptive,
 }
 
+/// One vessel as a navigator sees it at one step: what a boat's tracker and radio tell it.
+#[derive(Clone, Copy, Debug)]
+pub struct SeenVessel<'a> {
+    pub id: AgentId,
+    pub state: VesselState,
+    pub params: &'a VesselParams,
+    /// Still sailing; a vessel that arrived or left is skipped.
+    pub active: bool,
+    /// An autonomous vessel that communicates: with [`GoalEstimator::Communication`] its
+    /// `local_goal` is used and it is trusted to cooperate.
+    pub autonomous: bool,
+    /// Its local goal when known: the ego's own (from its route; required) and a communicating
+    /// neighbour's. A neighbour's also serves as the truth of the Goal DE metric.
+    pub local_goal: Option<Vec2>,
+}
+
+impl<'a> SeenVessel<'a> {
+    /// Every vessel of `world`, in its order, each with its own local goal from its route
+    /// ([`route_goal`] with `config`): what the simulator knows of everyone.
+    pub fn of_world(world: &'a World, config: &crate::config::PlannerConfig) -> Vec<Self> {
+        world
+            .vessels
+            .iter()
+            .enumerate()
+            .map(|(i, v)| SeenVessel {
+                id: v.id,
+                state: v.state,
+                params: &v.params,
+                active: v.is_active(),
+                autonomous: v.kind.is_autonomous(),
+                local_goal: v.is_active().then(|| route_goal(world, i, config)),
+            })
+            .collect()
+    }
+}
+
+/// What a navigator plans from at one step: the map, the time, every vessel seen (the ego
+/// among them) and their recent states (the predictors' input, `histories[i]` of
+/// `vessels[i]`).
+#[derive(Clone, Copy, Debug)]
+pub struct NavScene<'a> {
+    pub map: &'a Map,
+    pub time_s: f64,
+    pub vessels: &'a [SeenVessel<'a>],
+    pub histories: &'a [AgentHistory],
+}
+
 /// Every sailing vessel's forecast at one simulator step, made once by one predictor and shared by
 /// all the navigators that need it (otherwise each neighbour is forecast by each of the N − 1
 /// egos, with the same scene and the same result).
@@ -86,23 +135,19 @@ pub struct StepForecasts {
 }
 
 impl StepForecasts {
-    /// Forecasts every active vessel of `world` over `horizon_s`; `histories` holds every vessel's
-    /// recent states in the world's vessel order, as for [`Navigator::step`].
-    pub fn compute(
-        predictor: &dyn Predictor,
-        world: &World,
-        histories: &[AgentHistory],
-        horizon_s: f64,
-    ) -> Self {
+    /// Forecasts every active vessel of `scene` over `horizon_s`.
+    pub fn compute(predictor: &dyn Predictor, scene: &NavScene<'_>, horizon_s: f64) -> Self {
+        let vessels = scene.vessels;
+        let histories = scene.histories;
         let scene = PredictionScene {
-            map: &world.map,
+            map: scene.map,
             agents: histories,
         };
-        let active: Vec<usize> = (0..world.vessels.len().min(histories.len()))
-            .filter(|&i| world.vessels[i].is_active())
+        let active: Vec<usize> = (0..vessels.len().min(histories.len()))
+            .filter(|&i| vessels[i].active)
             .collect();
         let mut forecasts: Vec<Option<Result<Forecast, String>>> =
-            (0..world.vessels.len()).map(|_| None).collect();
+            (0..vessels.len()).map(|_| None).collect();
         for (i, f) in active
             .iter()
             .zip(predictor.predict_scene(&scene, &active, horizon_s))
@@ -162,52 +207,73 @@ impl Navigator {
         histories: &[AgentHistory],
         shared: Option<&StepForecasts>,
     ) -> Result<Option<NavStep>, PlanError> {
-        let k = world
-            .vessels
-            .iter()
-            .position(|v| v.id == self.id && v.is_active());
-        let Some(k) = k else {
+        let seen = SeenVessel::of_world(world, self.planner.config());
+        let scene = NavScene {
+            map: &world.map,
+            time_s: world.time_s,
+            vessels: &seen,
+            histories,
+        };
+        self.step_scene(&scene, shared)
+    }
+
+    /// Plans for vessel `self.id` from what it sees (`None` when it is not among the scene's
+    /// sailing vessels): the simulator's episodes and an embedding
+    /// autopilot both come here. The ego's `local_goal` must be set.
+    pub fn step_scene(
+        &mut self,
+        scene: &NavScene<'_>,
+        shared: Option<&StepForecasts>,
+    ) -> Result<Option<NavStep>, PlanError> {
+        let vessels = scene.vessels;
+        let Some(k) = vessels.iter().position(|v| v.id == self.id && v.active) else {
             return Ok(None);
         };
-        let ego_v = &world.vessels[k];
+        let ego_v = &vessels[k];
+        let Some(ego_goal) = ego_v.local_goal else {
+            return Err(PlanError::Config {
+                key: "local_goal".into(),
+                message: format!("vessel {}: the ego needs its own local goal", self.id),
+            });
+        };
         let r_pg = ego_v.params.local_goal_radius_m;
-        let planner_config = self.planner.config().clone();
-        let own = |i: usize| route_goal(world, i, &planner_config);
         let ego = PlanAgent {
             id: ego_v.id,
             state: ego_v.state,
-            goal: own(k),
+            goal: ego_goal,
             goal_estimated: false,
         };
         let horizon_s = self.planner.config().n_steps as f64 * self.planner.config().dt_s;
         let extraction = ExtractionConfig::new(r_pg, 0.5 * ego_v.params.beam_m);
-        let scene = PredictionScene {
-            map: &world.map,
-            agents: histories,
+        let prediction = PredictionScene {
+            map: scene.map,
+            agents: scene.histories,
         };
         let (dt, n_steps) = (self.planner.config().dt_s, self.planner.config().n_steps);
         // Every other vessel: its estimated goal and, for decoupled planning, its forecast states.
-        let mut tracks: Vec<(AgentId, Vec<gracht_world::VesselState>)> = Vec::new();
+        let mut tracks: Vec<(AgentId, Vec<VesselState>)> = Vec::new();
         let fallback = GoalEstimator::Forecast(Arc::new(ConstantVelocity::default()));
         let mut failed: Option<PlanError> = None;
-        let others: Vec<PlanAgent> = world
-            .vessels
+        let others: Vec<PlanAgent> = vessels
             .iter()
             .enumerate()
-            .filter(|(i, v)| *i != k && v.is_active())
+            .filter(|(i, v)| *i != k && v.active)
             .filter_map(|(i, v)| {
-                // A vessel that is not autonomous cannot communicate: even with communication,
-                // its goal comes from a forecast (constant velocity).
-                let estimator = match &self.estimator {
-                    GoalEstimator::Communication if !v.kind.is_autonomous() => &fallback,
-                    e => e,
+                // A vessel that does not communicate (not autonomous, or no goal sent): even with
+                // communication, its goal comes from a forecast (constant velocity).
+                let estimator = match (&self.estimator, v.local_goal) {
+                    (GoalEstimator::Communication, Some(_)) if v.autonomous => &self.estimator,
+                    (GoalEstimator::Communication, _) => &fallback,
+                    (e, _) => e,
                 };
                 let goal = match estimator {
-                    GoalEstimator::Communication => own(i),
+                    GoalEstimator::Communication => v.local_goal.unwrap_or(v.state.position()),
                     GoalEstimator::Forecast(p) => {
                         let made = match shared.and_then(|s| s.get(p.name(), horizon_s, i)) {
                             Some(f) => f.clone(),
-                            None => p.predict(&scene, i, horizon_s).map_err(|e| e.to_string()),
+                            None => p
+                                .predict(&prediction, i, horizon_s)
+                                .map_err(|e| e.to_string()),
                         };
                         let f = match made {
                             Ok(f) => f,
@@ -227,12 +293,7 @@ impl Navigator {
                                 forecast_states(&v.state, &f.positions, f.dt_s, dt, n_steps),
                             ));
                         }
-                        extract_local_goal(
-                            &world.map,
-                            v.state.position(),
-                            &f.positions,
-                            &extraction,
-                        )
+                        extract_local_goal(scene.map, v.state.position(), &f.positions, &extraction)
                     }
                 };
                 Some(PlanAgent {
@@ -250,17 +311,17 @@ impl Navigator {
         let truth = system[1..]
             .iter()
             .filter_map(|a| {
-                world
-                    .vessels
+                vessels
                     .iter()
-                    .position(|v| v.id == a.id)
-                    .map(|i| (a.id, own(i)))
+                    .find(|v| v.id == a.id)
+                    .and_then(|v| v.local_goal)
+                    .map(|g| (a.id, g))
             })
             .collect();
         let mut cooperation = Vec::new();
         let plan = match self.coupling {
             Coupling::Interactive => self.planner.plan(&system),
-            Coupling::Adaptive => self.plan_adaptive(world, &system, &tracks, &mut cooperation)?,
+            Coupling::Adaptive => self.plan_adaptive(scene, &system, &tracks, &mut cooperation)?,
             Coupling::Decoupled => {
                 let obstacles: Vec<MovingObstacle> = system[1..]
                     .iter()
@@ -280,7 +341,7 @@ impl Navigator {
         };
         let (plan, defence) = match &self.defence {
             Some(d) if system.len() > 1 && plan.failure.is_none() => {
-                self.defend(world, &ego, &system[1..], plan, &d.clone())
+                self.defend(scene, &ego, &system[1..], plan, &d.clone())
             }
             _ => (plan, None),
         };
@@ -301,52 +362,44 @@ impl Navigator {
     /// those tracks and takes the evasive plan if it keeps a wider gap (see [`crate::defence`]).
     fn defend(
         &mut self,
-        world: &World,
+        scene: &NavScene<'_>,
         ego: &PlanAgent,
         others: &[PlanAgent],
         plan: Plan,
         config: &DefenceConfig,
     ) -> (Plan, Option<DefenceReport>) {
         let (dt, n_steps) = (self.planner.config().dt_s, self.planner.config().n_steps);
-        let Some(ego_params) = world
+        let Some(ego_params) = scene
             .vessels
             .iter()
             .find(|v| v.id == ego.id)
-            .map(|v| &v.params)
+            .map(|v| v.params)
         else {
             return (plan, None);
         };
         // Each neighbour holding its course, and — when it is turning — also holding its turn.
-        let mut tracks: Vec<(
-            AgentId,
-            &gracht_world::VesselParams,
-            Vec<gracht_world::VesselState>,
-        )> = Vec::new();
+        let mut tracks: Vec<(AgentId, &VesselParams, Vec<VesselState>)> = Vec::new();
         let mut goals = Vec::new();
         for a in others {
-            let Some(v) = world.vessels.iter().find(|v| v.id == a.id) else {
+            let Some(v) = scene.vessels.iter().find(|v| v.id == a.id) else {
                 continue;
             };
             tracks.push((
                 a.id,
-                &v.params,
+                v.params,
                 constant_velocity_track(&a.state, dt, n_steps),
             ));
             goals.push(a.goal);
             if a.state.yaw_rate.abs() > config.min_yaw_rate {
                 tracks.push((
                     a.id,
-                    &v.params,
+                    v.params,
                     constant_turn_track(&a.state, dt, n_steps, config.max_yaw_rate),
                 ));
                 goals.push(a.goal);
             }
         }
-        let view: Vec<(
-            AgentId,
-            &gracht_world::VesselParams,
-            &[gracht_world::VesselState],
-        )> = tracks
+        let view: Vec<(AgentId, &VesselParams, &[VesselState])> = tracks
             .iter()
             .map(|(id, p, t)| (*id, *p, t.as_slice()))
             .collect();
@@ -395,8 +448,7 @@ impl Navigator {
             let m = ego_params.max_thrust_n;
             for (i, (_, frac)) in MANOEUVRES.iter().enumerate() {
                 let u = frac.map(|f| f * m);
-                let Some(track) =
-                    manoeuvre_track(&world.map, ego_params, &ego.state, &u, dt, steps)
+                let Some(track) = manoeuvre_track(scene.map, ego_params, &ego.state, &u, dt, steps)
                 else {
                     continue;
                 };
@@ -448,12 +500,12 @@ impl Navigator {
     /// neighbours that react and among the others' forecasts.
     fn plan_adaptive(
         &mut self,
-        world: &World,
+        scene: &NavScene<'_>,
         system: &[PlanAgent],
-        tracks: &[(AgentId, Vec<gracht_world::VesselState>)],
+        tracks: &[(AgentId, Vec<VesselState>)],
         cooperation: &mut Vec<(AgentId, f64, bool)>,
     ) -> Result<Plan, PlanError> {
-        let now = world.time_s;
+        let now = scene.time_s;
         let (Some(est), Some(probe)) = (self.cooperation.as_mut(), self.probe.as_mut()) else {
             return Err(PlanError::Config {
                 key: "coupling".into(),
@@ -462,17 +514,17 @@ impl Navigator {
         };
         let dt = self.planner.config().dt_s;
         let lag_steps = ((est.config.lag_s / dt).round() as usize).max(1);
-        let alive: Vec<AgentId> = world
+        let alive: Vec<AgentId> = scene
             .vessels
             .iter()
-            .filter(|v| v.is_active())
+            .filter(|v| v.active)
             .map(|v| v.id)
             .collect();
         est.retain(&alive);
         for a in &system[1..] {
-            let v = world.vessels.iter().find(|v| v.id == a.id);
+            let v = scene.vessels.iter().find(|v| v.id == a.id);
             if matches!(self.estimator, GoalEstimator::Communication)
-                && v.is_some_and(|v| v.kind.is_autonomous())
+                && v.is_some_and(|v| v.autonomous)
             {
                 est.trust(a.id, now);
             }
