@@ -226,6 +226,58 @@ pub fn run_decentralized(
     run_decentralized_with(setup, estimator, coupling, None, recorder, on_step)
 }
 
+/// How a navigator plans: its goal estimator, its coupling and its last line of defence.
+#[derive(Clone, Copy, Debug)]
+pub struct NavigatorSpec<'a> {
+    pub estimator: &'a GoalEstimator,
+    pub coupling: Coupling,
+    pub defence: Option<&'a DefenceConfig>,
+}
+
+/// The navigator of vessel `id` (its planner seeded from `planner.seed` and the id, so that every
+/// vessel samples its own noise): what an episode gives each autonomous vessel and what an
+/// embedding autopilot runs.
+pub fn navigator_for(
+    id: AgentId,
+    spec: &NavigatorSpec<'_>,
+    planner: &PlannerConfig,
+    cost: &CostConfig,
+    params: &VesselParams,
+    map: &Map,
+) -> Result<Navigator, ExperimentError> {
+    if let Some(d) = spec.defence {
+        d.validate().map_err(ExperimentError::Invalid)?;
+    }
+    let cfg = PlannerConfig {
+        seed: planner.seed ^ (0x9E37_79B9 * (id as u64 + 1)),
+        ..planner.clone()
+    };
+    // Cooperation-aware planning: the estimator and the small joint planner of its cooperative
+    // hypothesis (its own noise; PROBE_SAMPLES samples).
+    let (cooperation, probe) = if spec.coupling == Coupling::Adaptive {
+        let probe_cfg = PlannerConfig {
+            n_samples: PROBE_SAMPLES.min(cfg.n_samples),
+            seed: cfg.seed ^ 0xC0_0BE5,
+            ..cfg.clone()
+        };
+        (
+            Some(CooperationEstimator::new(CooperationConfig::default())),
+            Some(Planner::for_map(probe_cfg, cost.clone(), params, map)?),
+        )
+    } else {
+        (None, None)
+    };
+    Ok(Navigator {
+        id,
+        planner: Planner::for_map(cfg, cost.clone(), params, map)?,
+        estimator: spec.estimator.clone(),
+        coupling: spec.coupling,
+        cooperation,
+        probe,
+        defence: spec.defence.cloned(),
+    })
+}
+
 /// [`run_decentralized`], every navigator with the last line of defence `defence`
 /// (`gracht_mppi::defence`) when one is given.
 pub fn run_decentralized_with(
@@ -236,9 +288,6 @@ pub fn run_decentralized_with(
     recorder: TrajectoryRecorder,
     on_step: impl FnMut(&World, &[NavStep]),
 ) -> Result<EpisodeResult, ExperimentError> {
-    if let Some(d) = defence {
-        d.validate().map_err(ExperimentError::Invalid)?;
-    }
     let mut navigators = Vec::with_capacity(setup.scenario.vessels.len());
     for v in setup
         .scenario
@@ -246,40 +295,18 @@ pub fn run_decentralized_with(
         .iter()
         .filter(|v| v.behaviour.kind().is_autonomous())
     {
-        // Each vessel samples its own noise.
-        let cfg = PlannerConfig {
-            seed: setup.planner.seed ^ (0x9E37_79B9 * (v.id as u64 + 1)),
-            ..setup.planner.clone()
-        };
-        // Cooperation-aware planning: the estimator and the small joint planner of its
-        // cooperative hypothesis (its own noise; PROBE_SAMPLES samples).
-        let (cooperation, probe) = if coupling == Coupling::Adaptive {
-            let probe_cfg = PlannerConfig {
-                n_samples: PROBE_SAMPLES.min(cfg.n_samples),
-                seed: cfg.seed ^ 0xC0_0BE5,
-                ..cfg.clone()
-            };
-            (
-                Some(CooperationEstimator::new(CooperationConfig::default())),
-                Some(Planner::for_map(
-                    probe_cfg,
-                    setup.cost.clone(),
-                    setup.params,
-                    &setup.map,
-                )?),
-            )
-        } else {
-            (None, None)
-        };
-        navigators.push(Navigator {
-            id: v.id,
-            planner: Planner::for_map(cfg, setup.cost.clone(), setup.params, &setup.map)?,
-            estimator: estimator.clone(),
-            coupling,
-            cooperation,
-            probe,
-            defence: defence.cloned(),
-        });
+        navigators.push(navigator_for(
+            v.id,
+            &NavigatorSpec {
+                estimator,
+                coupling,
+                defence,
+            },
+            setup.planner,
+            setup.cost,
+            setup.params,
+            &setup.map,
+        )?);
     }
     let keep = (HISTORY_S / setup.sim.dt_s).round() as usize + 1;
     let horizon_s = setup.planner.n_steps as f64 * setup.planner.dt_s;
@@ -308,7 +335,7 @@ pub fn run_decentralized_with(
                 }
             }
             // What every navigator sees: the vessels with their own local goals, once per step.
-            let seen = SeenVessel::of_world(world, &setup.planner);
+            let seen = SeenVessel::of_world(world, setup.planner);
             let scene = NavScene {
                 map: &world.map,
                 time_s: world.time_s,
