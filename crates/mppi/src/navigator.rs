@@ -170,6 +170,12 @@ impl StepForecasts {
     }
 }
 
+/// A neighbour's track if it holds its course (or its turn), with its hull.
+type HoldingTrack<'a> = (AgentId, &'a VesselParams, Vec<VesselState>);
+
+/// A neighbour's forecast resampled to the planner's steps.
+type ForecastTrack = (AgentId, Vec<VesselState>);
+
 /// A vessel's navigator: its planner, its goal estimator and how it couples to the others.
 #[derive(Debug)]
 pub struct Navigator {
@@ -236,77 +242,13 @@ impl Navigator {
                 message: format!("vessel {}: the ego needs its own local goal", self.id),
             });
         };
-        let r_pg = ego_v.params.local_goal_radius_m;
         let ego = PlanAgent {
             id: ego_v.id,
             state: ego_v.state,
             goal: ego_goal,
             goal_estimated: false,
         };
-        let horizon_s = self.planner.config().n_steps as f64 * self.planner.config().dt_s;
-        let extraction = ExtractionConfig::new(r_pg, 0.5 * ego_v.params.beam_m);
-        let prediction = PredictionScene {
-            map: scene.map,
-            agents: scene.histories,
-        };
-        let (dt, n_steps) = (self.planner.config().dt_s, self.planner.config().n_steps);
-        // Every other vessel: its estimated goal and, for decoupled planning, its forecast states.
-        let mut tracks: Vec<(AgentId, Vec<VesselState>)> = Vec::new();
-        let fallback = GoalEstimator::Forecast(Arc::new(ConstantVelocity::default()));
-        let mut failed: Option<PlanError> = None;
-        let others: Vec<PlanAgent> = vessels
-            .iter()
-            .enumerate()
-            .filter(|(i, v)| *i != k && v.active)
-            .filter_map(|(i, v)| {
-                // A vessel that does not communicate (not autonomous, or no goal sent): even with
-                // communication, its goal comes from a forecast (constant velocity).
-                let estimator = match (&self.estimator, v.local_goal) {
-                    (GoalEstimator::Communication, Some(_)) if v.autonomous => &self.estimator,
-                    (GoalEstimator::Communication, _) => &fallback,
-                    (e, _) => e,
-                };
-                let goal = match estimator {
-                    GoalEstimator::Communication => v.local_goal.unwrap_or(v.state.position()),
-                    GoalEstimator::Forecast(p) => {
-                        let made = match shared.and_then(|s| s.get(p.name(), horizon_s, i)) {
-                            Some(f) => f.clone(),
-                            None => p
-                                .predict(&prediction, i, horizon_s)
-                                .map_err(|e| e.to_string()),
-                        };
-                        let f = match made {
-                            Ok(f) => f,
-                            Err(message) => {
-                                failed.get_or_insert(PlanError::Forecast {
-                                    agent: self.id,
-                                    other: v.id,
-                                    predictor: p.name().to_string(),
-                                    message,
-                                });
-                                return None;
-                            }
-                        };
-                        if self.coupling != Coupling::Interactive {
-                            tracks.push((
-                                v.id,
-                                forecast_states(&v.state, &f.positions, f.dt_s, dt, n_steps),
-                            ));
-                        }
-                        extract_local_goal(scene.map, v.state.position(), &f.positions, &extraction)
-                    }
-                };
-                Some(PlanAgent {
-                    id: v.id,
-                    state: v.state,
-                    goal,
-                    goal_estimated: matches!(estimator, GoalEstimator::Forecast(_)),
-                })
-            })
-            .collect();
-        if let Some(e) = failed {
-            return Err(e);
-        }
+        let (others, tracks) = self.estimate_others(scene, k, shared)?;
         let system = select_system(&ego, &others, self.planner.config().sensing_radius_m);
         let truth = system[1..]
             .iter()
@@ -357,6 +299,85 @@ impl Navigator {
         }))
     }
 
+    /// Every other sailing vessel of `scene` (the ego is `vessels[k]`) with its estimated local
+    /// goal, and — for the couplings that fix neighbours on their forecasts — its forecast
+    /// resampled to the planner's steps.
+    fn estimate_others(
+        &self,
+        scene: &NavScene<'_>,
+        k: usize,
+        shared: Option<&StepForecasts>,
+    ) -> Result<(Vec<PlanAgent>, Vec<ForecastTrack>), PlanError> {
+        let ego_v = &scene.vessels[k];
+        let r_pg = ego_v.params.local_goal_radius_m;
+        let horizon_s = self.planner.config().n_steps as f64 * self.planner.config().dt_s;
+        let extraction = ExtractionConfig::new(r_pg, 0.5 * ego_v.params.beam_m);
+        let prediction = PredictionScene {
+            map: scene.map,
+            agents: scene.histories,
+        };
+        let (dt, n_steps) = (self.planner.config().dt_s, self.planner.config().n_steps);
+        // Every other vessel: its estimated goal and, for decoupled planning, its forecast states.
+        let mut tracks: Vec<ForecastTrack> = Vec::new();
+        let fallback = GoalEstimator::Forecast(Arc::new(ConstantVelocity::default()));
+        let mut failed: Option<PlanError> = None;
+        let others: Vec<PlanAgent> = scene
+            .vessels
+            .iter()
+            .enumerate()
+            .filter(|(i, v)| *i != k && v.active)
+            .filter_map(|(i, v)| {
+                // A vessel that does not communicate (not autonomous, or no goal sent): even with
+                // communication, its goal comes from a forecast (constant velocity).
+                let estimator = match (&self.estimator, v.local_goal) {
+                    (GoalEstimator::Communication, Some(_)) if v.autonomous => &self.estimator,
+                    (GoalEstimator::Communication, _) => &fallback,
+                    (e, _) => e,
+                };
+                let goal = match estimator {
+                    GoalEstimator::Communication => v.local_goal.unwrap_or(v.state.position()),
+                    GoalEstimator::Forecast(p) => {
+                        let made = match shared.and_then(|s| s.get(p.name(), horizon_s, i)) {
+                            Some(f) => f.clone(),
+                            None => p
+                                .predict(&prediction, i, horizon_s)
+                                .map_err(|e| e.to_string()),
+                        };
+                        let f = match made {
+                            Ok(f) => f,
+                            Err(message) => {
+                                failed.get_or_insert(PlanError::Forecast {
+                                    agent: self.id,
+                                    other: v.id,
+                                    predictor: p.name().to_string(),
+                                    message,
+                                });
+                                return None;
+                            }
+                        };
+                        if self.coupling != Coupling::Interactive {
+                            tracks.push((
+                                v.id,
+                                forecast_states(&v.state, &f.positions, f.dt_s, dt, n_steps),
+                            ));
+                        }
+                        extract_local_goal(scene.map, v.state.position(), &f.positions, &extraction)
+                    }
+                };
+                Some(PlanAgent {
+                    id: v.id,
+                    state: v.state,
+                    goal,
+                    goal_estimated: matches!(estimator, GoalEstimator::Forecast(_)),
+                })
+            })
+            .collect();
+        match failed {
+            Some(e) => Err(e),
+            None => Ok((others, tracks)),
+        }
+    }
+
     /// The last line of defence: checks `plan` against every neighbour of `others` holding its
     /// velocity; when it would come within the margin, plans once more with all of them fixed on
     /// those tracks and takes the evasive plan if it keeps a wider gap (see [`crate::defence`]).
@@ -377,28 +398,7 @@ impl Navigator {
         else {
             return (plan, None);
         };
-        // Each neighbour holding its course, and — when it is turning — also holding its turn.
-        let mut tracks: Vec<(AgentId, &VesselParams, Vec<VesselState>)> = Vec::new();
-        let mut goals = Vec::new();
-        for a in others {
-            let Some(v) = scene.vessels.iter().find(|v| v.id == a.id) else {
-                continue;
-            };
-            tracks.push((
-                a.id,
-                v.params,
-                constant_velocity_track(&a.state, dt, n_steps),
-            ));
-            goals.push(a.goal);
-            if a.state.yaw_rate.abs() > config.min_yaw_rate {
-                tracks.push((
-                    a.id,
-                    v.params,
-                    constant_turn_track(&a.state, dt, n_steps, config.max_yaw_rate),
-                ));
-                goals.push(a.goal);
-            }
-        }
+        let (tracks, goals) = holding_tracks(scene, others, config, dt, n_steps);
         let view: Vec<(AgentId, &VesselParams, &[VesselState])> = tracks
             .iter()
             .map(|(id, p, t)| (*id, *p, t.as_slice()))
@@ -442,24 +442,13 @@ impl Navigator {
             threat
         };
         // Neither keeps the margin: the emergency manoeuvres, each held over the horizon.
-        let mut manoeuvre = None;
-        if best.gap_m < config.margin_m {
-            let steps = (config.horizon_s / dt).round() as usize;
-            let m = ego_params.max_thrust_n;
-            for (i, (_, frac)) in MANOEUVRES.iter().enumerate() {
-                let u = frac.map(|f| f * m);
-                let Some(track) = manoeuvre_track(scene.map, ego_params, &ego.state, &u, dt, steps)
-                else {
-                    continue;
-                };
-                if let Some(t) = closest_approach(&track, ego_params, &view, dt, config.horizon_s)
-                    && safer(&t, &best, config.margin_m)
-                {
-                    best = t;
-                    manoeuvre = Some((i, u, track));
-                }
-            }
-        }
+        let manoeuvre = if best.gap_m < config.margin_m {
+            safest_manoeuvre(
+                scene.map, ego_params, &ego.state, &view, &mut best, config, dt,
+            )
+        } else {
+            None
+        };
         let report = DefenceReport {
             threat,
             evasive: evasive_threat,
@@ -502,7 +491,7 @@ impl Navigator {
         &mut self,
         scene: &NavScene<'_>,
         system: &[PlanAgent],
-        tracks: &[(AgentId, Vec<VesselState>)],
+        tracks: &[ForecastTrack],
         cooperation: &mut Vec<(AgentId, f64, bool)>,
     ) -> Result<Plan, PlanError> {
         let now = scene.time_s;
@@ -569,4 +558,66 @@ impl Navigator {
         plan.timings.total_ms += joint.timings.total_ms;
         Ok(plan)
     }
+}
+
+/// Each neighbour of `others` holding its course, and — when it is turning — also holding its
+/// turn: the tracks the last line of defence checks against, with each one's goal.
+fn holding_tracks<'a>(
+    scene: &NavScene<'a>,
+    others: &[PlanAgent],
+    config: &DefenceConfig,
+    dt: f64,
+    n_steps: usize,
+) -> (Vec<HoldingTrack<'a>>, Vec<Vec2>) {
+    let mut tracks: Vec<HoldingTrack<'a>> = Vec::new();
+    let mut goals = Vec::new();
+    for a in others {
+        let Some(v) = scene.vessels.iter().find(|v| v.id == a.id) else {
+            continue;
+        };
+        tracks.push((
+            a.id,
+            v.params,
+            constant_velocity_track(&a.state, dt, n_steps),
+        ));
+        goals.push(a.goal);
+        if a.state.yaw_rate.abs() > config.min_yaw_rate {
+            tracks.push((
+                a.id,
+                v.params,
+                constant_turn_track(&a.state, dt, n_steps, config.max_yaw_rate),
+            ));
+            goals.push(a.goal);
+        }
+    }
+    (tracks, goals)
+}
+
+/// The safest of the emergency manoeuvres ([`MANOEUVRES`]) that is safer than `best` (which it
+/// then becomes): its index, thrust and track.
+fn safest_manoeuvre(
+    map: &Map,
+    ego_params: &VesselParams,
+    start: &VesselState,
+    view: &[(AgentId, &VesselParams, &[VesselState])],
+    best: &mut crate::defence::Threat,
+    config: &DefenceConfig,
+    dt: f64,
+) -> Option<(usize, Thrust, Vec<VesselState>)> {
+    let steps = (config.horizon_s / dt).round() as usize;
+    let m = ego_params.max_thrust_n;
+    let mut manoeuvre = None;
+    for (i, (_, frac)) in MANOEUVRES.iter().enumerate() {
+        let u = frac.map(|f| f * m);
+        let Some(track) = manoeuvre_track(map, ego_params, start, &u, dt, steps) else {
+            continue;
+        };
+        if let Some(t) = closest_approach(&track, ego_params, view, dt, config.horizon_s)
+            && safer(&t, best, config.margin_m)
+        {
+            *best = t;
+            manoeuvre = Some((i, u, track));
+        }
+    }
+    manoeuvre
 }
