@@ -492,56 +492,43 @@ impl Planner {
         system: &SystemInfo,
         starts: &[VesselState],
     ) -> Result<(PlanTimings, f64, f64), PlanError> {
-        let cfg = self.config.clone();
-        let (b, n_steps, n_knots) = (cfg.block_lanes(), cfg.n_steps, cfg.n_knots());
-        let nc = 4 * system.n_agents();
-        let k_total = cfg.n_samples;
-        let interval = cfg.noise_knot_interval;
         let mut timings = PlanTimings::default();
-
-        // 1–2. Per block: its noise on knots (noise[knot][channel][lane], drawn into the worker
-        // thread's scratch, so it stays in cache), then the rollouts and costs.
-        let std_scale = cfg.nu.sqrt();
-        let per_sample = n_knots * nc;
-        // Fixed agents' channels get no noise (the model never steps them: their states come
-        // from their tracks).
-        let sigma: Vec<f32> = (0..per_sample)
-            .map(|i| {
-                if (i % nc) / 4 < system.n_free {
-                    (cfg.sigma_n[(i % nc) % 4] * std_scale) as f32
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-        // Decoupled planning samples only the first `n_free` vessels: the Box–Muller pairs whose
-        // two values both belong to fixed ones are not transformed in the blocks (the weighted
-        // update draws every value again, `NoiseSource::samples`).
-        let needed: Vec<bool> = if system.n_free < system.n_agents() {
-            pairs_needed(per_sample, |v| (v % nc) / 4 < system.n_free)
-        } else {
-            Vec::new()
-        };
-        let iter_seed = splitmix(cfg.seed ^ splitmix(self.iteration));
+        // 1–2. Per block: its noise on knots, then the rollouts and costs.
+        let (sigma, needed) = noise_scales(&self.config, system);
         let noise_for = NoiseSource {
-            iter_seed,
+            iter_seed: splitmix(self.config.seed ^ splitmix(self.iteration)),
             sigma: &sigma,
             needed: &needed,
-            k_total,
+            k_total: self.config.n_samples,
         };
         let t_roll = Instant::now();
+        timings.noise_ms = self.rollouts(system, starts, &noise_for);
+        timings.rollout_ms = (ms(t_roll) - timings.noise_ms).max(0.0);
+        // 3. Weights, in f64.
+        let t_upd = Instant::now();
+        let (s_min, inv_eta, ess) = self.weigh()?;
+        // 4. U* = Σ w_k Ũ_k / η.
+        self.weighted_average(system, &noise_for, inv_eta);
+        timings.update_ms = ms(t_upd);
+        Ok((timings, s_min, ess))
+    }
+
+    /// Steps 1–2 of an iteration: every block's noise (drawn into the worker thread's scratch,
+    /// so it stays in cache: `noise[knot][channel][lane]`), its rollouts and their costs into
+    /// `costs`; returns the noise time per thread, ms.
+    fn rollouts(
+        &mut self,
+        system: &SystemInfo,
+        starts: &[VesselState],
+        noise_for: &NoiseSource<'_>,
+    ) -> f64 {
+        let cfg = &self.config;
+        let (b, n_steps) = (cfg.block_lanes(), cfg.n_steps);
+        let k_total = cfg.n_samples;
+        let interval = cfg.noise_knot_interval;
         let noise_ns = AtomicU64::new(0);
         let max_u = self.model.max_thrust;
         let dt = cfg.dt_s as f32;
-        let prior = &self.prior_flat;
-        let terms = &self.terms;
-        let shared = Shared {
-            model: &self.model,
-            system,
-            field: &self.field,
-            config: &self.cost_config,
-            dt,
-        };
         let sequential = cfg.n_threads == 1;
         let threads = if sequential {
             1
@@ -563,6 +550,15 @@ impl Planner {
                 lanes,
             ))));
         }
+        let prior = &self.prior_flat;
+        let terms = &self.terms;
+        let shared = Shared {
+            model: &self.model,
+            system,
+            field: &self.field,
+            config: &self.cost_config,
+            dt,
+        };
         let scratch = &self.scratch;
         let block = |(blk, cost): (usize, &mut [f32])| {
             // Two scratches per worker thread, one for each block size; the locks are never
@@ -598,17 +594,17 @@ impl Planner {
         } else {
             self.costs.par_chunks_mut(b).enumerate().for_each(block);
         }
-        // Noise time per thread; the rest of the pass is rollouts and costs.
-        timings.noise_ms = noise_ns.load(Ordering::Relaxed) as f64 * 1e-6 / threads as f64;
-        timings.rollout_ms = (ms(t_roll) - timings.noise_ms).max(0.0);
+        noise_ns.load(Ordering::Relaxed) as f64 * 1e-6 / threads as f64
+    }
 
-        // 3. Weights, in f64.
-        let t_upd = Instant::now();
+    /// Step 3: the weights `w_k = exp(−(S_k − S_min)/λ)` in f64; returns `S_min`, `1/η` and the
+    /// effective sample size.
+    fn weigh(&mut self) -> Result<(f64, f64, f64), PlanError> {
         let s_min = self.costs.iter().copied().fold(f32::INFINITY, f32::min) as f64;
         if !s_min.is_finite() {
             return Err(PlanError::NoFiniteSample);
         }
-        let inv_lambda = 1.0 / cfg.lambda;
+        let inv_lambda = 1.0 / self.config.lambda;
         let mut eta = 0.0;
         for (w, c) in self.weights.iter_mut().zip(&self.costs) {
             *w = if c.is_finite() {
@@ -625,16 +621,23 @@ impl Planner {
                 .iter()
                 .map(|w| (w * inv_eta).powi(2))
                 .sum::<f64>();
+        Ok((s_min, inv_eta, ess))
+    }
 
-        // 4. U* = Σ w_k Ũ_k / η over the clamped sampled inputs. Samples with w_k < 1e-10 (relative
-        // to the best, w = 1) are skipped: together they weigh < K·1e-10, and with them gone the
-        // sum runs over a few hundred samples, sequentially, in index order (deterministic).
+    /// Step 4: U* = Σ w_k Ũ_k / η over the clamped sampled inputs, into `prior_flat`. Samples
+    /// with w_k < 1e-10 (relative to the best, w = 1) are skipped: together they weigh
+    /// < K·1e-10, and with them gone the sum runs over a few hundred samples, sequentially, in
+    /// index order (deterministic).
+    fn weighted_average(&mut self, system: &SystemInfo, noise_for: &NoiseSource<'_>, inv_eta: f64) {
+        let nc = 4 * system.n_agents();
+        let (n_steps, interval) = (self.config.n_steps, self.config.noise_knot_interval);
+        let max_u = self.model.max_thrust;
         let sum = &mut self.partial[..n_steps * nc];
         sum.fill(0.0);
         let weighted: Vec<usize> = (0..self.weights.len())
             .filter(|&k| self.weights[k] >= 1e-10)
             .collect();
-        let per_sample = sigma.len();
+        let per_sample = noise_for.sigma.len();
         let mut nz = vec![0f32; per_sample];
         // Their noise again, from their own streams (the same values their rollouts used), 16
         // samples at a time; then each sample's sum in index order.
@@ -664,8 +667,6 @@ impl Planner {
         for (p, s) in self.prior_flat.iter_mut().zip(sum.iter()) {
             *p = (s * inv_eta) as f32;
         }
-        timings.update_ms = ms(t_upd);
-        Ok((timings, s_min, ess))
     }
 
     /// Rolls out U* (in `prior_flat`) once, recording trajectories and the cost of every term.
@@ -932,4 +933,30 @@ pub fn select_system(ego: &PlanAgent, others: &[PlanAgent], radius_m: f64) -> Ve
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
+}
+
+/// The noise scales of one sample's knots (`σ·√ν` per channel; none for fixed agents' channels,
+/// which the model never steps: their states come from their tracks) and, when some agents are
+/// fixed, which Box–Muller pairs are needed: decoupled planning samples only the first `n_free`
+/// vessels, and the pairs whose two values both belong to fixed ones are not transformed in the
+/// blocks (the weighted update draws every value again, `NoiseSource::samples`).
+fn noise_scales(cfg: &PlannerConfig, system: &SystemInfo) -> (Vec<f32>, Vec<bool>) {
+    let nc = 4 * system.n_agents();
+    let std_scale = cfg.nu.sqrt();
+    let per_sample = cfg.n_knots() * nc;
+    let sigma: Vec<f32> = (0..per_sample)
+        .map(|i| {
+            if (i % nc) / 4 < system.n_free {
+                (cfg.sigma_n[(i % nc) % 4] * std_scale) as f32
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let needed: Vec<bool> = if system.n_free < system.n_agents() {
+        pairs_needed(per_sample, |v| (v % nc) / 4 < system.n_free)
+    } else {
+        Vec::new()
+    };
+    (sigma, needed)
 }
