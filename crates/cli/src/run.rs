@@ -78,7 +78,9 @@ pub fn parse_tag(s: &str) -> Result<RegionTag, String> {
     s.parse()
 }
 
-pub fn run(args: RunArgs) -> Result<()> {
+/// The run's configuration: the file (or the defaults) with the command line's overrides; and
+/// the scenario's seed.
+fn configure(args: &RunArgs) -> Result<(RunConfig, u64)> {
     let mut cfg = RunConfig::load(args.config.as_deref())?;
     let seed = args.seed.unwrap_or(1);
     let file_seeds_planner = match &args.config {
@@ -96,6 +98,11 @@ pub fn run(args: RunArgs) -> Result<()> {
     if args.vessels == Some(0) {
         bail!("--vessels must be at least 1");
     }
+    Ok((cfg, seed))
+}
+
+/// The scenario file of `--scenario`, if any, and the map to sail on: `--map`, else the file's.
+fn scenario_file_and_map(args: &RunArgs) -> Result<(Option<ScenarioFile>, String)> {
     let file = match &args.scenario {
         Some(p) => {
             if args.vessels.is_some() {
@@ -108,21 +115,13 @@ pub fn run(args: RunArgs) -> Result<()> {
         }
         None => None,
     };
-    // The map: --map, else the scenario file's (a path in it is relative to the file).
-    let map_source = match (&args.map, file.as_ref().and_then(|f| f.map.as_ref())) {
+    let from_file = match (&file, &args.scenario) {
+        (Some(f), Some(p)) => f.map_source(p),
+        _ => None,
+    };
+    let map_source = match (&args.map, from_file) {
         (Some(m), _) => m.clone(),
-        (None, Some(m)) => {
-            let base = args
-                .scenario
-                .as_ref()
-                .and_then(|p| p.parent())
-                .unwrap_or(Path::new(""));
-            if gracht_world::shipped::find_shipped(m).is_some() || Path::new(m).is_absolute() {
-                m.clone()
-            } else {
-                base.join(m).display().to_string()
-            }
-        }
+        (None, Some(m)) => m,
         (None, None) => match &args.scenario {
             Some(p) => bail!(
                 "no map: give --map, or `map = \"…\"` in the scenario file {}",
@@ -131,6 +130,12 @@ pub fn run(args: RunArgs) -> Result<()> {
             None => bail!("--map is required (a shipped map name or code, or a map file)"),
         },
     };
+    Ok((file, map_source))
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    let (cfg, seed) = configure(&args)?;
+    let (file, map_source) = scenario_file_and_map(&args)?;
     let predictors = crate::config::predictor_options(args.model.as_deref(), &[&args.method])?;
     let method = Method::parse_with(&args.method, &predictors)?;
 
@@ -236,8 +241,22 @@ pub fn run(args: RunArgs) -> Result<()> {
     write_replay_html(&map, &replay, &dir.join(files::REPLAY))?;
     stage.commit()?;
 
-    let s = &run.summary;
     crate::say!(
+        "{}",
+        summary_line(&args, &map, scenario.vessels.len(), seed, &run.summary)
+    )?;
+    Ok(())
+}
+
+/// The line `gracht run` ends with.
+fn summary_line(
+    args: &RunArgs,
+    map: &gracht_world::Map,
+    vessels: usize,
+    seed: u64,
+    s: &gracht_world::run_folder::RunSummary,
+) -> String {
+    format!(
         "{}{}, {} vessels, {}, seed {}: {}; planner {:.1} ms/step (median), {:.1} s wall; wrote {}",
         map.name,
         if map.code.is_empty() {
@@ -245,7 +264,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         } else {
             format!(" ({})", map.code)
         },
-        scenario.vessels.len(),
+        vessels,
         match &args.scenario {
             Some(p) => format!("scenario {}", p.display()),
             None => format!("{} regions", args.regions.as_str()),
@@ -255,8 +274,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         s.planner_ms_per_step.median,
         s.wall_time_s,
         args.out.display()
-    )?;
-    Ok(())
+    )
 }
 
 /// A run's output folder, written in a staging folder (`.NAME.partial-PID` beside it) and moved

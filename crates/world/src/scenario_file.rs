@@ -260,6 +260,18 @@ impl ScenarioFile {
         })
     }
 
+    /// The map the file names, as a source to load (`None`: it names none): a shipped map's
+    /// name or code as written, a map file's path relative to the folder of `file` (the scenario
+    /// file's own path) unless absolute.
+    pub fn map_source(&self, file: &Path) -> Option<String> {
+        let m = self.map.as_ref()?;
+        if crate::shipped::find_shipped(m).is_some() || Path::new(m).is_absolute() {
+            return Some(m.clone());
+        }
+        let base = file.parent().unwrap_or(Path::new(""));
+        Some(base.join(m).display().to_string())
+    }
+
     /// The file of a scenario (sampled or loaded): exact starts, headings and goals.
     pub fn from_scenario(s: &Scenario, map: Option<String>, vessel: Option<String>) -> Self {
         Self {
