@@ -340,94 +340,23 @@ impl ScenarioFile {
         params: &VesselParams,
         read_track: &mut dyn FnMut(&str) -> Result<Vec<TrajectoryRecord>, WorldError>,
     ) -> Result<Scenario, WorldError> {
-        let err = |key: String, message: String| WorldError::Config {
-            origin: origin.to_string(),
-            key,
-            message,
-        };
         if self.vessels.is_empty() {
-            return Err(err(
-                "vessels".into(),
-                "is empty: a scenario needs at least one vessel".into(),
-            ));
+            return Err(WorldError::Config {
+                origin: origin.to_string(),
+                key: "vessels".into(),
+                message: "is empty: a scenario needs at least one vessel".into(),
+            });
         }
         let mut vessels: Vec<ScenarioVessel> = Vec::with_capacity(self.vessels.len());
         let mut routes = Vec::with_capacity(self.vessels.len());
         for (i, v) in self.vessels.iter().enumerate() {
-            let key = format!("vessels[{i}]");
-            let finite = |p: [f64; 2], what: &str| {
-                if p.iter().all(|c| c.is_finite()) {
-                    Ok(Vec2::new(p[0], p[1]))
-                } else {
-                    Err(err(
-                        format!("{key}.{what}"),
-                        "is not a finite position".into(),
-                    ))
-                }
+            let at = Keyed {
+                origin,
+                key: format!("vessels[{i}]"),
+                kind: v.kind,
             };
-            let needs = |what: &str| {
-                err(
-                    format!("{key}.{what}"),
-                    format!("is missing: a {} vessel needs it", v.kind.label()),
-                )
-            };
-            let refuse = |what: &str, why: &str| {
-                err(
-                    format!("{key}.{what}"),
-                    format!("is not for a {} vessel ({why})", v.kind.label()),
-                )
-            };
-            let is_replay = v.kind == VesselKind::Replay;
-            if !is_replay {
-                for (what, given) in [
-                    ("track", v.track.is_some()),
-                    ("track_experiment", v.track_experiment.is_some()),
-                    ("track_vessel", v.track_vessel.is_some()),
-                    ("track_start_s", v.track_start_s.is_some()),
-                ] {
-                    if given {
-                        return Err(refuse(what, "only a replay sails a track"));
-                    }
-                }
-            }
-            if v.skipper.is_some() && v.kind != VesselKind::Skipper {
-                return Err(refuse("skipper", "only a skipper reacts"));
-            }
-            if v.speed_mps.is_some()
-                && !matches!(v.kind, VesselKind::Skipper | VesselKind::Stubborn)
-            {
-                return Err(refuse(
-                    "speed_mps",
-                    "only a stubborn vessel or a skipper sails at a set speed",
-                ));
-            }
-            // Its hull: the preset's, or (not autonomous) a size of its own.
-            let mut hull_size = None;
-            if v.length_m.is_some() || v.beam_m.is_some() {
-                if v.kind == VesselKind::Autonomous {
-                    let what = if v.length_m.is_some() {
-                        "length_m"
-                    } else {
-                        "beam_m"
-                    };
-                    return Err(refuse(
-                        what,
-                        "an autonomous vessel is the scenario's vessel preset (`vessel`)",
-                    ));
-                }
-                let size = |what: &str, x: Option<f64>, preset: f64| match x {
-                    None => Ok(preset),
-                    Some(x) if x.is_finite() && (0.1..=100.0).contains(&x) => Ok(x),
-                    Some(x) => Err(err(
-                        format!("{key}.{what}"),
-                        format!("{x} m: expected 0.1 to 100 m"),
-                    )),
-                };
-                hull_size = Some([
-                    size("length_m", v.length_m, params.length_m)?,
-                    size("beam_m", v.beam_m, params.beam_m)?,
-                ]);
-            }
+            v.refuse_foreign_keys(&at)?;
+            let hull_size = v.hull_size(&at, params)?;
             let own = match hull_size {
                 Some([length_m, beam_m]) => VesselParams {
                     length_m,
@@ -436,88 +365,18 @@ impl ScenarioFile {
                 },
                 None => params.clone(),
             };
-            // What steers it, and a replay's start and goal from its track.
-            let mut replay: Option<std::sync::Arc<ReplayTrack>> = None;
-            let behaviour = match v.kind {
-                VesselKind::Autonomous => Behaviour::Autonomous,
-                VesselKind::Stubborn | VesselKind::Skipper => {
-                    let mut c = v.skipper.clone().unwrap_or_default();
-                    c.speed_mps = v.speed_mps.unwrap_or(0.0);
-                    let k = if v.skipper.is_some() {
-                        format!("{key}.skipper")
-                    } else {
-                        key.clone()
-                    };
-                    c.validate(origin, &k)?;
-                    if v.kind == VesselKind::Skipper {
-                        Behaviour::Skipper(c)
-                    } else {
-                        Behaviour::Stubborn(c)
-                    }
-                }
-                VesselKind::Replay => {
-                    for (what, given) in [
-                        ("start", v.start.is_some()),
-                        ("goal", v.goal.is_some()),
-                        ("heading_deg", v.heading_deg.is_some()),
-                        ("heading_rad", v.heading_rad.is_some()),
-                    ] {
-                        if given {
-                            return Err(refuse(what, "it comes from the track"));
-                        }
-                    }
-                    let path = v.track.as_deref().ok_or_else(|| needs("track"))?;
-                    let records =
-                        read_track(path).map_err(|e| err(format!("{key}.track"), e.to_string()))?;
-                    let r = TrackRef {
-                        path: path.to_string(),
-                        experiment: v.track_experiment,
-                        vessel: v.track_vessel,
-                        start_s: v.track_start_s,
-                    };
-                    let t = std::sync::Arc::new(track_from_records(&records, &r, origin).map_err(
-                        |e| match e {
-                            WorldError::Config {
-                                key: k, message, ..
-                            } => err(format!("{key}.{k}"), message),
-                            e => e,
-                        },
-                    )?);
-                    // A recorded track may graze the quay (tracker noise, a coarse map), not
-                    // sail through land or off the map.
-                    if let Some((k, q)) = t
-                        .states
-                        .iter()
-                        .enumerate()
-                        .find(|(_, q)| map.clearance(q.position()) < -TRACK_LAND_TOLERANCE_M)
-                    {
-                        return Err(err(
-                            format!("{key}.track"),
-                            format!(
-                                "sample {k} of the track (t = {:.1} s into it) at ({:.1}, {:.1}) is {:.1} m inside land or off {} (tolerance {TRACK_LAND_TOLERANCE_M} m): is it a track of this map?",
-                                t.times[k],
-                                q.x,
-                                q.y,
-                                -map.clearance(q.position()),
-                                map.name
-                            ),
-                        ));
-                    }
-                    replay = Some(t.clone());
-                    Behaviour::Replay(t)
-                }
-            };
+            let (behaviour, replay) = v.behaviour(&at, map, read_track)?;
             let (start, goal) = match &replay {
                 Some(t) => (t.start().position(), t.end().position()),
                 None => (
-                    finite(v.start.ok_or_else(|| needs("start"))?, "start")?,
-                    finite(v.goal.ok_or_else(|| needs("goal"))?, "goal")?,
+                    at.finite(v.start.ok_or_else(|| at.needs("start"))?, "start")?,
+                    at.finite(v.goal.ok_or_else(|| at.needs("goal"))?, "goal")?,
                 ),
             };
             let half_beam = 0.5 * params.beam_m;
             if replay.is_none() && map.clearance(goal) < half_beam {
-                return Err(err(
-                    format!("{key}.goal"),
+                return Err(at.err(
+                    "goal",
                     format!(
                         "({:.1}, {:.1}) is not in open water on {} (clearance {:.2} m, the vessel needs {half_beam:.2} m)",
                         goal.x,
@@ -531,25 +390,16 @@ impl ScenarioFile {
                 (_, Ok(r)) => r,
                 // A recorded track need not fit the route planner's idea of the canal.
                 (Some(_), Err(_)) => crate::route::Route::from_points(vec![start, goal]),
-                (None, Err(e)) => return Err(err(key.clone(), e.to_string())),
+                (None, Err(e)) => return Err(at.err("", e.to_string())),
             };
-            let heading = match (v.heading_deg, v.heading_rad) {
-                _ if replay.is_some() => replay.as_ref().map(|t| t.start().heading).unwrap_or(0.0),
-                (Some(_), Some(_)) => {
-                    return Err(err(
-                        key.clone(),
-                        "give heading_deg or heading_rad, not both".into(),
-                    ));
-                }
-                (Some(d), None) if d.is_finite() => d.to_radians(),
-                (None, Some(r)) if r.is_finite() => r,
-                (None, None) => (route.point_at(3.0) - start).angle(),
-                _ => return Err(err(key.clone(), "the heading must be finite".into())),
+            let heading = match &replay {
+                Some(t) => t.start().heading,
+                None => v.heading(&at, (route.point_at(3.0) - start).angle())?,
             };
             let hull = own.hull(start, heading);
             if map.hull_collides(&hull) {
-                return Err(err(
-                    format!("{key}.start"),
+                return Err(at.err(
+                    "start",
                     format!(
                         "({:.1}, {:.1}): the hull at heading {:.0}° touches land on {}",
                         start.x,
@@ -569,10 +419,7 @@ impl ScenarioFile {
                     .hull(o.start.position(), o.start.heading)
                     .overlaps(&hull)
                 {
-                    return Err(err(
-                        format!("{key}.start"),
-                        format!("overlaps the hull of vessels[{j}]"),
-                    ));
+                    return Err(at.err("start", format!("overlaps the hull of vessels[{j}]")));
                 }
             }
             vessels.push(ScenarioVessel {
@@ -598,6 +445,211 @@ impl ScenarioFile {
             vessels,
             routes,
         })
+    }
+}
+
+/// Errors about one vessel of a scenario file: its key (`vessels[i]`) and kind.
+struct Keyed<'a> {
+    origin: &'a str,
+    key: String,
+    kind: VesselKind,
+}
+
+impl Keyed<'_> {
+    /// An error at `vessels[i].what` (`what` empty: the vessel itself).
+    fn err(&self, what: &str, message: String) -> WorldError {
+        WorldError::Config {
+            origin: self.origin.to_string(),
+            key: if what.is_empty() {
+                self.key.clone()
+            } else {
+                format!("{}.{what}", self.key)
+            },
+            message,
+        }
+    }
+
+    fn needs(&self, what: &str) -> WorldError {
+        self.err(
+            what,
+            format!("is missing: a {} vessel needs it", self.kind.label()),
+        )
+    }
+
+    fn refuse(&self, what: &str, why: &str) -> WorldError {
+        self.err(
+            what,
+            format!("is not for a {} vessel ({why})", self.kind.label()),
+        )
+    }
+
+    fn finite(&self, p: [f64; 2], what: &str) -> Result<Vec2, WorldError> {
+        if p.iter().all(|c| c.is_finite()) {
+            Ok(Vec2::new(p[0], p[1]))
+        } else {
+            Err(self.err(what, "is not a finite position".into()))
+        }
+    }
+}
+
+impl FileVessel {
+    /// Refuses the keys that do not belong to its kind.
+    fn refuse_foreign_keys(&self, at: &Keyed<'_>) -> Result<(), WorldError> {
+        if self.kind != VesselKind::Replay {
+            for (what, given) in [
+                ("track", self.track.is_some()),
+                ("track_experiment", self.track_experiment.is_some()),
+                ("track_vessel", self.track_vessel.is_some()),
+                ("track_start_s", self.track_start_s.is_some()),
+            ] {
+                if given {
+                    return Err(at.refuse(what, "only a replay sails a track"));
+                }
+            }
+        }
+        if self.skipper.is_some() && self.kind != VesselKind::Skipper {
+            return Err(at.refuse("skipper", "only a skipper reacts"));
+        }
+        if self.speed_mps.is_some()
+            && !matches!(self.kind, VesselKind::Skipper | VesselKind::Stubborn)
+        {
+            return Err(at.refuse(
+                "speed_mps",
+                "only a stubborn vessel or a skipper sails at a set speed",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Its hull, `[length, beam]`: `None` for the preset's, or (not autonomous) a size of its
+    /// own.
+    fn hull_size(
+        &self,
+        at: &Keyed<'_>,
+        params: &VesselParams,
+    ) -> Result<Option<[f64; 2]>, WorldError> {
+        if self.length_m.is_none() && self.beam_m.is_none() {
+            return Ok(None);
+        }
+        if self.kind == VesselKind::Autonomous {
+            let what = if self.length_m.is_some() {
+                "length_m"
+            } else {
+                "beam_m"
+            };
+            return Err(at.refuse(
+                what,
+                "an autonomous vessel is the scenario's vessel preset (`vessel`)",
+            ));
+        }
+        let size = |what: &str, x: Option<f64>, preset: f64| match x {
+            None => Ok(preset),
+            Some(x) if x.is_finite() && (0.1..=100.0).contains(&x) => Ok(x),
+            Some(x) => Err(at.err(what, format!("{x} m: expected 0.1 to 100 m"))),
+        };
+        Ok(Some([
+            size("length_m", self.length_m, params.length_m)?,
+            size("beam_m", self.beam_m, params.beam_m)?,
+        ]))
+    }
+
+    /// What steers it, and a replay's track (read, checked against the map).
+    fn behaviour(
+        &self,
+        at: &Keyed<'_>,
+        map: &Map,
+        read_track: &mut dyn FnMut(&str) -> Result<Vec<TrajectoryRecord>, WorldError>,
+    ) -> Result<(Behaviour, Option<std::sync::Arc<ReplayTrack>>), WorldError> {
+        match self.kind {
+            VesselKind::Autonomous => Ok((Behaviour::Autonomous, None)),
+            VesselKind::Stubborn | VesselKind::Skipper => {
+                let mut c = self.skipper.clone().unwrap_or_default();
+                c.speed_mps = self.speed_mps.unwrap_or(0.0);
+                let k = if self.skipper.is_some() {
+                    format!("{}.skipper", at.key)
+                } else {
+                    at.key.clone()
+                };
+                c.validate(at.origin, &k)?;
+                Ok(if self.kind == VesselKind::Skipper {
+                    (Behaviour::Skipper(c), None)
+                } else {
+                    (Behaviour::Stubborn(c), None)
+                })
+            }
+            VesselKind::Replay => {
+                let t = std::sync::Arc::new(self.replay_track(at, map, read_track)?);
+                Ok((Behaviour::Replay(t.clone()), Some(t)))
+            }
+        }
+    }
+
+    /// A replay's track: its file read, the experiment and vessel picked, every sample on the
+    /// map's water (within the tolerance).
+    fn replay_track(
+        &self,
+        at: &Keyed<'_>,
+        map: &Map,
+        read_track: &mut dyn FnMut(&str) -> Result<Vec<TrajectoryRecord>, WorldError>,
+    ) -> Result<ReplayTrack, WorldError> {
+        for (what, given) in [
+            ("start", self.start.is_some()),
+            ("goal", self.goal.is_some()),
+            ("heading_deg", self.heading_deg.is_some()),
+            ("heading_rad", self.heading_rad.is_some()),
+        ] {
+            if given {
+                return Err(at.refuse(what, "it comes from the track"));
+            }
+        }
+        let path = self.track.as_deref().ok_or_else(|| at.needs("track"))?;
+        let records = read_track(path).map_err(|e| at.err("track", e.to_string()))?;
+        let r = TrackRef {
+            path: path.to_string(),
+            experiment: self.track_experiment,
+            vessel: self.track_vessel,
+            start_s: self.track_start_s,
+        };
+        let t = track_from_records(&records, &r, at.origin).map_err(|e| match e {
+            WorldError::Config {
+                key: k, message, ..
+            } => at.err(&k, message),
+            e => e,
+        })?;
+        // A recorded track may graze the quay (tracker noise, a coarse map), not sail through
+        // land or off the map.
+        if let Some((k, q)) = t
+            .states
+            .iter()
+            .enumerate()
+            .find(|(_, q)| map.clearance(q.position()) < -TRACK_LAND_TOLERANCE_M)
+        {
+            return Err(at.err(
+                "track",
+                format!(
+                    "sample {k} of the track (t = {:.1} s into it) at ({:.1}, {:.1}) is {:.1} m inside land or off {} (tolerance {TRACK_LAND_TOLERANCE_M} m): is it a track of this map?",
+                    t.times[k],
+                    q.x,
+                    q.y,
+                    -map.clearance(q.position()),
+                    map.name
+                ),
+            ));
+        }
+        Ok(t)
+    }
+
+    /// Its start heading (not a replay's): `heading_deg` or `heading_rad`, else `along_route`.
+    fn heading(&self, at: &Keyed<'_>, along_route: f64) -> Result<f64, WorldError> {
+        match (self.heading_deg, self.heading_rad) {
+            (Some(_), Some(_)) => {
+                Err(at.err("", "give heading_deg or heading_rad, not both".into()))
+            }
+            (Some(d), None) if d.is_finite() => Ok(d.to_radians()),
+            (None, Some(r)) if r.is_finite() => Ok(r),
+            (None, None) => Ok(along_route),
+            _ => Err(at.err("", "the heading must be finite".into())),
+        }
     }
 }
 
