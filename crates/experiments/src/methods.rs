@@ -1,5 +1,5 @@
 //! The navigation methods of the paper's experiments, by name, and one episode with any of them
-//! measured with the metrics of SPEC §8.
+//! measured with the metrics of `docs/metrics.md`.
 //!
 //! Names: `centralized` (one IA-MPPI planner for every vessel, true goals — the dataset's
 //! planner); decentralized, every vessel its own planner with the neighbours' goals communicated
@@ -234,7 +234,7 @@ impl StepView<'_> {
     }
 }
 
-/// The metrics of one episode (SPEC §8; definitions in [`crate::metrics`]).
+/// The metrics of one episode (defined in [`crate::metrics`] and `docs/metrics.md`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeMetrics {
     /// Ordered pairs (violating vessel first) that passed a head-on encounter starboard to
@@ -259,7 +259,7 @@ pub struct EpisodeMetrics {
 }
 
 impl EpisodeMetrics {
-    /// Rule violations per ordered pair (SPEC §8).
+    /// Rule violations per ordered pair (`docs/metrics.md`).
     pub fn rule_violations(&self) -> usize {
         self.head_on_pairs.len() + self.crossing_pairs.len()
     }

@@ -1,4 +1,4 @@
-//! Episode metrics (SPEC §8): navigation-rule violations, the goal displacement error (Goal DE),
+//! Episode metrics (`docs/metrics.md`): navigation-rule violations, the goal displacement error (Goal DE),
 //! and travelled distance and time per vessel.
 //!
 //! Rule violations, counted at most once per ordered pair of vessels and encounter:
@@ -16,7 +16,7 @@
 //!   (at a junction) from sweeping its bow line across a give-way vessel that never crossed its
 //!   path.
 //!
-//! Two counts of the same violations: per **ordered pair** (SPEC §8: each ordered pair at most
+//! Two counts of the same violations: per **ordered pair** (each ordered pair at most
 //! once per episode, so a starboard-to-starboard pass is two violations, one for each vessel) and
 //! per **encounter** (each encounter with a violation once, however many of its vessels broke the
 //! rule; a pair that meets twice and breaks the rule twice counts twice). An encounter is the time

@@ -1,4 +1,4 @@
-//! The model: a Social-VRNN adaptation (paper §III-A…C, PREDICTOR.md).
+//! The model: a Social-VRNN adaptation (paper §III-A…C; the model card in `models/lbm/README.md`).
 //!
 //! Per observed step t of a window: velocity LSTM; map embedding (from the frozen, pre-trained
 //! conv autoencoder, computed outside and cached) → LSTM; interaction vector → LSTM → linear;

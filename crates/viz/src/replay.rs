@@ -1,5 +1,5 @@
 //! A recorded run as the animation and the HTML replay read it: `summary.json` (map, vessel
-//! preset, outcome, per-vessel statuses), `trajectory.csv` (the states, SPEC §6 columns) and,
+//! preset, outcome, per-vessel statuses), `trajectory.csv` (the states, the columns of `docs/trajectory-schema.md`) and,
 //! when the run recorded them, `plans.json` (per step, every vessel's local goal, planned
 //! trajectory and the local goals it estimated for the others). Without `plans.json` a run
 //! still replays, just without plans.

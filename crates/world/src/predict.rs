@@ -1,5 +1,5 @@
 //! Trajectory prediction: the [`Predictor`] trait that every forecaster of other vessels'
-//! motion implements (the constant-velocity model here; the learned model later), and the scene it
+//! motion implements (the constant-velocity model here; the learned model in `gracht-predict`), and the scene it
 //! sees — the map and the recent history of every vessel.
 
 use crate::error::WorldError;

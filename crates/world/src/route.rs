@@ -247,7 +247,7 @@ const DIRS: [(i64, i64); 8] = [
 /// **Keeping to starboard.** A route down the middle of a canal sends two vessels meeting head-on
 /// along the same line and through the same arch of a bridge, where only one fits (arches of 7 m,
 /// hulls of 2 m with 1.5 m margins): the planners must then negotiate who backs off, a joint move
-/// that sampling rarely finds, and the pair stalls face to face (issue 11: HG dataset experiments
+/// that sampling rarely finds, and the pair stalls face to face (the HG dataset experiments
 /// 4 and 13). Boatmen keep to the starboard side of a fairway instead (COLREG rule 9), and so do
 /// these routes. The lanes are laid out on the distance to the *quays* — every obstacle but the
 /// islands smaller than `lane_island_max_m2` (piers), so that the arches of a bridge do not make

@@ -1,6 +1,6 @@
 //! Scenario sampling: n vessels with starts and goals drawn uniformly in a map's regions.
 //!
-//! A valid scenario (SPEC §3) has every start hull clear of obstacles (with a margin) and of the
+//! A valid scenario has every start hull clear of obstacles (with a margin) and of the
 //! other starts, every goal in open water and apart from the other goals, and a route from each
 //! start to its goal. High-interaction regions assign one region per vessel and send it to one of
 //! the region's `goals`; low and dataset regions draw start and goal from two different regions.

@@ -1,4 +1,4 @@
-//! Traffic that does not cooperate (issue 17): vessels the autonomous planners see but cannot
+//! Traffic that does not cooperate: vessels the autonomous planners see but cannot
 //! steer. Each is *driven* — its next state comes from its behaviour, not from the thruster model
 //! — so that what it does is exactly what its behaviour says, whatever the planners do:
 //!

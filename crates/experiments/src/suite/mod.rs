@@ -1,10 +1,10 @@
-//! Experiment suites (paper §IV, SPEC §8): the same random experiments for every method, run in
+//! Experiment suites (paper §IV; metrics in `docs/metrics.md`): the same random experiments for every method, run in
 //! parallel, one row per experiment and method, and the paper's tables.
 //!
 //! - `high`: HG, PG, BG × 20 experiments with `high` regions (paper Table I);
 //! - `low`: HG, PG, BG, OC, AM × 40 with `low` regions (Table II);
 //! - `decoupled`: 100 `low` experiments over the five maps, 20 per map (Table IV);
-//! - `mixed`: five maps × 12 `low` experiments of mixed traffic (issue 17): two autonomous vessels
+//! - `mixed`: five maps × 12 `low` experiments of mixed traffic: two autonomous vessels
 //!   among two non-cooperative ones, replayed, skipper and stubborn in turn ([`TrafficConfig`]).
 //!
 //! Every experiment has four vessels. Experiment `index` of map `m` has the seed
