@@ -250,7 +250,7 @@ fn predictor(b: PredictorBench) -> Result<()> {
         .num_threads(b.threads.max(1))
         .build()?;
     pool.install(|| -> Result<()> {
-        let p = match &b.model {
+        let p = match crate::config::model_folder(b.model.as_deref()) {
             Some(d) => LbmPredictor::load(d)?,
             None => gracht_predict::shipped::load()?,
         };

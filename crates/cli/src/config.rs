@@ -80,6 +80,12 @@ impl RunConfig {
     }
 }
 
+/// A `--model` argument: a model folder, or `shipped` (the model of `models/lbm/`, compiled in;
+/// the same as no `--model`) unless a folder of that name exists.
+pub fn model_folder(model: Option<&std::path::Path>) -> Option<&std::path::Path> {
+    model.filter(|m| m.as_os_str() != "shipped" || m.exists())
+}
+
 /// Which learned model the `-lbm` methods use: `--model DIR` (made absolute, so that a resumed
 /// suite finds it from any folder) or the shipped one. `--model` without an `-lbm` method is a
 /// mistake worth saying.
@@ -88,7 +94,7 @@ pub fn predictor_options(
     methods: &[&str],
 ) -> anyhow::Result<gracht_experiments::methods::PredictorOptions> {
     let uses_lbm = methods.iter().any(|m| m.ends_with("-lbm"));
-    let Some(dir) = model else {
+    let Some(dir) = model_folder(model) else {
         return Ok(gracht_experiments::methods::PredictorOptions {
             lbm_model: None,
             lbm_weights: uses_lbm.then(gracht_predict::shipped::shipped_weights_id),

@@ -362,7 +362,8 @@ fn eval(a: EvalArgs) -> Result<()> {
     if a.stride == 0 {
         bail!("--stride must be at least 1");
     }
-    let predictor = match &a.model {
+    let model = crate::config::model_folder(a.model.as_deref());
+    let predictor = match model {
         Some(m) => LbmPredictor::load(m)?,
         None => gracht_predict::shipped::load()?,
     };
@@ -399,7 +400,7 @@ fn eval(a: EvalArgs) -> Result<()> {
     })?;
     let windows = metrics::evaluate_windows(&predictor, &records, &maps, ids.as_deref(), a.stride)?;
     let evals = metrics::summarise(&windows, predictor.config.features.pred_steps);
-    let out = match (a.out, &a.model) {
+    let out = match (a.out, model) {
         (Some(o), _) => o,
         (None, Some(m)) => m.join(format!("eval-{}", a.split)),
         (None, None) => bail!("--out is required when evaluating the shipped model"),

@@ -34,6 +34,11 @@ pub struct RunArgs {
     /// again exactly with --scenario.
     #[arg(long, value_name = "FILE.toml")]
     pub save_scenario: Option<PathBuf>,
+    /// A file of vessel presets of your own (TOML laid out like configs/vessels.toml, every
+    /// parameter documented in docs/vessels.md), where the preset (`vessel` in --config or the
+    /// scenario file) is looked up first.
+    #[arg(long, value_name = "FILE.toml")]
+    pub vessel_presets: Option<PathBuf>,
     /// Start/goal regions to sample from.
     #[arg(long, default_value = "high", value_parser = parse_tag)]
     pub regions: RegionTag,
@@ -59,8 +64,10 @@ pub struct RunArgs {
     /// line of defence against vessels that hold their course), ia-mppi-joint-* (the paper's
     /// IA-MPPI: every neighbour jointly), ca-mppi-* (cooperation-aware, no defence) or
     /// mppi-cvm / mppi-lbm (decoupled: single-vessel MPPI among the others' forecasts).
-    #[arg(long, default_value = "centralized")]
-    pub method: String,
+    /// Default: centralized, or ia-mppi-lbm for a scenario with traffic that is not autonomous
+    /// (the centralized planner steers every vessel).
+    #[arg(long)]
+    pub method: Option<String>,
     /// Model folder of the learned predictor for the `-lbm` methods (default: the shipped model,
     /// models/lbm).
     #[arg(long)]
@@ -80,14 +87,14 @@ pub fn parse_tag(s: &str) -> Result<RegionTag, String> {
 
 /// The run's configuration: the file (or the defaults) with the command line's overrides; and
 /// the scenario's seed.
-fn configure(args: &RunArgs) -> Result<(RunConfig, u64)> {
+fn configure(args: &RunArgs, file_seed: Option<u64>) -> Result<(RunConfig, u64)> {
     let mut cfg = RunConfig::load(args.config.as_deref())?;
-    let seed = args.seed.unwrap_or(1);
+    let seed = args.seed.or(file_seed).unwrap_or(1);
     let file_seeds_planner = match &args.config {
         Some(p) => RunConfig::file_sets(p, &["planner", "seed"])?,
         None => false,
     };
-    if args.seed.is_some() || !file_seeds_planner {
+    if args.seed.is_some() || file_seed.is_some() || !file_seeds_planner {
         cfg.planner.seed = seed;
     }
     args.planner.apply(&mut cfg.planner);
@@ -134,18 +141,22 @@ fn scenario_file_and_map(args: &RunArgs) -> Result<(Option<ScenarioFile>, String
 }
 
 pub fn run(args: RunArgs) -> Result<()> {
-    let (cfg, seed) = configure(&args)?;
     let (file, map_source) = scenario_file_and_map(&args)?;
-    let predictors = crate::config::predictor_options(args.model.as_deref(), &[&args.method])?;
-    let method = Method::parse_with(&args.method, &predictors)?;
-
+    let (mut cfg, seed) = configure(&args, file.as_ref().and_then(|f| f.seed))?;
     let map = Arc::new(resolve_map(&map_source, None)?);
     let vessel_name = match file.as_ref().and_then(|f| f.vessel.clone()) {
         Some(v) => v,
         None if cfg.vessel.is_empty() => map.vessel.clone(),
         None => cfg.vessel.clone(),
     };
-    let params = VesselParams::preset(&vessel_name)?;
+    let presets = match (&args.vessel_presets, &file, &args.scenario) {
+        (Some(p), _, _) => Some(p.clone()),
+        (None, Some(f), Some(path)) => f.presets_path(path),
+        _ => None,
+    };
+    let params = VesselParams::preset_from(&vessel_name, presets.as_deref())?;
+    // config.toml records the preset sailed, not an empty "the map's".
+    cfg.vessel = vessel_name.clone();
     let rp = RoutePlanner::new(&map, RouteConfig::for_beam(params.beam_m));
     let scenario = match (&file, &args.scenario) {
         (Some(f), Some(p)) => {
@@ -154,18 +165,34 @@ pub fn run(args: RunArgs) -> Result<()> {
             f.scenario(&p.display().to_string(), &map, &rp, &params, &mut read)?
         }
         _ => {
+            check_regions(&map, &map_source, args.regions)?;
             let req = ScenarioRequest::new(args.vessels.unwrap_or(4), args.regions, seed, &params);
             sample_scenario(&map, &rp, &params, &req)?
         }
     };
+    let method_name = match &args.method {
+        Some(m) => m.clone(),
+        None if scenario
+            .vessels
+            .iter()
+            .all(|v| v.behaviour.kind().is_autonomous()) =>
+        {
+            "centralized".into()
+        }
+        None => "ia-mppi-lbm".into(),
+    };
+    let predictors = crate::config::predictor_options(args.model.as_deref(), &[&method_name])?;
+    let method = Method::parse_with(&method_name, &predictors)?;
     if let Some(p) = &args.save_scenario {
-        let text = ScenarioFile::from_scenario(
+        save_scenario(
+            p,
+            &args,
             &scenario,
-            Some(map_source.clone()),
-            Some(vessel_name.clone()),
-        )
-        .to_toml()?;
-        write_atomic(p, text.as_bytes())?;
+            &map_source,
+            &vessel_name,
+            presets.as_deref(),
+            cfg.planner.seed,
+        )?;
     }
     // The run is written into a staging folder beside --out and moved into place when complete:
     // a run that fails or is killed leaves --out as it was.
@@ -246,6 +273,76 @@ pub fn run(args: RunArgs) -> Result<()> {
         summary_line(&args, &map, scenario.vessels.len(), seed, &run.summary)
     )?;
     Ok(())
+}
+
+/// `--save-scenario`: the scenario sailed, with the planners' seed and every path absolute, so
+/// that `--scenario FILE` sails it again exactly from any folder (the file's folder is created).
+fn save_scenario(
+    path: &Path,
+    args: &RunArgs,
+    scenario: &gracht_world::Scenario,
+    map_source: &str,
+    vessel: &str,
+    presets: Option<&Path>,
+    seed: u64,
+) -> Result<()> {
+    let absolute = |p: &str| -> String {
+        std::fs::canonicalize(p)
+            .map(|a| a.display().to_string())
+            .unwrap_or_else(|_| p.to_string())
+    };
+    let map = match gracht_world::shipped::find_shipped(map_source) {
+        Some(_) => map_source.to_string(),
+        None => absolute(map_source),
+    };
+    let mut file = ScenarioFile::from_scenario(scenario, Some(map), Some(vessel.to_string()));
+    file.vessel_presets = presets.map(|p| absolute(&p.display().to_string()));
+    file.seed = Some(seed);
+    // Tracks are named as the scenario file named them: relative to its folder.
+    let base = args
+        .scenario
+        .as_ref()
+        .and_then(|p| p.parent())
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let text = file.with_absolute_paths(&base).to_toml()?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--save-scenario: cannot create {}", dir.display()))?;
+    }
+    write_atomic(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// Refuses a sampled run on a map without regions of `tag`, saying which it has and what to do.
+fn check_regions(map: &gracht_world::Map, source: &str, tag: RegionTag) -> Result<()> {
+    if map.regions_tagged(tag).next().is_some() {
+        return Ok(());
+    }
+    let has: Vec<&str> = RegionTag::ALL
+        .iter()
+        .filter(|t| map.regions_tagged(**t).next().is_some())
+        .map(|t| t.as_str())
+        .collect();
+    let source = if source == map.name {
+        source.to_string()
+    } else {
+        format!("{} ({source})", map.name)
+    };
+    if has.is_empty() {
+        bail!(
+            "map {source}: it has no regions to sample starts and goals from: sail a scenario file with the vessels' starts and goals (--scenario FILE.toml; see README, \"Your own map\")"
+        );
+    }
+    bail!(
+        "map {source}: it has no `{}` regions (--regions, default high); it has {}: try --regions {}, or sail a scenario file (--scenario FILE.toml)",
+        tag.as_str(),
+        has.iter()
+            .map(|t| format!("`{t}`"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        has[0]
+    )
 }
 
 /// The line `gracht run` ends with.

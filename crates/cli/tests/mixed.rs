@@ -188,10 +188,13 @@ track = "traffic.parquet"
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(gif.metadata().unwrap().len() > 0);
 
-    // The saved scenario names the kinds and the track, and sails the same episode again.
+    // The saved scenario names the kinds and the track (by its absolute path, so that the file
+    // sails from anywhere), and sails the same episode again.
     let text = std::fs::read_to_string(&saved).unwrap();
+    let track = d.join("traffic.parquet").canonicalize().unwrap();
     assert!(
-        text.contains("kind = \"stubborn\"") && text.contains("track = \"traffic.parquet\""),
+        text.contains("kind = \"stubborn\"")
+            && text.contains(&format!("track = \"{}\"", track.display())),
         "{text}"
     );
     let again = d.join("again");

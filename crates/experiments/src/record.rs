@@ -5,6 +5,7 @@
 use crate::episode::EpisodeSetup;
 use crate::error::ExperimentError;
 use crate::methods::{Method, StepView, method_label, run_method};
+use gracht_world::VesselParams;
 use gracht_world::files::write_atomic;
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder, write_csv};
 use gracht_world::run_folder::{
@@ -161,6 +162,7 @@ pub fn record_run(
                 .collect(),
             defence: (defended && v.kind.is_autonomous())
                 .then(|| defence.get(&v.id).copied().unwrap_or_default()),
+            hull_m: s.hull_m,
         })
         .collect();
     let summary = RunSummary {
@@ -202,6 +204,9 @@ pub fn record_run(
         seed: info.seed,
         n_vessels: scenario.vessels.len(),
         vessel: info.vessel.clone(),
+        // A preset of the user's (not shipped): recorded, so that the viewers can draw it.
+        vessel_params: (VesselParams::preset(&info.vessel).ok().as_ref() != Some(setup.params))
+            .then(|| setup.params.clone()),
         method: method.name().to_string(),
         outcome,
         outcome_label: outcome.kind(),

@@ -53,8 +53,11 @@ impl Replay {
     pub fn load(dir: &Path) -> Result<Replay, VizError> {
         let sp = dir.join(files::SUMMARY);
         let summary = RunSummary::read(&sp).map_err(|e| VizError::reading(&sp, e))?;
-        let params = VesselParams::preset(&summary.vessel)
-            .map_err(|e| VizError::invalid(&sp, e.to_string()))?;
+        let params = match &summary.vessel_params {
+            Some(p) => p.clone(),
+            None => VesselParams::preset(&summary.vessel)
+                .map_err(|e| VizError::invalid(&sp, e.to_string()))?,
+        };
         let cp = dir.join(files::TRAJECTORY);
         let records = read_csv(&cp).map_err(|e| VizError::reading(&cp, e))?;
         let mixed = summary.vessels.iter().any(|v| !v.kind.is_autonomous());
@@ -80,8 +83,8 @@ impl Replay {
                     format!("vessel {}", v.id)
                 },
                 kind: v.kind,
-                length_m: params.length_m,
-                beam_m: params.beam_m,
+                length_m: v.hull_m.map_or(params.length_m, |h| h[0]),
+                beam_m: v.hull_m.map_or(params.beam_m, |h| h[1]),
                 start: Vec2::new(v.start[0], v.start[1]),
                 goal: Vec2::new(v.goal[0], v.goal[1]),
                 states,

@@ -20,8 +20,13 @@ pub enum WorldError {
         key: String,
         message: String,
     },
-    #[error("unknown vessel preset `{name}` (known: {known})")]
-    UnknownPreset { name: String, known: String },
+    #[error("unknown vessel preset `{name}` (known: {known}; {origin})")]
+    UnknownPreset {
+        name: String,
+        known: String,
+        /// Where presets were looked for: the shipped `configs/vessels.toml`, and a user's file.
+        origin: String,
+    },
     #[error(
         "unknown map `{name}` (shipped maps: {known}; or give a path to a .toml or map_server .yaml file)"
     )]

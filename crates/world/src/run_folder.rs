@@ -50,6 +50,10 @@ pub struct RunSummary {
     pub n_vessels: usize,
     /// Vessel preset.
     pub vessel: String,
+    /// The preset's parameters, when it is not one shipped with gracht (a user's preset file):
+    /// what the viewers draw the hulls with.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vessel_params: Option<crate::vessel::VesselParams>,
     /// Method name (`centralized`, `ia-mppi-cvm`, …).
     pub method: String,
     pub outcome: Outcome,
@@ -152,6 +156,9 @@ pub struct VesselSummary {
     /// The methods with the last line of defence (`ia-mppi-*`): how often it fired.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub defence: Option<DefenceSteps>,
+    /// A hull of its own, `[length, beam]` m (traffic from a scenario file; absent: the preset's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hull_m: Option<[f64; 2]>,
 }
 
 /// The other files of the folder, by role.
@@ -331,6 +338,7 @@ mod tests {
             seed: 1,
             n_vessels: 1,
             vessel: "roboat-full".into(),
+            vessel_params: None,
             method: "centralized".into(),
             outcome: Outcome::Success { time_s: 88.8 },
             outcome_label: OutcomeKind::Success,
@@ -356,6 +364,7 @@ mod tests {
                 kind: VesselKind::Autonomous,
                 closest_approach_m: Vec::new(),
                 defence: None,
+                hull_m: None,
             }],
             files: RunFiles::default(),
         }

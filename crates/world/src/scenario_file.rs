@@ -82,6 +82,14 @@ pub struct ScenarioFile {
     /// The vessel preset of every vessel (default: the map's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vessel: Option<String>,
+    /// A file of vessel presets of the user's own (laid out like `configs/vessels.toml`;
+    /// relative to the scenario file), where `vessel` is looked up first.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vessel_presets: Option<String>,
+    /// The seed of the planners' noise (`gracht run --seed` overrides it): what `--save-scenario`
+    /// records, so that the file sails again exactly.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
     pub vessels: Vec<FileVessel>,
 }
 
@@ -272,11 +280,49 @@ impl ScenarioFile {
         Some(base.join(m).display().to_string())
     }
 
+    /// Its preset file (`vessel_presets`), relative to the folder of `file` unless absolute.
+    pub fn presets_path(&self, file: &Path) -> Option<std::path::PathBuf> {
+        let p = Path::new(self.vessel_presets.as_ref()?);
+        Some(if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            file.parent().unwrap_or(Path::new("")).join(p)
+        })
+    }
+
+    /// The same file with every path it names (map, preset file, tracks) absolute, read from
+    /// `base` (the folder the paths were relative to): a copy that sails from anywhere.
+    pub fn with_absolute_paths(mut self, base: &Path) -> Self {
+        let abs = |p: &str| -> String {
+            let path = Path::new(p);
+            if path.is_absolute() {
+                return p.to_string();
+            }
+            let joined = base.join(path);
+            std::fs::canonicalize(&joined)
+                .unwrap_or(joined)
+                .display()
+                .to_string()
+        };
+        if let Some(m) = &self.map
+            && crate::shipped::find_shipped(m).is_none()
+        {
+            self.map = Some(abs(m));
+        }
+        self.vessel_presets = self.vessel_presets.as_deref().map(abs);
+        for v in &mut self.vessels {
+            v.track = v.track.as_deref().map(abs);
+        }
+        self
+    }
+
     /// The file of a scenario (sampled or loaded): exact starts, headings and goals.
     pub fn from_scenario(s: &Scenario, map: Option<String>, vessel: Option<String>) -> Self {
         Self {
             map,
             vessel,
+            vessel_presets: None,
+            seed: None,
             vessels: s
                 .vessels
                 .iter()
@@ -707,6 +753,8 @@ mod tests {
         let ok = FileVessel::autonomous([v.start.x, v.start.y], [v.goal.x, v.goal.y]);
         let check = |vessels: Vec<FileVessel>| {
             ScenarioFile {
+                vessel_presets: None,
+                seed: None,
                 map: None,
                 vessel: None,
                 vessels,
@@ -769,6 +817,8 @@ mod tests {
         .unwrap();
         let check = |track: &str| {
             ScenarioFile {
+                vessel_presets: None,
+                seed: None,
                 map: None,
                 vessel: None,
                 vessels: vec![FileVessel {
@@ -807,6 +857,8 @@ mod tests {
         };
         let check = |vessels: Vec<FileVessel>| {
             ScenarioFile {
+                vessel_presets: None,
+                seed: None,
                 map: None,
                 vessel: None,
                 vessels,

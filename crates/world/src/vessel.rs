@@ -59,7 +59,34 @@ impl VesselParams {
             .ok_or_else(|| WorldError::UnknownPreset {
                 name: name.to_string(),
                 known: presets.keys().cloned().collect::<Vec<_>>().join(", "),
+                origin: "the presets shipped in configs/vessels.toml; a boat of your own: a preset file, `--vessel-presets FILE` or `vessel_presets` in a scenario file (docs/vessels.md)".into(),
             })
+    }
+
+    /// The preset `name` from `file` (a TOML file laid out like `configs/vessels.toml`, every
+    /// preset validated) when one is given and has it, otherwise a shipped one.
+    pub fn preset_from(name: &str, file: Option<&Path>) -> Result<VesselParams, WorldError> {
+        let Some(path) = file else {
+            return Self::preset(name);
+        };
+        let own = Self::load_presets(path)?;
+        if let Some(p) = own.get(name) {
+            return Ok(p.clone());
+        }
+        let shipped = parse_presets(BUILTIN_PRESETS, "configs/vessels.toml (built in)")?;
+        match shipped.get(name) {
+            Some(p) => Ok(p.clone()),
+            None => Err(WorldError::UnknownPreset {
+                name: name.to_string(),
+                known: own
+                    .keys()
+                    .chain(shipped.keys())
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                origin: format!("looked in {} and the shipped presets", path.display()),
+            }),
+        }
     }
 
     /// Loads all presets of a TOML file laid out like `configs/vessels.toml`.
