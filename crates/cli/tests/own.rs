@@ -84,6 +84,12 @@ fn the_readme_sections_on_a_users_own_map_boat_and_tracks_run_as_written() {
         "the default with traffic"
     );
     assert!(tmp.path().join("out/launch/run.png").exists());
+    // The HTML replay explains its symbols.
+    let html = std::fs::read_to_string(tmp.path().join("out/own/run.html")).unwrap();
+    assert!(
+        html.contains("id=\"legend\"") && html.contains("traffic that does not cooperate"),
+        "no legend in run.html"
+    );
     assert!(tmp.path().join("out/eval/table.md").exists());
 }
 

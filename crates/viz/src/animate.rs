@@ -61,6 +61,7 @@ impl Palette {
             [255, 255, 255],
         ];
         colours.extend(style::VESSEL_COLOURS);
+        colours.extend(style::TRAFFIC_GREYS);
         for k in [
             gracht_world::map::PolygonKind::Pier,
             gracht_world::map::PolygonKind::Houseboat,

@@ -72,6 +72,12 @@ fn map_json(map: &Map) -> Value {
 
 /// The viewer's data: the map, the vessels' states per frame and the plans.
 pub fn replay_json(map: &Map, replay: &Replay) -> Value {
+    let autonomous: Vec<bool> = replay
+        .vessels
+        .iter()
+        .map(|v| v.kind.is_autonomous())
+        .collect();
+    let colours = style::fleet_colours(&autonomous);
     let vessels: Vec<Value> = replay
         .vessels
         .iter()
@@ -81,7 +87,7 @@ pub fn replay_json(map: &Map, replay: &Replay) -> Value {
                 "id": v.id,
                 "label": v.label,
                 "autonomous": v.kind.is_autonomous(),
-                "colour": hex(style::vessel_colour(i)),
+                "colour": hex(colours[i]),
                 "length": v.length_m,
                 "beam": v.beam_m,
                 "start": [v.start.x, v.start.y],

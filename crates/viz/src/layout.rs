@@ -161,10 +161,12 @@ impl<E: Clone> Layout<E> {
         let mut y = margin;
         let mut line = |text: Option<String>, size: &mut f64| -> Result<_, VizError> {
             let Some(text) = text else { return Ok(None) };
-            let w = text_width(&text, *size)?;
+            // The measured width runs a few per cent short of the drawn one (kerning and the
+            // spaces' advance): keep 6 % in hand, so that a long caption is never cut.
+            let w = text_width(&text, *size)? as f64 * 1.06;
             let avail = wf - 2.0 * margin as f64;
-            if w as f64 > avail {
-                *size *= avail / w as f64;
+            if w > avail {
+                *size *= avail / w;
             }
             let h = (*size * 1.3).round() as i32;
             let centre = y + h / 2;

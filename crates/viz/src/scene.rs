@@ -17,8 +17,8 @@ pub struct Scene {
     pub title: Option<String>,
     /// A smaller line under the title, e.g. the method and the episode's outcome.
     pub caption: Option<String>,
-    /// The vessels, in the order of their colours (vessel `i` gets
-    /// [`crate::style::vessel_colour`]`(i)`).
+    /// The vessels, in the order of their colours ([`Scene::colours`]: autonomous vessels and
+    /// traffic never share one).
     pub vessels: Vec<VesselTrack>,
     /// The moment shown, s: tracks are drawn up to it, the pose at it is the filled hull, and the
     /// vessels' `planned` trajectories and `local_goal`s belong to it. `None`: the whole run, the
@@ -26,6 +26,14 @@ pub struct Scene {
     pub time_s: Option<f64>,
     /// Radius of the circle drawn around every goal, m (default: 2, the simulator's tolerance).
     pub goal_tolerance_m: f64,
+}
+
+impl Scene {
+    /// Each vessel's colour ([`crate::style::fleet_colours`]).
+    pub fn colours(&self) -> Vec<[u8; 3]> {
+        let autonomous: Vec<bool> = self.vessels.iter().map(|v| v.autonomous).collect();
+        crate::style::fleet_colours(&autonomous)
+    }
 }
 
 impl Default for Scene {

@@ -34,6 +34,37 @@ pub fn vessel_colour(index: usize) -> [u8; 3] {
     VESSEL_COLOURS[index % VESSEL_COLOURS.len()]
 }
 
+/// Traffic's colours once the autonomous vessels hold the whole palette.
+pub const TRAFFIC_GREYS: [[u8; 3]; 3] = [[96, 96, 96], [140, 140, 140], [60, 60, 60]];
+
+/// The colours of a scene's vessels, in order (`autonomous[i]`: whether vessel `i` is): the
+/// autonomous ones take the palette in turn; traffic takes what the autonomous ones left of it
+/// (greys when they left none), so that no traffic ever shares an autonomous vessel's colour.
+/// A scene whose autonomous vessels come first (every simulated one) is coloured as by
+/// [`vessel_colour`].
+pub fn fleet_colours(autonomous: &[bool]) -> Vec<[u8; 3]> {
+    let n = VESSEL_COLOURS.len();
+    let na = autonomous.iter().filter(|a| **a).count();
+    let free = n.saturating_sub(na);
+    let (mut ia, mut it) = (0, 0);
+    autonomous
+        .iter()
+        .map(|&a| {
+            if a {
+                ia += 1;
+                VESSEL_COLOURS[(ia - 1) % n]
+            } else {
+                it += 1;
+                if free > 0 {
+                    VESSEL_COLOURS[na + (it - 1) % free]
+                } else {
+                    TRAFFIC_GREYS[(it - 1) % TRAFFIC_GREYS.len()]
+                }
+            }
+        })
+        .collect()
+}
+
 /// Fill colour of an obstacle polygon.
 pub fn obstacle_colour(kind: PolygonKind) -> [u8; 3] {
     match kind {
@@ -84,4 +115,35 @@ pub(crate) fn region_look(tag: RegionTag) -> (f64, f64) {
 /// A colour blended towards black.
 pub(crate) fn darken(c: [u8; 3], t: f64) -> [u8; 3] {
     c.map(|v| (v as f64 * (1.0 - t)).round() as u8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn traffic_never_shares_an_autonomous_vessels_colour() {
+        // Two autonomous vessels among nine recorded boats, one of them listed before them.
+        let mut kinds = vec![false];
+        kinds.extend([true, true]);
+        kinds.extend([false; 8]);
+        let c = fleet_colours(&kinds);
+        let own: Vec<[u8; 3]> = (0..kinds.len())
+            .filter(|&i| kinds[i])
+            .map(|i| c[i])
+            .collect();
+        assert_eq!(own, vec![VESSEL_COLOURS[0], VESSEL_COLOURS[1]]);
+        for (i, k) in kinds.iter().enumerate() {
+            if !k {
+                assert!(!own.contains(&c[i]), "traffic {i}: {:?}", c[i]);
+            }
+        }
+        // Autonomous vessels first (every simulated scene): the colours of before.
+        let c = fleet_colours(&[true, true, false, false]);
+        assert_eq!(c, (0..4).map(vessel_colour).collect::<Vec<_>>());
+        // The palette used up by autonomous vessels: traffic in grey.
+        let mut kinds = vec![true; 8];
+        kinds.push(false);
+        assert_eq!(fleet_colours(&kinds)[8], TRAFFIC_GREYS[0]);
+    }
 }

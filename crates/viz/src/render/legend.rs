@@ -48,8 +48,8 @@ pub(super) fn legend_entries(
     }
     let mut legend: Vec<(Swatch, String)> = Vec::new();
     if let Some(scene) = scene {
-        for (i, v) in scene.vessels.iter().enumerate() {
-            legend.push((Swatch::Track(style::vessel_colour(i)), v.label.clone()));
+        for (v, c) in scene.vessels.iter().zip(scene.colours()) {
+            legend.push((Swatch::Track(c), v.label.clone()));
         }
         if !scene.vessels.is_empty() {
             let ink = style::MUTED;

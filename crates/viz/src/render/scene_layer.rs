@@ -42,9 +42,10 @@ impl Picture<'_> {
     ) -> DrawResult<DB> {
         let l = &self.layout;
         let t = scene.time_s;
+        let colours = scene.colours();
         // Tracks and faded hulls first, then plans, markers and the current poses on top.
         for (i, v) in scene.vessels.iter().enumerate() {
-            let c = style::vessel_colour(i);
+            let c = colours[i];
             let states = v.states_until(t);
             let pts: Vec<(i32, i32)> = states.iter().map(|(_, s)| l.pxi(s.position())).collect();
             if pts.len() >= 2 {
@@ -86,19 +87,19 @@ impl Picture<'_> {
             }
         }
         for (i, v) in scene.vessels.iter().enumerate() {
-            let c = style::vessel_colour(i);
+            let c = colours[i];
             if v.planned.len() >= 2 {
                 let pts = self.ring(&v.planned);
                 draw_dashed(root, pts, l.sz(7.0), l.sz(5.0), stroke(c, 0.95, l.lw(1.8)))?;
             }
         }
         for (i, v) in scene.vessels.iter().enumerate() {
-            let c = style::vessel_colour(i);
+            let c = colours[i];
             self.draw_marker(root, Marker::Start, l.pxi(v.start), c)?;
             self.draw_goal(root, v.goal, c, scene.goal_tolerance_m)?;
         }
         for (i, v) in scene.vessels.iter().enumerate() {
-            let c = style::vessel_colour(i);
+            let c = colours[i];
             if let Some(s) = current_state(v, t) {
                 self.draw_pose(root, v, &s, c)?;
             }
@@ -111,7 +112,7 @@ impl Picture<'_> {
         let mut rings: std::collections::BTreeMap<gracht_world::AgentId, usize> =
             Default::default();
         for (i, v) in scene.vessels.iter().enumerate() {
-            let c = style::vessel_colour(i);
+            let c = colours[i];
             for &(of, estimate, joint) in &v.cooperation {
                 let Some(o) = scene.vessels.iter().find(|o| o.id == of) else {
                     continue;
