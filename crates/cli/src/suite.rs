@@ -92,14 +92,26 @@ pub fn resolve_config(a: &SuiteArgs) -> Result<SuiteConfig> {
         cfg.experiments = n;
     }
     if let Some(maps) = &a.maps {
-        cfg.maps = maps
-            .iter()
-            .map(|m| {
-                gracht_world::load_shipped(m.trim(), None)
-                    .map(|map| map.name)
-                    .with_context(|| format!("--maps: `{m}`"))
-            })
-            .collect::<Result<_>>()?;
+        cfg.maps.clear();
+        for m in maps.iter().map(|m| m.trim()) {
+            if let Some(shipped) = gracht_world::shipped::find_shipped(m) {
+                cfg.maps.push(shipped.name.to_string());
+                continue;
+            }
+            // A map file of the user's: by its name, read from its absolute path.
+            let map =
+                gracht_world::resolve_map(m, None).with_context(|| format!("--maps: `{m}`"))?;
+            if gracht_world::shipped::find_shipped(&map.name).is_some() {
+                anyhow::bail!(
+                    "--maps: `{m}` is named `{}`, as a shipped map: give it a name of its own (`name = …` in the file, or rename the file)",
+                    map.name
+                );
+            }
+            let path = std::fs::canonicalize(m).with_context(|| format!("--maps: `{m}`"))?;
+            cfg.map_files
+                .insert(map.name.clone(), path.display().to_string());
+            cfg.maps.push(map.name);
+        }
     }
     a.planner.apply(&mut cfg.planner);
     let methods: Vec<&str> = cfg.methods.iter().map(String::as_str).collect();
@@ -135,6 +147,7 @@ pub fn run(a: SuiteArgs) -> Result<()> {
         let cfg = SuiteConfig {
             methods: cfg.methods,
             maps: cfg.maps,
+            map_files: cfg.map_files,
             experiments: cfg.experiments,
             ..old
         };

@@ -304,3 +304,61 @@ fn defaults_that_would_trap_say_what_to_do() {
     );
     assert!(o.status.success(), "{}", text(&o));
 }
+
+#[test]
+fn a_suite_sails_on_a_users_own_map() {
+    let tmp = tempfile::tempdir().unwrap();
+    let pg = std::fs::read_to_string(root().join("maps/prinsengracht.toml")).unwrap();
+    let mine = tmp.path().join("my.toml");
+    std::fs::write(
+        &mine,
+        pg.replace("code = \"PG\"", "code = \"MY\"")
+            .replace("name = \"prinsengracht\"", "name = \"my-crossing\""),
+    )
+    .unwrap();
+    let out = tmp.path().join("suite");
+    let args = |maps: &str, out: &Path| -> Vec<String> {
+        [
+            "suite",
+            "high",
+            "--maps",
+            maps,
+            "--experiments",
+            "1",
+            "--methods",
+            "ia-mppi-cvm",
+            "--samples",
+            "64",
+            "--steps",
+            "20",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let maps = format!("{},PG", mine.display());
+    let a = args(&maps, &out);
+    let o = gracht_in(
+        tmp.path(),
+        &a.iter().map(String::as_str).collect::<Vec<_>>(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert!(runs.contains("\nmy-crossing-000,my-crossing,0,"), "{runs}");
+    assert!(runs.contains("\nprinsengracht-000,"), "{runs}");
+    // A file named as a shipped map is refused, naming both.
+    let clash = tmp.path().join("pg.toml");
+    std::fs::write(&clash, &pg).unwrap();
+    let b = args(clash.to_str().unwrap(), &tmp.path().join("s2"));
+    let o = gracht_in(
+        tmp.path(),
+        &b.iter().map(String::as_str).collect::<Vec<_>>(),
+    );
+    let e = text(&o);
+    assert!(
+        !o.status.success() && e.contains("pg.toml") && e.contains("prinsengracht"),
+        "{e}"
+    );
+}

@@ -7,6 +7,7 @@ use gracht_world::seed::{fnv, splitmix};
 use gracht_world::traffic::VesselKind;
 use gracht_world::{RegionTag, SimConfig, VesselParams, shipped_names};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// The block size [`SuiteConfig::experiments_hash`] hashes whatever the suite runs with.
 const HASHED_BLOCK_SIZE: usize = 64;
@@ -20,8 +21,11 @@ pub struct SuiteConfig {
     pub seed: u64,
     /// Region tag the starts and goals are drawn in (`high` or `low`).
     pub regions: String,
-    /// Maps, in the table's order.
+    /// Maps, in the table's order: by name (a shipped map's, or one of `map_files`).
     pub maps: Vec<String>,
+    /// Maps of the user's own, by name: the file each is read from (absolute).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub map_files: BTreeMap<String, String>,
     /// Experiments per map.
     pub experiments: usize,
     /// Method names (see [`crate::methods`]), in the table's order.
@@ -107,6 +111,7 @@ impl SuiteConfig {
             seed: 1,
             regions: regions.into(),
             maps,
+            map_files: BTreeMap::new(),
             experiments,
             methods: methods.iter().map(|m| m.to_string()).collect(),
             n_vessels: 4,
@@ -225,6 +230,14 @@ impl SuiteConfig {
         let strip = self.stripped();
         let text = toml::to_string(&strip).unwrap_or_else(|e| format!("{strip:?} {e}"));
         format!("{:016x}", fnv(&text))
+    }
+
+    /// Map `name` of the suite: a user's file of `map_files`, or a shipped map.
+    pub fn load_map(&self, name: &str) -> Result<gracht_world::Map, ExperimentError> {
+        Ok(match self.map_files.get(name) {
+            Some(path) => gracht_world::resolve_map(path, None)?,
+            None => gracht_world::load_shipped(name, None)?,
+        })
     }
 
     /// Every experiment of the selection, map by map.

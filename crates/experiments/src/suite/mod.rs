@@ -54,9 +54,9 @@ use crate::error::ExperimentError;
 use crate::methods::{Method, run_method};
 use crate::shard::Shard;
 use crate::util::SeededExperiment;
+use gracht_world::Map;
 use gracht_world::files::write_atomic;
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder, write_csv as write_trajectory_csv};
-use gracht_world::{Map, load_shipped};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -206,7 +206,7 @@ pub fn run_suite_shard(
     let maps: BTreeMap<String, Arc<Map>> = cfg
         .maps
         .iter()
-        .map(|n| Ok((n.clone(), Arc::new(load_shipped(n, None)?))))
+        .map(|n| Ok((n.clone(), Arc::new(cfg.load_map(n)?))))
         .collect::<Result<_, ExperimentError>>()?;
     // Workers take the next pending episode in plan order, so finished rows stay paired.
     let next = AtomicUsize::new(0);
