@@ -27,7 +27,7 @@ pub struct RunArgs {
     pub vessels: Option<usize>,
     /// Sail the vessels of a scenario file (TOML: `map`, `vessel`, `[[vessels]]` with `start`,
     /// `goal`, optional `heading_deg`) instead of sampling them from the map's regions; any map
-    /// can host it, one without regions too. See `gracht_world::scenario_file`.
+    /// can host it, one without regions too. The format: docs/scenario-files.md.
     #[arg(long, value_name = "FILE.toml")]
     pub scenario: Option<PathBuf>,
     /// Write the scenario sailed (sampled or from --scenario) as a scenario file, to sail it

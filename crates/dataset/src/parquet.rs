@@ -263,7 +263,7 @@ pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, DatasetError> {
         }
     }
     if !has_goal || !has_yaw {
-        fill_track_columns(&mut out, !has_goal, !has_yaw);
+        gracht_world::log::fill_track_columns(&mut out, !has_goal, !has_yaw);
     }
     Ok(out)
 }
@@ -313,40 +313,6 @@ fn strings(c: &ArrayRef) -> Option<Vec<String>> {
             .map(|s| s.unwrap_or_default().to_string())
             .collect()
     })
-}
-
-/// Fills the columns a file left out, per vessel track (experiment and vessel, in time order):
-/// the goal as the track's last position, the yaw rate as the heading's backward difference
-/// (wrapped; the first row copies the second).
-fn fill_track_columns(records: &mut [TrajectoryRecord], goal: bool, yaw: bool) {
-    let mut tracks: std::collections::BTreeMap<(u64, u32), Vec<usize>> = Default::default();
-    for (i, r) in records.iter().enumerate() {
-        tracks
-            .entry((r.experiment_id, r.vessel_id))
-            .or_default()
-            .push(i);
-    }
-    for rows in tracks.values_mut() {
-        rows.sort_by(|a, b| records[*a].timestamp.total_cmp(&records[*b].timestamp));
-        if goal && let Some(&last) = rows.last() {
-            let (gx, gy) = (records[last].x, records[last].y);
-            for &i in rows.iter() {
-                records[i].goal_x = gx;
-                records[i].goal_y = gy;
-            }
-        }
-        if yaw {
-            for k in 1..rows.len() {
-                let (a, b) = (&records[rows[k - 1]], &records[rows[k]]);
-                let dt = b.timestamp - a.timestamp;
-                let dh = gracht_world::wrap_angle(b.heading - a.heading);
-                records[rows[k]].yaw_rate = if dt > 0.0 { dh / dt } else { 0.0 };
-            }
-            if rows.len() > 1 {
-                records[rows[0]].yaw_rate = records[rows[1]].yaw_rate;
-            }
-        }
-    }
 }
 
 #[cfg(test)]

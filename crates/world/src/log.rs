@@ -79,20 +79,45 @@ pub fn write_csv(path: &Path, records: &[TrajectoryRecord]) -> Result<(), WorldE
 pub fn read_csv(path: &Path) -> Result<Vec<TrajectoryRecord>, WorldError> {
     let mut r = csv::Reader::from_path(path).map_err(|e| csv_err(path, e))?;
     let headers = r.headers().map_err(|e| csv_err(path, e))?.clone();
+    let has = |c: &str| headers.iter().any(|h| h == c);
     let missing: Vec<&str> = COLUMNS
         .iter()
         .copied()
-        .filter(|c| !headers.iter().any(|h| h == *c))
+        .filter(|c| !OPTIONAL_COLUMNS.contains(c) && !has(c))
         .collect();
     if !missing.is_empty() {
         return Err(WorldError::Parse {
             origin: format!("{}: line 1", path.display()),
-            message: format!("missing column(s): {}", missing.join(", ")),
+            message: format!(
+                "missing column(s): {} (docs/trajectory-schema.md)",
+                missing.join(", ")
+            ),
+        });
+    }
+    let (has_goal, has_yaw) = (has("goal_x") && has("goal_y"), has("yaw_rate"));
+    if has("goal_x") != has("goal_y") {
+        return Err(WorldError::Parse {
+            origin: format!("{}: line 1", path.display()),
+            message: "give both goal_x and goal_y, or neither (a goal is then each vessel's last position)".into(),
         });
     }
     let mut out = Vec::new();
-    for row in r.deserialize::<TrajectoryRecord>() {
-        let rec = row.map_err(|e| csv_err(path, e))?;
+    for row in r.deserialize::<CsvRow>() {
+        let row = row.map_err(|e| csv_err(path, e))?;
+        let rec = TrajectoryRecord {
+            timestamp: row.timestamp,
+            vessel_id: row.vessel_id,
+            x: row.x,
+            y: row.y,
+            vx: row.vx,
+            vy: row.vy,
+            map: row.map,
+            experiment_id: row.experiment_id,
+            heading: row.heading,
+            yaw_rate: row.yaw_rate.unwrap_or(0.0),
+            goal_x: row.goal_x.unwrap_or(0.0),
+            goal_y: row.goal_y.unwrap_or(0.0),
+        };
         let finite = [
             rec.timestamp,
             rec.x,
@@ -112,7 +137,68 @@ pub fn read_csv(path: &Path) -> Result<Vec<TrajectoryRecord>, WorldError> {
         }
         out.push(rec);
     }
+    if !has_goal || !has_yaw {
+        fill_track_columns(&mut out, !has_goal, !has_yaw);
+    }
     Ok(out)
+}
+
+/// The columns a trajectory file may leave out (a recorded track has no goal): filled per track
+/// by [`fill_track_columns`].
+pub const OPTIONAL_COLUMNS: [&str; 3] = ["yaw_rate", "goal_x", "goal_y"];
+
+/// One CSV row, the optional columns optional.
+#[derive(Deserialize)]
+struct CsvRow {
+    timestamp: f64,
+    vessel_id: AgentId,
+    x: f64,
+    y: f64,
+    vx: f64,
+    vy: f64,
+    map: String,
+    experiment_id: u64,
+    heading: f64,
+    #[serde(default)]
+    yaw_rate: Option<f64>,
+    #[serde(default)]
+    goal_x: Option<f64>,
+    #[serde(default)]
+    goal_y: Option<f64>,
+}
+
+/// Fills the columns a file left out, per vessel track (experiment and vessel, in time order):
+/// the goal as the track's last position, the yaw rate as the heading's backward difference
+/// (wrapped; the first row copies the second).
+pub fn fill_track_columns(records: &mut [TrajectoryRecord], goal: bool, yaw: bool) {
+    let mut tracks: std::collections::BTreeMap<(u64, u32), Vec<usize>> = Default::default();
+    for (i, r) in records.iter().enumerate() {
+        tracks
+            .entry((r.experiment_id, r.vessel_id))
+            .or_default()
+            .push(i);
+    }
+    for rows in tracks.values_mut() {
+        rows.sort_by(|a, b| records[*a].timestamp.total_cmp(&records[*b].timestamp));
+        if goal && let Some(&last) = rows.last() {
+            let (gx, gy) = (records[last].x, records[last].y);
+            for &i in rows.iter() {
+                records[i].goal_x = gx;
+                records[i].goal_y = gy;
+            }
+        }
+        if yaw {
+            for k in 1..rows.len() {
+                let (a, b) = (&records[rows[k - 1]], &records[rows[k]]);
+                let dt = b.timestamp - a.timestamp;
+                let dh = crate::geometry::wrap_angle(b.heading - a.heading);
+                records[rows[k]].yaw_rate = if dt > 0.0 { dh / dt } else { 0.0 };
+            }
+            if rows.len() > 1 {
+                records[rows[0]].yaw_rate = records[rows[1]].yaw_rate;
+            }
+        }
+    }
 }
 
 fn csv_err(path: &Path, e: csv::Error) -> WorldError {
@@ -229,5 +315,32 @@ mod tests {
             e.contains("missing column") && e.contains("vessel_id"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_track_without_yaw_rate_or_goal_columns_gets_them_per_track() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("track.csv");
+        std::fs::write(
+            &p,
+            "timestamp,vessel_id,x,y,vx,vy,map,experiment_id,heading\n\
+             0,1,0,0,1,0,m,0,0.0\n1,1,1,0,1,0,m,0,0.1\n2,1,2,0,1,0,m,0,0.3\n\
+             0,2,5,5,0,0,m,0,1.0\n",
+        )
+        .unwrap();
+        let r = read_csv(&p).unwrap();
+        assert_eq!(r.len(), 4);
+        // Goal: each track's last position; yaw rate: the heading's backward difference.
+        assert_eq!((r[0].goal_x, r[0].goal_y), (2.0, 0.0));
+        assert_eq!((r[3].goal_x, r[3].goal_y), (5.0, 5.0));
+        assert!((r[2].yaw_rate - 0.2).abs() < 1e-12 && (r[0].yaw_rate - 0.1).abs() < 1e-12);
+        // One goal column without the other is refused.
+        std::fs::write(
+            &p,
+            "timestamp,vessel_id,x,y,vx,vy,map,experiment_id,heading,goal_x\n0,1,0,0,1,0,m,0,0,3\n",
+        )
+        .unwrap();
+        let e = read_csv(&p).unwrap_err().to_string();
+        assert!(e.contains("goal_x and goal_y"), "{e}");
     }
 }

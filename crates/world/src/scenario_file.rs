@@ -71,6 +71,9 @@ pub const TRACK_LAND_TOLERANCE_M: f64 = 3.0;
 /// The region name that vessels of a scenario file carry in summaries.
 pub const FILE_REGION: &str = "file";
 
+/// How far an autonomous vessel's start hull keeps from land, m.
+pub const START_CLEARANCE_M: f64 = 0.2;
+
 /// A scenario file's contents.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -456,6 +459,28 @@ impl ScenarioFile {
                 ));
             }
             let autonomous = v.kind == VesselKind::Autonomous;
+            // An autonomous vessel starting with its hull against the quay collides before it
+            // can turn away: keep it a margin off (traffic may lie alongside, as recorded).
+            if autonomous {
+                let mut pts = Vec::new();
+                hull.sample_points(0.5 * map.grid.resolution_m, &mut pts);
+                let gap = pts
+                    .iter()
+                    .map(|p| map.clearance(*p))
+                    .fold(f64::INFINITY, f64::min);
+                if gap < START_CLEARANCE_M {
+                    return Err(at.err(
+                        "start",
+                        format!(
+                            "({:.1}, {:.1}): the hull at heading {:.0}° is {gap:.2} m from land on {} (an autonomous vessel starts at least {START_CLEARANCE_M} m clear)",
+                            start.x,
+                            start.y,
+                            heading.to_degrees(),
+                            map.name
+                        ),
+                    ));
+                }
+            }
             for (j, o) in vessels.iter().enumerate() {
                 // Traffic may overlap traffic (moored side by side in a recording).
                 if !autonomous && !o.behaviour.kind().is_autonomous() {
