@@ -376,7 +376,16 @@ fn eval(a: EvalArgs) -> Result<()> {
                 .split
                 .parse()
                 .map_err(|e: String| anyhow::anyhow!("--split: {e} (or all)"))?;
-            Some(splits.ids(s).to_vec())
+            let ids = splits.ids(s).to_vec();
+            if ids.is_empty() {
+                bail!(
+                    "--split {}: the {} split of {} is empty (no experiment in it): choose another --split (train, validation, test or all)",
+                    a.split,
+                    a.split,
+                    a.data.join("splits.json").display()
+                );
+            }
+            Some(ids)
         };
         (records, ids)
     } else {

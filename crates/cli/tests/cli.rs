@@ -1198,6 +1198,23 @@ fn predictor_train_eval_and_bench_on_the_tiny_dataset() {
         assert!(model.join(f).exists(), "{f}");
     }
     let eval = dir.path().join("eval");
+    // Its empty validation split is named as such, not as tracks too short.
+    let e = assert_error(&gracht(&[
+        "predictor",
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--data",
+        ds.to_str().unwrap(),
+        "--split",
+        "validation",
+        "--out",
+        eval.to_str().unwrap(),
+    ]));
+    assert!(
+        e.contains("validation split") && e.contains("is empty") && e.contains("splits.json"),
+        "{e}"
+    );
     let o = gracht(&[
         "predictor",
         "eval",
