@@ -140,21 +140,49 @@ fn scenario_file_and_map(args: &RunArgs) -> Result<(Option<ScenarioFile>, String
     Ok((file, map_source))
 }
 
-pub fn run(args: RunArgs) -> Result<()> {
-    let (file, map_source) = scenario_file_and_map(&args)?;
-    let (mut cfg, seed) = configure(&args, file.as_ref().and_then(|f| f.seed))?;
-    let map = Arc::new(resolve_map(&map_source, None)?);
-    let vessel_name = match file.as_ref().and_then(|f| f.vessel.clone()) {
+/// The vessel preset sailed — the scenario file's, the config's, or the map's — with the preset
+/// file it was looked up in (`--vessel-presets`, or the scenario file's `vessel_presets`).
+fn vessel(
+    args: &RunArgs,
+    file: Option<&ScenarioFile>,
+    cfg: &RunConfig,
+    map: &gracht_world::Map,
+) -> Result<(String, Option<PathBuf>, VesselParams)> {
+    let name = match file.and_then(|f| f.vessel.clone()) {
         Some(v) => v,
         None if cfg.vessel.is_empty() => map.vessel.clone(),
         None => cfg.vessel.clone(),
     };
-    let presets = match (&args.vessel_presets, &file, &args.scenario) {
+    let presets = match (&args.vessel_presets, file, &args.scenario) {
         (Some(p), _, _) => Some(p.clone()),
         (None, Some(f), Some(path)) => f.presets_path(path),
         _ => None,
     };
-    let params = VesselParams::preset_from(&vessel_name, presets.as_deref())?;
+    let params = VesselParams::preset_from(&name, presets.as_deref())?;
+    Ok((name, presets, params))
+}
+
+/// `--method`, or by default `centralized` — `ia-mppi-lbm` when the scenario has traffic, which
+/// the centralized planner cannot sail.
+fn default_method(args: &RunArgs, scenario: &gracht_world::Scenario) -> String {
+    match &args.method {
+        Some(m) => m.clone(),
+        None if scenario
+            .vessels
+            .iter()
+            .all(|v| v.behaviour.kind().is_autonomous()) =>
+        {
+            "centralized".into()
+        }
+        None => "ia-mppi-lbm".into(),
+    }
+}
+
+pub fn run(args: RunArgs) -> Result<()> {
+    let (file, map_source) = scenario_file_and_map(&args)?;
+    let (mut cfg, seed) = configure(&args, file.as_ref().and_then(|f| f.seed))?;
+    let map = Arc::new(resolve_map(&map_source, None)?);
+    let (vessel_name, presets, params) = vessel(&args, file.as_ref(), &cfg, &map)?;
     // config.toml records the preset sailed, not an empty "the map's".
     cfg.vessel = vessel_name.clone();
     let rp = RoutePlanner::new(&map, RouteConfig::for_beam(params.beam_m));
@@ -170,17 +198,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             sample_scenario(&map, &rp, &params, &req)?
         }
     };
-    let method_name = match &args.method {
-        Some(m) => m.clone(),
-        None if scenario
-            .vessels
-            .iter()
-            .all(|v| v.behaviour.kind().is_autonomous()) =>
-        {
-            "centralized".into()
-        }
-        None => "ia-mppi-lbm".into(),
-    };
+    let method_name = default_method(&args, &scenario);
     let predictors = crate::config::predictor_options(args.model.as_deref(), &[&method_name])?;
     let method = Method::parse_with(&method_name, &predictors)?;
     if let Some(p) = &args.save_scenario {

@@ -120,6 +120,58 @@ pub fn resolve_config(a: &SuiteArgs) -> Result<SuiteConfig> {
     Ok(cfg)
 }
 
+/// `--rescore`: the rule violations of the finished rows recounted from their logs.
+fn rescore(a: &SuiteArgs, cfg: SuiteConfig) -> Result<()> {
+    let old = suite::read_config(&a.out).with_context(|| {
+        format!(
+            "--rescore needs a suite folder; {} is not one",
+            a.out.display()
+        )
+    })?;
+    let cfg = SuiteConfig {
+        methods: cfg.methods,
+        maps: cfg.maps,
+        map_files: cfg.map_files,
+        experiments: cfg.experiments,
+        ..old
+    };
+    let rows = suite::rescore(&a.out, &cfg)?;
+    write_plots(&a.out, &cfg, &rows)?;
+    crate::say_raw!(
+        "{}",
+        std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
+    )?;
+    crate::say!("rescored {} rows in {}", rows.len(), a.out.display())?;
+    Ok(())
+}
+
+/// `--import RUNS_CSV`: the finished episodes of a kept `runs.csv` taken into the folder.
+fn import(a: &SuiteArgs, cfg: &SuiteConfig, csv: &Path) -> Result<()> {
+    if !a.shard.is_all() {
+        anyhow::bail!(
+            "--import takes rows into a whole suite's folder, not a shard's: import, run, then shard what is left"
+        );
+    }
+    let r = suite::import_csv(&a.out, cfg, csv)?;
+    crate::say!(
+        "imported {} finished episodes from {} into {} ({} already there, {} outside this selection; imported rows have no trajectory logs, so --rescore recounts only the episodes sailed here)",
+        r.imported,
+        csv.display(),
+        a.out.display(),
+        r.kept,
+        r.outside
+    )?;
+    if r.other_weights > 0 {
+        crate::say!(
+            "left out {} rows of the -lbm methods: the config.toml next to {} does not record this suite's weights of the learned predictor ({}); they are sailed again",
+            r.other_weights,
+            csv.display(),
+            cfg.predictors.lbm_weights.as_deref().unwrap_or("none")
+        )?;
+    }
+    Ok(())
+}
+
 pub fn run(a: SuiteArgs) -> Result<()> {
     if a.suite == "merge" {
         return merge(&a);
@@ -138,51 +190,10 @@ pub fn run(a: SuiteArgs) -> Result<()> {
     }
     let cfg = resolve_config(&a)?;
     if a.rescore {
-        let old = suite::read_config(&a.out).with_context(|| {
-            format!(
-                "--rescore needs a suite folder; {} is not one",
-                a.out.display()
-            )
-        })?;
-        let cfg = SuiteConfig {
-            methods: cfg.methods,
-            maps: cfg.maps,
-            map_files: cfg.map_files,
-            experiments: cfg.experiments,
-            ..old
-        };
-        let rows = suite::rescore(&a.out, &cfg)?;
-        write_plots(&a.out, &cfg, &rows)?;
-        crate::say_raw!(
-            "{}",
-            std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
-        )?;
-        crate::say!("rescored {} rows in {}", rows.len(), a.out.display())?;
-        return Ok(());
+        return rescore(&a, cfg);
     }
     if let Some(csv) = &a.import {
-        if !a.shard.is_all() {
-            anyhow::bail!(
-                "--import takes rows into a whole suite's folder, not a shard's: import, run, then shard what is left"
-            );
-        }
-        let r = suite::import_csv(&a.out, &cfg, csv)?;
-        crate::say!(
-            "imported {} finished episodes from {} into {} ({} already there, {} outside this selection; imported rows have no trajectory logs, so --rescore recounts only the episodes sailed here)",
-            r.imported,
-            csv.display(),
-            a.out.display(),
-            r.kept,
-            r.outside
-        )?;
-        if r.other_weights > 0 {
-            crate::say!(
-                "left out {} rows of the -lbm methods: the config.toml next to {} does not record this suite's weights of the learned predictor ({}); they are sailed again",
-                r.other_weights,
-                csv.display(),
-                cfg.predictors.lbm_weights.as_deref().unwrap_or("none")
-            )?;
-        }
+        import(&a, &cfg, csv)?;
     }
     let all = cfg.plan().len() * cfg.methods.len();
     let total = (0..all as u64).filter(|k| a.shard.contains(*k)).count();

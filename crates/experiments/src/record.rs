@@ -136,68 +136,12 @@ pub fn record_run(
     )?;
     let wall_time_s = wall.elapsed().as_secs_f64();
     let (world, outcome, scenario) = (&result.world, result.outcome, setup.scenario);
-    let vessels = world
-        .vessels
-        .iter()
-        .zip(scenario.vessels.iter().zip(&scenario.routes))
-        .map(|(v, (s, route))| VesselSummary {
-            id: v.id,
-            start: [s.start.x, s.start.y],
-            goal: [v.goal.x, v.goal.y],
-            start_region: s.start_region.clone(),
-            goal_region: s.goal_region.clone(),
-            status: v.status,
-            time_s: match v.status {
-                VesselStatus::Done { time_s } => Some(time_s),
-                _ => None,
-            },
-            distance_m: v.distance_m,
-            route_length_m: route.length(),
-            kind: v.kind,
-            closest_approach_m: result
-                .closest_approach
-                .iter()
-                .filter(|(a, _, _)| *a == v.id)
-                .map(|(_, o, d)| (*o, *d))
-                .collect(),
-            defence: (defended && v.kind.is_autonomous())
-                .then(|| defence.get(&v.id).copied().unwrap_or_default()),
-            hull_m: s.hull_m,
-        })
-        .collect();
+    let vessels = vessel_summaries(&result, scenario, &defence, defended);
     let summary = RunSummary {
         format_version: SUMMARY_FORMAT_VERSION,
         map: setup.map.name.clone(),
         map_source: info.map_source.clone(),
-        caption: {
-            let from_file = scenario
-                .vessels
-                .iter()
-                .all(|v| v.start_region == gracht_world::scenario_file::FILE_REGION);
-            let driven = world
-                .vessels
-                .iter()
-                .filter(|v| !v.kind.is_autonomous())
-                .count();
-            format!(
-                "{}{}, {}, seed {}: {outcome}",
-                method_label(method.name()),
-                if driven > 0 {
-                    format!(
-                        " ({} autonomous among {driven} non-cooperative)",
-                        world.vessels.len() - driven
-                    )
-                } else {
-                    String::new()
-                },
-                if from_file {
-                    "scenario file".to_string()
-                } else {
-                    format!("{} regions", info.regions.as_str())
-                },
-                info.seed
-            )
-        },
+        caption: caption(method, info, world, scenario, outcome),
         dt_s: setup.sim.dt_s,
         goal_tolerance_m: setup.sim.goal_tolerance_m,
         regions: info.regions.as_str().to_string(),
@@ -234,6 +178,83 @@ pub fn record_run(
         plans,
         records: result.records,
     })
+}
+
+/// Each vessel's line of `summary.json`.
+fn vessel_summaries(
+    result: &crate::EpisodeResult,
+    scenario: &gracht_world::Scenario,
+    defence: &std::collections::BTreeMap<AgentId, DefenceSteps>,
+    defended: bool,
+) -> Vec<VesselSummary> {
+    let world = &result.world;
+    world
+        .vessels
+        .iter()
+        .zip(scenario.vessels.iter().zip(&scenario.routes))
+        .map(|(v, (s, route))| VesselSummary {
+            id: v.id,
+            start: [s.start.x, s.start.y],
+            goal: [v.goal.x, v.goal.y],
+            start_region: s.start_region.clone(),
+            goal_region: s.goal_region.clone(),
+            status: v.status,
+            time_s: match v.status {
+                VesselStatus::Done { time_s } => Some(time_s),
+                _ => None,
+            },
+            distance_m: v.distance_m,
+            route_length_m: route.length(),
+            kind: v.kind,
+            closest_approach_m: result
+                .closest_approach
+                .iter()
+                .filter(|(a, _, _)| *a == v.id)
+                .map(|(_, o, d)| (*o, *d))
+                .collect(),
+            defence: (defended && v.kind.is_autonomous())
+                .then(|| defence.get(&v.id).copied().unwrap_or_default()),
+            hull_m: s.hull_m,
+        })
+        .collect()
+}
+
+/// The one line under a picture's title: method, traffic, regions or scenario file, seed,
+/// outcome.
+fn caption(
+    method: &Method,
+    info: &RunInfo,
+    world: &World,
+    scenario: &gracht_world::Scenario,
+    outcome: gracht_world::Outcome,
+) -> String {
+    let from_file = scenario
+        .vessels
+        .iter()
+        .all(|v| v.start_region == gracht_world::scenario_file::FILE_REGION);
+    let driven = world
+        .vessels
+        .iter()
+        .filter(|v| !v.kind.is_autonomous())
+        .count();
+    format!(
+        "{}{}, {}, seed {}: {outcome}",
+        method_label(method.name()),
+        if driven > 0 {
+            format!(
+                " ({} autonomous among {driven} non-cooperative)",
+                world.vessels.len() - driven
+            )
+        } else {
+            String::new()
+        },
+        if from_file {
+            "scenario file".to_string()
+        } else {
+            format!("{} regions", info.regions.as_str())
+        },
+        info.seed
+    )
 }
 
 impl RecordedRun {

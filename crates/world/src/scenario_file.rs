@@ -446,53 +446,7 @@ impl ScenarioFile {
                 None => v.heading(&at, (route.point_at(3.0) - start).angle())?,
             };
             let hull = own.hull(start, heading);
-            if map.hull_collides(&hull) {
-                return Err(at.err(
-                    "start",
-                    format!(
-                        "({:.1}, {:.1}): the hull at heading {:.0}° touches land on {}",
-                        start.x,
-                        start.y,
-                        heading.to_degrees(),
-                        map.name
-                    ),
-                ));
-            }
-            let autonomous = v.kind == VesselKind::Autonomous;
-            // An autonomous vessel starting with its hull against the quay collides before it
-            // can turn away: keep it a margin off (traffic may lie alongside, as recorded).
-            if autonomous {
-                let mut pts = Vec::new();
-                hull.sample_points(0.5 * map.grid.resolution_m, &mut pts);
-                let gap = pts
-                    .iter()
-                    .map(|p| map.clearance(*p))
-                    .fold(f64::INFINITY, f64::min);
-                if gap < START_CLEARANCE_M {
-                    return Err(at.err(
-                        "start",
-                        format!(
-                            "({:.1}, {:.1}): the hull at heading {:.0}° is {gap:.2} m from land on {} (an autonomous vessel starts at least {START_CLEARANCE_M} m clear)",
-                            start.x,
-                            start.y,
-                            heading.to_degrees(),
-                            map.name
-                        ),
-                    ));
-                }
-            }
-            for (j, o) in vessels.iter().enumerate() {
-                // Traffic may overlap traffic (moored side by side in a recording).
-                if !autonomous && !o.behaviour.kind().is_autonomous() {
-                    continue;
-                }
-                if o.own_params(params)
-                    .hull(o.start.position(), o.start.heading)
-                    .overlaps(&hull)
-                {
-                    return Err(at.err("start", format!("overlaps the hull of vessels[{j}]")));
-                }
-            }
+            at.check_start(map, &hull, v.kind, &vessels, params, (start, heading))?;
             vessels.push(ScenarioVessel {
                 id: i as AgentId,
                 start: match &replay {
@@ -552,6 +506,67 @@ impl Keyed<'_> {
             what,
             format!("is not for a {} vessel ({why})", self.kind.label()),
         )
+    }
+
+    /// A start hull must be clear of land (an autonomous vessel's by a margin) and of every
+    /// autonomous vessel's start before it (traffic may overlap traffic).
+    fn check_start(
+        &self,
+        map: &Map,
+        hull: &crate::geometry::OrientedRect,
+        kind: VesselKind,
+        before: &[ScenarioVessel],
+        params: &VesselParams,
+        (start, heading): (Vec2, f64),
+    ) -> Result<(), WorldError> {
+        if map.hull_collides(hull) {
+            return Err(self.err(
+                "start",
+                format!(
+                    "({:.1}, {:.1}): the hull at heading {:.0}° touches land on {}",
+                    start.x,
+                    start.y,
+                    heading.to_degrees(),
+                    map.name
+                ),
+            ));
+        }
+        let autonomous = kind == VesselKind::Autonomous;
+        // An autonomous vessel starting with its hull against the quay collides before it
+        // can turn away: keep it a margin off (traffic may lie alongside, as recorded).
+        if autonomous {
+            let mut pts = Vec::new();
+            hull.sample_points(0.5 * map.grid.resolution_m, &mut pts);
+            let gap = pts
+                .iter()
+                .map(|p| map.clearance(*p))
+                .fold(f64::INFINITY, f64::min);
+            if gap < START_CLEARANCE_M {
+                return Err(self.err(
+                    "start",
+                    format!(
+                        "({:.1}, {:.1}): the hull at heading {:.0}° is {gap:.2} m from land on {} (an autonomous vessel starts at least {START_CLEARANCE_M} m clear)",
+                        start.x,
+                        start.y,
+                        heading.to_degrees(),
+                        map.name
+                    ),
+                ));
+            }
+        }
+        for (j, o) in before.iter().enumerate() {
+            // Traffic may overlap traffic (moored side by side in a recording).
+            if !autonomous && !o.behaviour.kind().is_autonomous() {
+                continue;
+            }
+            if o.own_params(params)
+                .hull(o.start.position(), o.start.heading)
+                .overlaps(hull)
+            {
+                return Err(self.err("start", format!("overlaps the hull of vessels[{j}]")));
+            }
+        }
+        Ok(())
     }
 
     fn finite(&self, p: [f64; 2], what: &str) -> Result<Vec2, WorldError> {

@@ -100,27 +100,7 @@ pub fn import_csv(
             )));
         }
         // Values no episode can have, and a second line for the same episode.
-        let negative = [
-            ("sim_time_s", Some(row.sim_time_s)),
-            ("goal_de_m", row.goal_de_m),
-        ]
-        .into_iter()
-        .chain(row.distance_m.iter().map(|d| ("distance_m", Some(*d))))
-        .chain(row.time_s.iter().map(|t| ("time_s", Some(*t))))
-        .find(|(_, v)| v.is_some_and(|v| v < 0.0));
-        if let Some((what, v)) = negative {
-            return Err(at(format!(
-                "`{what}` is {}: no episode has a negative one",
-                v.unwrap_or_default()
-            )));
-        }
-        if row.distance_m.len() != row.time_s.len() {
-            return Err(at(format!(
-                "{} distances but {} times: one of each per vessel",
-                row.distance_m.len(),
-                row.time_s.len()
-            )));
-        }
+        impossible_values(&row).map_err(at)?;
         let key = (row.experiment.clone(), row.method.clone());
         if let Some(first) = seen.insert(key, i + 2) {
             return Err(at(format!(
@@ -155,7 +135,33 @@ pub fn import_csv(
     Ok(report)
 }
 
-/// The first line of a suite CSV must be its header.
+/// A row's values that no episode can have: a negative time, distance or Goal DE, or not one
+/// distance and one time per vessel.
+fn impossible_values(row: &RunRow) -> Result<(), String> {
+    let negative = [
+        ("sim_time_s", Some(row.sim_time_s)),
+        ("goal_de_m", row.goal_de_m),
+    ]
+    .into_iter()
+    .chain(row.distance_m.iter().map(|d| ("distance_m", Some(*d))))
+    .chain(row.time_s.iter().map(|t| ("time_s", Some(*t))))
+    .find(|(_, v)| v.is_some_and(|v| v < 0.0));
+    if let Some((what, v)) = negative {
+        return Err(format!(
+            "`{what}` is {}: no episode has a negative one",
+            v.unwrap_or_default()
+        ));
+    }
+    if row.distance_m.len() != row.time_s.len() {
+        return Err(format!(
+            "{} distances but {} times: one of each per vessel",
+            row.distance_m.len(),
+            row.time_s.len()
+        ));
+    }
+    Ok(())
+}
+
 /// The learned predictor's weights a kept suite folder's `config.toml` records (`[predictors]
 /// lbm_weights`); `None` when there is no such file or it records none.
 fn recorded_weights(path: &Path) -> Result<Option<String>, ExperimentError> {
@@ -172,6 +178,7 @@ fn recorded_weights(path: &Path) -> Result<Option<String>, ExperimentError> {
         .map(str::to_string))
 }
 
+/// The first line of a suite CSV must be its header.
 fn check_header(path: &Path, first: Option<&str>, header: &str) -> Result<(), ExperimentError> {
     if first.map(str::trim_end) == Some(header) {
         return Ok(());
