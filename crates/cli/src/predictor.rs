@@ -212,6 +212,79 @@ fn resolve_config(
     Ok(cfg)
 }
 
+/// `--real FILE --real-map MAP --real-train-s A..B --real-validation-s C..D`: the tracks of a
+/// recording added to the training and validation data, split by time, its map beside the
+/// dataset's.
+fn add_real_tracks(
+    tdata: &mut TrainingData,
+    maps: &mut BTreeMap<String, std::sync::Arc<gracht_world::Map>>,
+    fc: &gracht_predict::features::FeatureConfig,
+    real: &Path,
+    map: &str,
+    (tr, va): (TimeRange, TimeRange),
+) -> Result<()> {
+    if tr.from_s < va.until_s && va.from_s < tr.until_s {
+        bail!(
+            "--real-train-s {}..{} and --real-validation-s {}..{} overlap",
+            tr.from_s,
+            tr.until_s,
+            va.from_s,
+            va.until_s
+        );
+    }
+    let mut rec = read_records(real)?;
+    for r in rec.iter_mut() {
+        r.experiment_id = r
+            .experiment_id
+            .checked_add(REAL_EXPERIMENT_BASE)
+            .with_context(|| {
+                format!(
+                    "{}: experiment id {} is too large",
+                    real.display(),
+                    r.experiment_id
+                )
+            })?;
+    }
+    let real_maps =
+        load_maps(&mut rec, Some(map)).map_err(|e| anyhow::anyhow!("--real-map {map}: {e}"))?;
+    for name in real_maps.keys() {
+        if maps.contains_key(name) {
+            bail!(
+                "{}: its map is named `{name}`, like a map of the dataset; rename the records' map",
+                real.display()
+            );
+        }
+    }
+    maps.extend(real_maps);
+    let part = |range: TimeRange| -> Vec<gracht_world::log::TrajectoryRecord> {
+        rec.iter()
+            .filter(|r| range.contains(r.timestamp))
+            .cloned()
+            .collect()
+    };
+    let (rt, rv) = (part(tr), part(va));
+    if rt.is_empty() || rv.is_empty() {
+        bail!(
+            "{}: no records in the {} range",
+            real.display(),
+            if rt.is_empty() {
+                "--real-train-s"
+            } else {
+                "--real-validation-s"
+            }
+        );
+    }
+    tdata
+        .train
+        .tracks
+        .extend(data::tracks_from_records(&rt, fc, None)?.tracks);
+    tdata
+        .validation
+        .tracks
+        .extend(data::tracks_from_records(&rv, fc, None)?.tracks);
+    Ok(())
+}
+
 fn train(a: TrainArgs) -> Result<()> {
     let init = match a.init.as_deref() {
         None => None,
@@ -251,65 +324,7 @@ fn train(a: TrainArgs) -> Result<()> {
     if let (Some(real), Some(map), Some(tr), Some(va)) =
         (&a.real, &a.real_map, a.real_train_s, a.real_validation_s)
     {
-        if tr.from_s < va.until_s && va.from_s < tr.until_s {
-            bail!(
-                "--real-train-s {}..{} and --real-validation-s {}..{} overlap",
-                tr.from_s,
-                tr.until_s,
-                va.from_s,
-                va.until_s
-            );
-        }
-        let mut rec = read_records(real)?;
-        for r in rec.iter_mut() {
-            r.experiment_id = r
-                .experiment_id
-                .checked_add(REAL_EXPERIMENT_BASE)
-                .with_context(|| {
-                    format!(
-                        "{}: experiment id {} is too large",
-                        real.display(),
-                        r.experiment_id
-                    )
-                })?;
-        }
-        let real_maps =
-            load_maps(&mut rec, Some(map)).map_err(|e| anyhow::anyhow!("--real-map {map}: {e}"))?;
-        for name in real_maps.keys() {
-            if maps.contains_key(name) {
-                bail!(
-                    "{}: its map is named `{name}`, like a map of the dataset; rename the records' map",
-                    real.display()
-                );
-            }
-        }
-        maps.extend(real_maps);
-        let part = |range: TimeRange| -> Vec<gracht_world::log::TrajectoryRecord> {
-            rec.iter()
-                .filter(|r| range.contains(r.timestamp))
-                .cloned()
-                .collect()
-        };
-        let (rt, rv) = (part(tr), part(va));
-        if rt.is_empty() || rv.is_empty() {
-            bail!(
-                "{}: no records in the {} range",
-                real.display(),
-                if rt.is_empty() {
-                    "--real-train-s"
-                } else {
-                    "--real-validation-s"
-                }
-            );
-        }
-        tdata
-            .train
-            .tracks
-            .extend(data::tracks_from_records(&rt, fc, None)?.tracks);
-        tdata
-            .validation
-            .tracks
-            .extend(data::tracks_from_records(&rv, fc, None)?.tracks);
+        add_real_tracks(&mut tdata, &mut maps, fc, real, map, (tr, va))?;
     }
     tdata.maps = maps;
     let bar = crate::progress::bar(cfg.max_steps as u64, "steps", a.quiet);

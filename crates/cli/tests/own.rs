@@ -362,3 +362,108 @@ fn a_suite_sails_on_a_users_own_map() {
         "{e}"
     );
 }
+
+/// The real development recording (tests may read it where it lies).
+const REAL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/data/amsterdam-real-dev"
+);
+
+#[test]
+fn the_predictor_trains_on_a_recording_beside_a_dataset() {
+    assert!(
+        Path::new(REAL).exists(),
+        "{REAL} is missing: the real development data lives in shared/data (see its README)"
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = tmp.path().join("ds");
+    let o = gracht_in(
+        tmp.path(),
+        &[
+            "dataset",
+            "generate",
+            "--preset",
+            "tiny",
+            "--out",
+            ds.to_str().unwrap(),
+            "--quiet",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let (data, map) = (
+        format!("{REAL}/trajectories.parquet"),
+        format!("{REAL}/map.yaml"),
+    );
+    let train = |out: &str, validation: &str| {
+        gracht_in(
+            tmp.path(),
+            &[
+                "predictor",
+                "train",
+                "--data",
+                ds.to_str().unwrap(),
+                "--out",
+                out,
+                "--smoke",
+                "--max-steps",
+                "3",
+                "--validation-split",
+                "test",
+                "--real",
+                &data,
+                "--real-map",
+                &map,
+                "--real-train-s",
+                "0..300",
+                "--real-validation-s",
+                validation,
+                "--quiet",
+            ],
+        )
+    };
+    let alone = gracht_in(
+        tmp.path(),
+        &[
+            "predictor",
+            "train",
+            "--data",
+            ds.to_str().unwrap(),
+            "--out",
+            "alone",
+            "--smoke",
+            "--max-steps",
+            "3",
+            "--validation-split",
+            "test",
+            "--quiet",
+        ],
+    );
+    assert!(alone.status.success(), "{}", text(&alone));
+    let o = train("with-real", "300..400");
+    assert!(o.status.success(), "{}", text(&o));
+    // The recording's windows are added to the dataset's.
+    let windows = |o: &Output| -> usize {
+        let t = text(o);
+        let w = t
+            .split(" training / ")
+            .next()
+            .and_then(|s| s.rsplit(' ').next())
+            .unwrap_or_default()
+            .to_string();
+        w.parse()
+            .unwrap_or_else(|_| panic!("no window count in {t}"))
+    };
+    assert!(
+        windows(&o) > windows(&alone) + 1000,
+        "{} vs {}",
+        text(&o),
+        text(&alone)
+    );
+    // Overlapping time ranges are refused, naming both.
+    let o = train("overlap", "200..400");
+    let e = text(&o);
+    assert!(
+        !o.status.success() && e.contains("--real-train-s 0..300") && e.contains("overlap"),
+        "{e}"
+    );
+}
