@@ -139,6 +139,65 @@ pub(crate) struct LayoutInput<E> {
     pub legend: Vec<(E, String)>,
 }
 
+/// Where the legend goes: the frame its rows are laid out in.
+struct LegendFrame<'a> {
+    s: f64,
+    font: f64,
+    swatch_w: i32,
+    width: i32,
+    margin: i32,
+    plot: &'a PxRect,
+    top: i32,
+}
+
+/// The legend's entries in rows under the plot, each row centred under it; and the rows'
+/// height.
+fn place_legend<E: Clone>(
+    entries: Vec<(E, String)>,
+    f: &LegendFrame<'_>,
+) -> Result<(Vec<PlacedEntry<E>>, i32), VizError> {
+    let (s, swatch_w, width, margin, plot, legend_top) =
+        (f.s, f.swatch_w, f.width, f.margin, f.plot, f.top);
+    let gap = (8.0 * s).round() as i32;
+    let spacing = (26.0 * s).round() as i32;
+    let row_h = (f.font * 1.7).round() as i32;
+    let avail = width - 2 * margin;
+    let mut rows: Vec<Vec<(E, String, i32)>> = Vec::new();
+    let mut row_w = 0;
+    for (entry, text) in entries {
+        let w = swatch_w + gap + text_width(&text, f.font)?;
+        let need = if row_w == 0 { w } else { row_w + spacing + w };
+        match rows.last_mut() {
+            Some(row) if need <= avail => {
+                row.push((entry, text, w));
+                row_w = need;
+            }
+            _ => {
+                rows.push(vec![(entry, text, w)]);
+                row_w = w;
+            }
+        }
+    }
+    let mut legend = Vec::new();
+    for (r, row) in rows.iter().enumerate() {
+        let total: i32 =
+            row.iter().map(|(_, _, w)| *w).sum::<i32>() + spacing * (row.len() as i32 - 1);
+        let centre = plot.x + plot.w / 2;
+        let mut x = (centre - total / 2).clamp(margin, (width - margin - total).max(margin));
+        let y = legend_top + r as i32 * row_h + row_h / 2;
+        for (entry, text, w) in row {
+            legend.push(PlacedEntry {
+                entry: entry.clone(),
+                text: text.clone(),
+                x,
+                y,
+            });
+            x += w + spacing;
+        }
+    }
+    Ok((legend, rows.len() as i32 * row_h))
+}
+
 impl<E: Clone> Layout<E> {
     pub fn new(input: LayoutInput<E>) -> Result<Layout<E>, VizError> {
         let ss = input.supersample as f64;
@@ -231,46 +290,20 @@ impl<E: Clone> Layout<E> {
 
         // Legend rows under the x axis, each row centred under the plot.
         let swatch_w = (36.0 * s).round() as i32;
-        let gap = (8.0 * s).round() as i32;
-        let spacing = (26.0 * s).round() as i32;
-        let row_h = (fonts.legend * 1.7).round() as i32;
-        let avail = width as i32 - 2 * margin;
-        let mut rows: Vec<Vec<(E, String, i32)>> = Vec::new();
-        let mut row_w = 0;
-        for (entry, text) in input.legend {
-            let w = swatch_w + gap + text_width(&text, fonts.legend)?;
-            let need = if row_w == 0 { w } else { row_w + spacing + w };
-            match rows.last_mut() {
-                Some(row) if need <= avail => {
-                    row.push((entry, text, w));
-                    row_w = need;
-                }
-                _ => {
-                    rows.push(vec![(entry, text, w)]);
-                    row_w = w;
-                }
-            }
-        }
         let legend_top = plot.y + plot.h + x_label_h + (6.0 * s) as i32;
-        let mut legend = Vec::new();
-        for (r, row) in rows.iter().enumerate() {
-            let total: i32 =
-                row.iter().map(|(_, _, w)| *w).sum::<i32>() + spacing * (row.len() as i32 - 1);
-            let centre = plot.x + plot.w / 2;
-            let mut x =
-                (centre - total / 2).clamp(margin, (width as i32 - margin - total).max(margin));
-            let y = legend_top + r as i32 * row_h + row_h / 2;
-            for (entry, text, w) in row {
-                legend.push(PlacedEntry {
-                    entry: entry.clone(),
-                    text: text.clone(),
-                    x,
-                    y,
-                });
-                x += w + spacing;
-            }
-        }
-        let bottom = legend_top + rows.len() as i32 * row_h + margin;
+        let (legend, legend_h) = place_legend(
+            input.legend,
+            &LegendFrame {
+                s,
+                font: fonts.legend,
+                swatch_w,
+                width: width as i32,
+                margin,
+                plot: &plot,
+                top: legend_top,
+            },
+        )?;
+        let bottom = legend_top + legend_h + margin;
         let height = bottom.max(plot.y + plot.h + x_label_h + margin) as u32;
 
         Ok(Layout {
