@@ -62,6 +62,56 @@ fn rgb(c: [u8; 3]) -> RGBColor {
     RGBColor(c[0], c[1], c[2])
 }
 
+/// The y range of every finite value, padded (8 %, at least 1; never below 0).
+fn value_range(groups: &[BoxGroup]) -> (f64, f64) {
+    let all: Vec<f64> = groups
+        .iter()
+        .flat_map(|g| g.values.iter().flatten().copied())
+        .filter(|x| x.is_finite())
+        .collect();
+    let (lo, hi) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(*x), b.max(*x))
+        });
+    if lo.is_finite() {
+        let pad = ((hi - lo) * 0.08).max(1.0);
+        ((lo - pad).max(0.0), hi + pad)
+    } else {
+        (0.0, 1.0)
+    }
+}
+
+/// A box's outline, median, whiskers and their caps at `x`, `half` wide.
+fn box_lines(x: f64, half: f64, b: &BoxStats, line: ShapeStyle) -> [PathElement<(f64, f64)>; 9] {
+    [
+        PathElement::new(vec![(x - half, b.q1), (x + half, b.q1)], line),
+        PathElement::new(vec![(x - half, b.q3), (x + half, b.q3)], line),
+        PathElement::new(vec![(x - half, b.q1), (x - half, b.q3)], line),
+        PathElement::new(vec![(x + half, b.q1), (x + half, b.q3)], line),
+        PathElement::new(
+            vec![(x - half, b.median), (x + half, b.median)],
+            rgb(INK).stroke_width(3),
+        ),
+        PathElement::new(vec![(x, b.q3), (x, b.whisker_high)], line),
+        PathElement::new(vec![(x, b.q1), (x, b.whisker_low)], line),
+        PathElement::new(
+            vec![
+                (x - half / 2.0, b.whisker_high),
+                (x + half / 2.0, b.whisker_high),
+            ],
+            line,
+        ),
+        PathElement::new(
+            vec![
+                (x - half / 2.0, b.whisker_low),
+                (x + half / 2.0, b.whisker_low),
+            ],
+            line,
+        ),
+    ]
+}
+
 /// Writes a box plot of `groups` (x) × `series` (colours) to a PNG at `path`.
 pub fn write_box_plot(
     path: &Path,
@@ -77,22 +127,7 @@ pub fn write_box_plot(
             "a box plot needs a group and a series",
         ));
     }
-    let all: Vec<f64> = groups
-        .iter()
-        .flat_map(|g| g.values.iter().flatten().copied())
-        .filter(|x| x.is_finite())
-        .collect();
-    let (lo, hi) = all
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(*x), b.max(*x))
-        });
-    let (lo, hi) = if lo.is_finite() {
-        let pad = ((hi - lo) * 0.08).max(1.0);
-        ((lo - pad).max(0.0), hi + pad)
-    } else {
-        (0.0, 1.0)
-    };
+    let (lo, hi) = value_range(groups);
     let (w, h) = (320 + 220 * groups.len() as u32, 560u32);
     let mut buf = vec![255u8; w as usize * h as usize * 3];
     {
@@ -149,32 +184,7 @@ pub fn write_box_plot(
                 }
                 let line = colour.stroke_width(2);
                 chart
-                    .draw_series([
-                        PathElement::new(vec![(x - half, b.q1), (x + half, b.q1)], line),
-                        PathElement::new(vec![(x - half, b.q3), (x + half, b.q3)], line),
-                        PathElement::new(vec![(x - half, b.q1), (x - half, b.q3)], line),
-                        PathElement::new(vec![(x + half, b.q1), (x + half, b.q3)], line),
-                        PathElement::new(
-                            vec![(x - half, b.median), (x + half, b.median)],
-                            rgb(INK).stroke_width(3),
-                        ),
-                        PathElement::new(vec![(x, b.q3), (x, b.whisker_high)], line),
-                        PathElement::new(vec![(x, b.q1), (x, b.whisker_low)], line),
-                        PathElement::new(
-                            vec![
-                                (x - half / 2.0, b.whisker_high),
-                                (x + half / 2.0, b.whisker_high),
-                            ],
-                            line,
-                        ),
-                        PathElement::new(
-                            vec![
-                                (x - half / 2.0, b.whisker_low),
-                                (x + half / 2.0, b.whisker_low),
-                            ],
-                            line,
-                        ),
-                    ])
+                    .draw_series(box_lines(x, half, &b, line))
                     .map_err(draw)?;
                 chart
                     .draw_series(

@@ -139,6 +139,22 @@ pub(crate) struct LayoutInput<E> {
     pub legend: Vec<(E, String)>,
 }
 
+/// The tick spacing, m: about one label per 130 design px of plot width, and at least two ticks
+/// on the shorter axis of a flat or tall view.
+fn tick_step(min: Vec2, max: Vec2, s: f64, wf: f64) -> f64 {
+    let extent = max - min;
+    let plot_w_guess = wf - 130.0 * s;
+    let mut step = nice_step(extent.x * 130.0 * s / plot_w_guess.max(1.0));
+    while ticks(min.y, max.y, step).len() < 2 || ticks(min.x, max.x, step).len() < 2 {
+        let smaller = nice_step(step * 0.45);
+        if !(smaller < step && smaller > 1e-6) {
+            break;
+        }
+        step = smaller;
+    }
+    step
+}
+
 /// Where the legend goes: the frame its rows are laid out in.
 struct LegendFrame<'a> {
     s: f64,
@@ -242,18 +258,7 @@ impl<E: Clone> Layout<E> {
 
         // Ticks: about one label per 130 design px of plot width.
         let tick_len = (7.0 * s).round() as i32;
-        let plot_w_guess = wf - 130.0 * s;
-        let mut tick_step_m = nice_step(extent.x * 130.0 * s / plot_w_guess.max(1.0));
-        // At least two ticks on the shorter axis of a flat or tall view.
-        while ticks(input.min.y, input.max.y, tick_step_m).len() < 2
-            || ticks(input.min.x, input.max.x, tick_step_m).len() < 2
-        {
-            let smaller = nice_step(tick_step_m * 0.45);
-            if !(smaller < tick_step_m && smaller > 1e-6) {
-                break;
-            }
-            tick_step_m = smaller;
-        }
+        let tick_step_m = tick_step(input.min, input.max, s, wf);
         let mut widest_y = 0;
         for v in ticks(input.min.y, input.max.y, tick_step_m) {
             widest_y = widest_y.max(text_width(&tick_label(v, tick_step_m), fonts.tick)?);
