@@ -115,6 +115,19 @@ pub fn check(dir: &Path) -> Result<Vec<String>, ExperimentError> {
     if cfg != meta.config {
         problems.push("config.json and metadata.json disagree on the configuration".to_string());
     }
+    let included: Vec<&ExperimentSummary> = meta
+        .experiments
+        .iter()
+        .filter(|s| !cfg.exclude_outcomes.contains(&s.outcome))
+        .collect();
+    check_plan(dir, &cfg, &meta, &mut problems);
+    check_splits(&cfg, &included, &splits, &mut problems);
+    check_records(dir, &meta, &included, &mut problems);
+    Ok(problems)
+}
+
+/// The metadata's experiments against the configuration's plan and the parts written.
+fn check_plan(dir: &Path, cfg: &DatasetConfig, meta: &Metadata, problems: &mut Vec<String>) {
     let plan = cfg.plan();
     if plan.len() != meta.experiments.len() {
         problems.push(format!(
@@ -142,12 +155,17 @@ pub fn check(dir: &Path) -> Result<Vec<String>, ExperimentError> {
             Err(e) => problems.push(e.to_string()),
         }
     }
-    let included: Vec<&ExperimentSummary> = meta
-        .experiments
-        .iter()
-        .filter(|s| !cfg.exclude_outcomes.contains(&s.outcome))
-        .collect();
-    if make_splits(&cfg, &included) != splits {
+}
+
+/// The splits: the included experiments' split under the dataset seed, each in exactly one, the
+/// test-only maps in the test split.
+fn check_splits(
+    cfg: &DatasetConfig,
+    included: &[&ExperimentSummary],
+    splits: &Splits,
+    problems: &mut Vec<String>,
+) {
+    if make_splits(cfg, included) != *splits {
         problems.push(
             "splits.json is not the split of the included experiments under the dataset seed"
                 .into(),
@@ -163,7 +181,7 @@ pub fn check(dir: &Path) -> Result<Vec<String>, ExperimentError> {
     if split_of.len() != splits.train.len() + splits.validation.len() + splits.test.len() {
         problems.push("an experiment is in more than one split".into());
     }
-    for s in &included {
+    for s in included {
         match split_of.get(&s.id) {
             None => problems.push(format!("experiment {} is in no split", s.id)),
             Some(sp) if TEST_ONLY_MAPS.contains(&s.map.as_str()) && *sp != "test" => {
@@ -175,7 +193,16 @@ pub fn check(dir: &Path) -> Result<Vec<String>, ExperimentError> {
             _ => {}
         }
     }
+}
 
+/// The records of `trajectories.parquet`: its hash, every row against its experiment, and the
+/// rows and vessel ids per experiment against the metadata.
+fn check_records(
+    dir: &Path,
+    meta: &Metadata,
+    included: &[&ExperimentSummary],
+    problems: &mut Vec<String>,
+) {
     // The records themselves.
     let path = dir.join("trajectories.parquet");
     // (A dataset written before hashes existed is checked by its rows alone.)
@@ -190,7 +217,7 @@ pub fn check(dir: &Path) -> Result<Vec<String>, ExperimentError> {
         Ok(recs) => recs,
         Err(e) => {
             problems.push(e.to_string());
-            return Ok(problems);
+            return;
         }
     };
     let by_exp: BTreeMap<u64, &ExperimentSummary> = included.iter().map(|s| (s.id, *s)).collect();
@@ -250,10 +277,10 @@ pub fn check(dir: &Path) -> Result<Vec<String>, ExperimentError> {
             .insert(r.vessel_id);
         if problems.len() > 50 {
             problems.push("… (stopped after 50 problems)".into());
-            return Ok(problems);
+            return;
         }
     }
-    for s in &included {
+    for s in included {
         let n = frames.get(&s.id).copied().unwrap_or(0);
         if n != s.frames {
             problems.push(format!(
@@ -272,5 +299,4 @@ pub fn check(dir: &Path) -> Result<Vec<String>, ExperimentError> {
             ));
         }
     }
-    Ok(problems)
 }
