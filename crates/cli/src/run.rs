@@ -386,8 +386,9 @@ fn summary_line(
         },
         seed,
         s.outcome,
-        s.planner_ms_per_step.median,
-        s.wall_time_s,
+        // `+ 0.0`: a zero that came out negative prints as 0.0, not -0.0.
+        s.planner_ms_per_step.median + 0.0,
+        s.wall_time_s + 0.0,
         args.out.display()
     )
 }

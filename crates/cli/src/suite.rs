@@ -386,6 +386,20 @@ fn merge(a: &SuiteArgs) -> Result<()> {
 /// `gracht suite report --out DIR SUITE…`: `report.md` (per suite folder: its table, the paired
 /// comparison of its methods, episodes and CPU time) and the box plots of each folder, rebuilt from
 /// the rows — nobody copies numbers by hand.
+/// `text` as inline Markdown code that no character of it can break out of: a newline is
+/// shown as `\n`, and the fence is longer than any run of backticks in it.
+fn markdown_code(text: &str) -> String {
+    let text = text.replace('\r', "\\r").replace('\n', "\\n");
+    let longest = text.split(|c| c != '`').map(str::len).max().unwrap_or(0);
+    let fence = "`".repeat(longest + 1);
+    let pad = if text.starts_with('`') || text.ends_with('`') {
+        " "
+    } else {
+        ""
+    };
+    format!("{fence}{pad}{text}{pad}{fence}")
+}
+
 fn report(a: &SuiteArgs) -> Result<()> {
     if a.shards.is_empty() {
         anyhow::bail!("gracht suite report --out DIR SUITE…: give the suite folders to report on");
@@ -407,9 +421,9 @@ fn report(a: &SuiteArgs) -> Result<()> {
             .with_context(|| format!("cannot create {}", plots.display()))?;
         write_plots(&plots, &cfg, &rows)?;
         md += &format!(
-            "\n## {} — `{}`\n\n{} of {} episodes finished; {:.2} CPU-hours of episodes ({:.0} s each on average, one core per episode). Box plots: `{sub}/distance.png`, `{sub}/time.png`.\n\n{}\n### Paired outcomes (the same experiments)\n\n{}",
+            "\n## {} — {}\n\n{} of {} episodes finished; {:.2} CPU-hours of episodes ({:.0} s each on average, one core per episode). Box plots: `{sub}/distance.png`, `{sub}/time.png`.\n\n{}\n### Paired outcomes (the same experiments)\n\n{}",
             cfg.suite,
-            dir.display(),
+            markdown_code(&dir.display().to_string()),
             rows.len(),
             planned,
             cpu_s / 3600.0,
@@ -466,4 +480,20 @@ fn write_plots(dir: &Path, cfg: &SuiteConfig, rows: &[RunRow]) -> Result<()> {
         write_box_plot(&dir.join(file), &title, unit, &labels, &groups)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_folder_name_cannot_break_out_of_its_code_span() {
+        assert_eq!(markdown_code("runs/high"), "`runs/high`");
+        assert_eq!(markdown_code("a`b"), "``a`b``");
+        let odd = markdown_code("x`\n## injected");
+        assert!(
+            !odd.contains('\n') && odd.starts_with("``") && odd.contains("\\n## injected"),
+            "{odd}"
+        );
+    }
 }

@@ -404,6 +404,21 @@ fn a_suite_resumes_from_a_kept_runs_csv() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("also on line 2"), "{err}");
+    // The right seed with another index: the message says what differs (not the seed twice).
+    let mut f: Vec<String> = lines[1].split(',').map(str::to_string).collect();
+    f[2] = "7".into();
+    std::fs::write(
+        kept.path().join("runs.csv"),
+        [lines[0].clone(), f.join(",")].join("\n"),
+    )
+    .unwrap();
+    let err = import_csv(d.path(), &both, &kept.path().join("runs.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("index 7 here") && !err.contains("has seed"),
+        "{err}"
+    );
     assert!(!d.path().join("config.toml").exists());
 }
 

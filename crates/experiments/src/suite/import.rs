@@ -87,10 +87,16 @@ pub fn import_csv(
             report.other_weights += 1;
             continue;
         }
-        if row.seed != e.seed || row.map != e.map || row.index != e.index {
+        if row.seed != e.seed {
             return Err(at(format!(
                 "experiment {} has seed {} here and {} in this suite: the file is of another suite, seed or regions",
                 row.experiment, row.seed, e.seed
+            )));
+        }
+        if row.map != e.map || row.index != e.index {
+            return Err(at(format!(
+                "experiment {} is on map {} with index {} here, on {} with index {} in this suite",
+                row.experiment, row.map, row.index, e.map, e.index
             )));
         }
         if row.n_vessels != cfg.n_vessels {
