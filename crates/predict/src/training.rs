@@ -869,16 +869,14 @@ pub fn train(
     train_from(dir, data, cfg, None, progress)
 }
 
-/// [`train`], starting from the weights, normalisation and map encoder of `init` when given
-/// (fine-tuning): `cfg.features` and `cfg.model` must be `init`'s, and `cfg.fine_tuned_from`
-/// its weights id.
-pub fn train_from(
+/// Checks a fine-tuning start against `cfg` (its features, widths and weights id) and claims
+/// `dir`: a folder with another run's configuration is refused (a run may be resumed with other
+/// limits only); `cfg` is written there.
+fn claim_folder(
     dir: &Path,
-    mut data: TrainingData,
     cfg: &TrainingConfig,
     init_model: Option<&InitModel>,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<TrainReport, PredictError> {
+) -> Result<(), PredictError> {
     cfg.validate()?;
     if let Some(im) = init_model {
         let cp = im.dir.join(CONFIG_FILE);
@@ -925,6 +923,79 @@ pub fn train_from(
         }
     }
     write_json(&cfg_path, cfg)?;
+    Ok(())
+}
+
+/// Synthetic moored and drifting boats, as a 1 Hz tracker sees them, added to the training
+/// tracks of every training map (`[moored]`).
+fn add_moored(
+    data: &mut TrainingData,
+    m: &MooredTracks,
+    fc: &FeatureConfig,
+    seed: u64,
+) -> Result<(), PredictError> {
+    let names: std::collections::BTreeSet<String> =
+        data.train.tracks.iter().map(|t| t.map.clone()).collect();
+    for (i, name) in names.iter().enumerate() {
+        let recs = crate::synthetic::moored(
+            &data.maps[name],
+            name,
+            m.tracks_per_map,
+            m.duration_s,
+            m.max_drift_mps,
+            (m.clearance_min_m, m.clearance_max_m),
+            m.quantum_m,
+            MOORED_EXPERIMENT_BASE + (i as u64) * 1_000_000,
+            0,
+            splitmix(seed ^ splitmix(i as u64 + 0x300)),
+        );
+        data.train
+            .tracks
+            .extend(crate::data::tracks_from_records(&recs, fc, None)?.tracks);
+    }
+    Ok(())
+}
+
+/// The validation windows: evenly spaced up to `max_validation_windows`, over the whole split
+/// (the NLL) or per map (the worst FDE ratio).
+fn validation_windows(
+    validation: &crate::data::Tracks,
+    fc: &FeatureConfig,
+    cfg: &TrainingConfig,
+) -> Vec<WindowRef> {
+    match cfg.validation_metric {
+        ValidationMetric::Nll => evenly_spaced(
+            validation.windows(fc, cfg.validation_stride),
+            cfg.max_validation_windows,
+        ),
+        // Up to the limit of every map.
+        ValidationMetric::WorstFdeRatio => {
+            let mut by_map: BTreeMap<&str, Vec<WindowRef>> = BTreeMap::new();
+            for w in validation.windows(fc, cfg.validation_stride) {
+                by_map
+                    .entry(validation.tracks[w.track as usize].map.as_str())
+                    .or_default()
+                    .push(w);
+            }
+            by_map
+                .into_values()
+                .flat_map(|w| evenly_spaced(w, cfg.max_validation_windows))
+                .collect()
+        }
+    }
+}
+
+/// [`train`], starting from the weights, normalisation and map encoder of `init` when given
+/// (fine-tuning): `cfg.features` and `cfg.model` must be `init`'s, and `cfg.fine_tuned_from`
+/// its weights id.
+pub fn train_from(
+    dir: &Path,
+    mut data: TrainingData,
+    cfg: &TrainingConfig,
+    init_model: Option<&InitModel>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<TrainReport, PredictError> {
+    claim_folder(dir, cfg, init_model)?;
     let started = Instant::now();
     let device = training_device();
     let fc = &cfg.features;
@@ -941,25 +1012,7 @@ pub fn train_from(
     data.train.check_maps(&data.maps)?;
     data.validation.check_maps(&data.maps)?;
     if let Some(m) = &cfg.moored {
-        let names: std::collections::BTreeSet<String> =
-            data.train.tracks.iter().map(|t| t.map.clone()).collect();
-        for (i, name) in names.iter().enumerate() {
-            let recs = crate::synthetic::moored(
-                &data.maps[name],
-                name,
-                m.tracks_per_map,
-                m.duration_s,
-                m.max_drift_mps,
-                (m.clearance_min_m, m.clearance_max_m),
-                m.quantum_m,
-                MOORED_EXPERIMENT_BASE + (i as u64) * 1_000_000,
-                0,
-                splitmix(cfg.seed ^ splitmix(i as u64 + 0x300)),
-            );
-            data.train
-                .tracks
-                .extend(crate::data::tracks_from_records(&recs, fc, None)?.tracks);
-        }
+        add_moored(&mut data, m, fc, cfg.seed)?;
     }
     let norm = match init_model {
         Some(im) => im.normalisation.clone(),
@@ -969,26 +1022,7 @@ pub fn train_from(
     data.train.compute_features(fc, &norm);
     data.validation.compute_features(fc, &norm);
     let train_windows = data.train.windows(fc, cfg.train_stride);
-    let val_windows = match cfg.validation_metric {
-        ValidationMetric::Nll => evenly_spaced(
-            data.validation.windows(fc, cfg.validation_stride),
-            cfg.max_validation_windows,
-        ),
-        // Up to the limit of every map.
-        ValidationMetric::WorstFdeRatio => {
-            let mut by_map: BTreeMap<&str, Vec<WindowRef>> = BTreeMap::new();
-            for w in data.validation.windows(fc, cfg.validation_stride) {
-                by_map
-                    .entry(data.validation.tracks[w.track as usize].map.as_str())
-                    .or_default()
-                    .push(w);
-            }
-            by_map
-                .into_values()
-                .flat_map(|w| evenly_spaced(w, cfg.max_validation_windows))
-                .collect()
-        }
-    };
+    let val_windows = validation_windows(&data.validation, fc, cfg);
     if train_windows.is_empty() {
         return Err(PredictError::Data(format!(
             "no training windows: every training track is shorter than {} grid steps ({:.1} s)",
