@@ -157,59 +157,34 @@ fn a_preset_file_of_ones_own_is_drawn_by_the_viewers_and_unknown_names_name_the_
         e.contains("harbour-launch") && e.contains("--vessel-presets"),
         "{e}"
     );
-    // With a preset file that lacks it: the file is named.
+    // A preset file that lacks it, or has a bad value: the file (and preset and key) named.
     let other = tmp.path().join("boats.toml");
-    std::fs::write(
-        &other,
-        std::fs::read_to_string(&boat)
+    let refused = |edit: (&str, &str)| -> String {
+        let edited = std::fs::read_to_string(&boat)
             .unwrap()
-            .replace("[harbour-launch]", "[tug]"),
-    )
-    .unwrap();
-    let o = gracht_in(
-        tmp.path(),
-        &[
-            "run",
-            "--map",
-            "PG",
-            "--vessel-presets",
-            other.to_str().unwrap(),
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            "x",
-            "--quiet",
-        ],
-    );
-    let e = text(&o);
-    assert!(
-        !o.status.success() && e.contains("boats.toml") && e.contains("tug"),
-        "{e}"
-    );
-    // A bad value in it names the file, the preset and the key.
-    std::fs::write(
-        &other,
-        std::fs::read_to_string(&boat)
-            .unwrap()
-            .replace("beam_m = 2.2", "beam_m = -2.2"),
-    )
-    .unwrap();
-    let o = gracht_in(
-        tmp.path(),
-        &[
-            "run",
-            "--map",
-            "PG",
-            "--vessel-presets",
-            other.to_str().unwrap(),
-            "--config",
-            cfg.to_str().unwrap(),
-            "--out",
-            "x",
-            "--quiet",
-        ],
-    );
-    let e = text(&o);
+            .replace(edit.0, edit.1);
+        std::fs::write(&other, edited).unwrap();
+        let o = gracht_in(
+            tmp.path(),
+            &[
+                "run",
+                "--map",
+                "PG",
+                "--vessel-presets",
+                other.to_str().unwrap(),
+                "--config",
+                cfg.to_str().unwrap(),
+                "--out",
+                "x",
+                "--quiet",
+            ],
+        );
+        assert!(!o.status.success(), "{}", text(&o));
+        text(&o)
+    };
+    let e = refused(("[harbour-launch]", "[tug]"));
+    assert!(e.contains("boats.toml") && e.contains("tug"), "{e}");
+    let e = refused(("beam_m = 2.2", "beam_m = -2.2"));
     assert!(
         e.contains("boats.toml") && e.contains("harbour-launch") && e.contains("beam_m"),
         "{e}"
