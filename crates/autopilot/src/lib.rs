@@ -98,7 +98,7 @@ impl From<ExperimentError> for AutopilotError {
 
 /// The planner's settings, the cost terms' weights and which learned model the `-lbm` methods
 /// load. The defaults are gracht's (`configs/default.toml`).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct AutopilotConfig {
     pub planner: PlannerConfig,
     pub cost: CostConfig,
@@ -109,12 +109,14 @@ pub struct AutopilotConfig {
     pub goal_tolerance_m: f64,
 }
 
-impl AutopilotConfig {
-    fn tolerance(&self) -> f64 {
-        if self.goal_tolerance_m > 0.0 {
-            self.goal_tolerance_m
-        } else {
-            gracht_world::SimConfig::default().goal_tolerance_m
+impl Default for AutopilotConfig {
+    fn default() -> Self {
+        Self {
+            planner: PlannerConfig::default(),
+            cost: CostConfig::default(),
+            predictors: PredictorOptions::default(),
+            own_id: 0,
+            goal_tolerance_m: gracht_world::SimConfig::default().goal_tolerance_m,
         }
     }
 }
@@ -220,14 +222,6 @@ impl Autopilot {
             Some(p) => p,
             None => VesselParams::preset(&map.vessel)?,
         };
-        config
-            .planner
-            .validate()
-            .map_err(|e| AutopilotError::Config(e.to_string()))?;
-        config
-            .cost
-            .validate()
-            .map_err(|e| AutopilotError::Config(e.to_string()))?;
         let parsed =
             Method::parse_with(method, &config.predictors).map_err(|e| AutopilotError::Method {
                 method: method.into(),
@@ -322,7 +316,8 @@ impl Autopilot {
             return Err(AutopilotError::NoGoal);
         };
         follower.update(obs.own.position());
-        let arrived = obs.own.position().distance(follower.route.goal()) <= self.config.tolerance();
+        let arrived =
+            obs.own.position().distance(follower.route.goal()) <= self.config.goal_tolerance_m;
         let own_goal = follower_goal(
             &self.map,
             follower,
@@ -451,12 +446,7 @@ impl Autopilot {
         {
             return Err(bad(format!("time goes back (the last was {last} s)")));
         }
-        let finite = |q: &VesselState| {
-            [q.x, q.y, q.heading, q.vx, q.vy, q.yaw_rate]
-                .iter()
-                .all(|v| v.is_finite())
-        };
-        if !finite(&obs.own) {
+        if !obs.own.is_finite() {
             return Err(bad(format!("own state is not finite: {:?}", obs.own)));
         }
         let mut ids = std::collections::BTreeSet::new();
@@ -470,7 +460,7 @@ impl Autopilot {
             if !ids.insert(n.id) {
                 return Err(bad(format!("neighbours[{i}]: id {} repeats", n.id)));
             }
-            if !finite(&n.state) {
+            if !n.state.is_finite() {
                 return Err(bad(format!(
                     "neighbours[{i}] (id {}): state is not finite",
                     n.id

@@ -304,11 +304,7 @@ fn save_scenario(
     presets: Option<&Path>,
     seed: u64,
 ) -> Result<()> {
-    let absolute = |p: &str| -> String {
-        std::fs::canonicalize(p)
-            .map(|a| a.display().to_string())
-            .unwrap_or_else(|_| p.to_string())
-    };
+    let absolute = |p: &str| gracht_world::scenario_file::absolute_path(Path::new(""), p);
     let map = match gracht_world::shipped::find_shipped(map_source) {
         Some(_) => map_source.to_string(),
         None => absolute(map_source),

@@ -305,6 +305,15 @@ pub struct OrientedRect {
 }
 
 impl OrientedRect {
+    /// The same rectangle `margin` larger on every side.
+    pub fn grown(&self, margin: f64) -> OrientedRect {
+        OrientedRect {
+            half_length: self.half_length + margin,
+            half_beam: self.half_beam + margin,
+            ..*self
+        }
+    }
+
     /// Unit vectors along (bow) and across (port) the hull.
     pub fn axes(&self) -> (Vec2, Vec2) {
         let fwd = Vec2::from_angle(self.heading);

@@ -244,9 +244,7 @@ fn check_candidate(
     let heading = (ahead - start).angle();
     let state = VesselState::at_rest(start, heading);
     let hull = vessel.hull(start, heading);
-    let mut grown = hull;
-    grown.half_length += req.obstacle_margin_m;
-    grown.half_beam += req.obstacle_margin_m;
+    let grown = hull.grown(req.obstacle_margin_m);
     if map.hull_collides(&grown) {
         return Err("start hull too close to an obstacle".into());
     }

@@ -296,17 +296,7 @@ impl ScenarioFile {
     /// The same file with every path it names (map, preset file, tracks) absolute, read from
     /// `base` (the folder the paths were relative to): a copy that sails from anywhere.
     pub fn with_absolute_paths(mut self, base: &Path) -> Self {
-        let abs = |p: &str| -> String {
-            let path = Path::new(p);
-            if path.is_absolute() {
-                return p.to_string();
-            }
-            let joined = base.join(path);
-            std::fs::canonicalize(&joined)
-                .unwrap_or(joined)
-                .display()
-                .to_string()
-        };
+        let abs = |p: &str| absolute_path(base, p);
         if let Some(m) = &self.map
             && crate::shipped::find_shipped(m).is_none()
         {
@@ -473,6 +463,20 @@ impl ScenarioFile {
     }
 }
 
+/// `p` made absolute: resolved against `base` unless it already is, with links and `..`
+/// resolved where the file exists.
+pub fn absolute_path(base: &Path, p: &str) -> String {
+    let path = Path::new(p);
+    if path.is_absolute() {
+        return p.to_string();
+    }
+    let joined = base.join(path);
+    std::fs::canonicalize(&joined)
+        .unwrap_or(joined)
+        .display()
+        .to_string()
+}
+
 /// Errors about one vessel of a scenario file: its key (`vessels[i]`) and kind.
 struct Keyed<'a> {
     origin: &'a str,
@@ -534,25 +538,17 @@ impl Keyed<'_> {
         let autonomous = kind == VesselKind::Autonomous;
         // An autonomous vessel starting with its hull against the quay collides before it
         // can turn away: keep it a margin off (traffic may lie alongside, as recorded).
-        if autonomous {
-            let mut pts = Vec::new();
-            hull.sample_points(0.5 * map.grid.resolution_m, &mut pts);
-            let gap = pts
-                .iter()
-                .map(|p| map.clearance(*p))
-                .fold(f64::INFINITY, f64::min);
-            if gap < START_CLEARANCE_M {
-                return Err(self.err(
-                    "start",
-                    format!(
-                        "({:.1}, {:.1}): the hull at heading {:.0}° is {gap:.2} m from land on {} (an autonomous vessel starts at least {START_CLEARANCE_M} m clear)",
-                        start.x,
-                        start.y,
-                        heading.to_degrees(),
-                        map.name
-                    ),
-                ));
-            }
+        if autonomous && map.hull_collides(&hull.grown(START_CLEARANCE_M)) {
+            return Err(self.err(
+                "start",
+                format!(
+                    "({:.1}, {:.1}): the hull at heading {:.0}° is within {START_CLEARANCE_M} m of land on {} (an autonomous vessel starts at least that far clear)",
+                    start.x,
+                    start.y,
+                    heading.to_degrees(),
+                    map.name
+                ),
+            ));
         }
         for (j, o) in before.iter().enumerate() {
             // Traffic may overlap traffic (moored side by side in a recording).
