@@ -85,10 +85,32 @@ pub struct GenerateArgs {
     pub quiet: bool,
 }
 
+/// Refuses a generated dataset folder (one with `metadata.json`) that `dataset check` would
+/// refuse, before anything reads it: a folder whose files disagree is not data. A folder without
+/// `metadata.json` (trajectories and splits made by hand) has nothing to check it against.
+pub fn refuse_unchecked(dir: &std::path::Path) -> Result<()> {
+    if !dir.join("metadata.json").exists() {
+        return Ok(());
+    }
+    let problems = dataset::check(dir)?;
+    if problems.is_empty() {
+        return Ok(());
+    }
+    let shown: Vec<&str> = problems.iter().take(3).map(String::as_str).collect();
+    bail!(
+        "{}: not a consistent dataset ({} problem(s), e.g. {}); `gracht dataset check {}` lists them",
+        dir.display(),
+        problems.len(),
+        shown.join("; "),
+        dir.display()
+    )
+}
+
 pub fn run(cmd: DatasetCommand) -> Result<()> {
     match cmd {
         DatasetCommand::Generate(a) => generate(a),
         DatasetCommand::Stats { dir } => {
+            refuse_unchecked(&dir)?;
             crate::say_raw!("{}", dataset::stats_table(&dir)?)?;
             Ok(())
         }
@@ -112,7 +134,10 @@ pub fn run(cmd: DatasetCommand) -> Result<()> {
             experiments,
             seed,
             width,
-        } => show(&dir, &out, per_map, experiments.as_deref(), seed, width),
+        } => {
+            refuse_unchecked(&dir)?;
+            show(&dir, &out, per_map, experiments.as_deref(), seed, width)
+        }
         DatasetCommand::Merge { out, shards } => {
             let cfg = dataset::merge(&out, &shards)?;
             crate::say!(

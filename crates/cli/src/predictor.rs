@@ -297,6 +297,7 @@ fn train(a: TrainArgs) -> Result<()> {
         init.as_ref(),
         a.max_steps.map(|n| n as usize),
     )?;
+    crate::dataset::refuse_unchecked(&a.data)?;
     let (mut records, splits) = read_dataset(&a.data)?;
     let mut maps = load_maps(&mut records, None)?;
     let fc = &cfg.features;
@@ -383,6 +384,7 @@ fn eval(a: EvalArgs) -> Result<()> {
         None => gracht_predict::shipped::load()?,
     };
     let (mut records, ids) = if a.data.is_dir() {
+        crate::dataset::refuse_unchecked(&a.data)?;
         let (records, splits) = read_dataset(&a.data)?;
         let ids = if a.split == "all" {
             None

@@ -1620,3 +1620,160 @@ fn dataset_check_takes_a_single_trajectory_file() {
     let e = assert_error(&gracht(&["dataset", "check", txt.to_str().unwrap()]));
     assert!(e.contains(".parquet or .csv"), "{e}");
 }
+
+/// A folder another gracht process is writing (its lock held, here by the test) is refused by
+/// `suite`, `dataset generate` (the whole dataset, and a shard another process runs) and
+/// `predictor train`, before anything is written; the lock's holder gone, they run.
+#[test]
+fn folders_that_another_process_writes_are_refused() {
+    use gracht_world::files::{FileLock, LockKind};
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/tiny.toml");
+    let hold = |folder: &Path, name: &str, kind| {
+        std::fs::create_dir_all(folder).unwrap();
+        FileLock::try_acquire(&folder.join(name), kind)
+            .unwrap()
+            .unwrap()
+    };
+    let suite = dir.path().join("suite");
+    let held = hold(&suite, ".lock", LockKind::Exclusive);
+    let suite_args = [
+        "suite",
+        "decoupled",
+        "--maps",
+        "OC",
+        "--experiments",
+        "1",
+        "--methods",
+        "mppi-cvm",
+        "--config",
+        cfg,
+        "--quiet",
+        "--out",
+        suite.to_str().unwrap(),
+    ];
+    let e = assert_error(&gracht(&suite_args));
+    assert!(e.contains("another gracht process"), "{e}");
+    assert!(!suite.join("config.toml").exists());
+    drop(held);
+    let o = gracht(&suite_args);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let ds = dir.path().join("ds");
+    let generate = |extra: &[&str]| {
+        let mut args = vec![
+            "dataset",
+            "generate",
+            "--preset",
+            "tiny",
+            "--quiet",
+            "--out",
+            ds.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        gracht(&args)
+    };
+    // A whole generation holds the folder: a second one (another seed, say) is refused.
+    let held = hold(&ds, ".lock", LockKind::Exclusive);
+    let e = assert_error(&generate(&["--seed", "5"]));
+    assert!(e.contains("another gracht process"), "{e}");
+    assert!(!ds.join("config.json").exists());
+    let e = assert_error(&generate(&["--shard", "0/2"]));
+    assert!(e.contains("another gracht process"), "{e}");
+    drop(held);
+    // Shards run beside each other, but not the same shard twice nor the whole dataset.
+    let shard = hold(&ds, ".shard-0-of-2.lock", LockKind::Exclusive);
+    let others = hold(&ds, ".lock", LockKind::Shared);
+    let e = assert_error(&generate(&["--shard", "0/2"]));
+    assert!(e.contains(".shard-0-of-2.lock"), "{e}");
+    let e = assert_error(&generate(&[]));
+    assert!(e.contains("another gracht process"), "{e}");
+    let o = generate(&["--shard", "1/2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    drop((shard, others));
+    let o = generate(&["--shard", "0/2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = gracht(&["dataset", "check", ds.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let model = dir.path().join("model");
+    let held = hold(&model, ".lock", LockKind::Exclusive);
+    let train = || {
+        gracht(&[
+            "predictor",
+            "train",
+            "--data",
+            ds.to_str().unwrap(),
+            "--out",
+            model.to_str().unwrap(),
+            "--smoke",
+            "--max-steps",
+            "2",
+            "--validation-split",
+            "test",
+            "--quiet",
+        ])
+    };
+    let e = assert_error(&train());
+    assert!(e.contains("another gracht process"), "{e}");
+    assert!(!model.join("config.json").exists());
+    drop(held);
+    let o = train();
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// A generated dataset whose files disagree (here `config.json` rewritten with another seed, as
+/// two generations into one folder used to leave it) is refused by every reader, naming the
+/// problem, as `dataset check` refuses it.
+#[test]
+fn every_reader_refuses_a_dataset_that_check_refuses() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("ds");
+    let o = gracht(&[
+        "dataset",
+        "generate",
+        "--preset",
+        "tiny",
+        "--maps",
+        "open-crossing",
+        "--quiet",
+        "--out",
+        ds.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cfg_path = ds.join("config.json");
+    let mut cfg: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cfg_path).unwrap()).unwrap();
+    cfg["seed"] = serde_json::json!(cfg["seed"].as_u64().unwrap() + 1);
+    std::fs::write(&cfg_path, serde_json::to_string_pretty(&cfg).unwrap()).unwrap();
+    let d = ds.to_str().unwrap();
+    let pics = dir.path().join("pics");
+    let model = dir.path().join("model");
+    let o = gracht(&["dataset", "check", d]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("config.json and metadata.json disagree"));
+    for args in [
+        vec!["dataset", "stats", d],
+        vec!["dataset", "show", d, "--out", pics.to_str().unwrap()],
+        vec![
+            "predictor",
+            "train",
+            "--data",
+            d,
+            "--out",
+            model.to_str().unwrap(),
+            "--smoke",
+            "--validation-split",
+            "test",
+            "--quiet",
+        ],
+        vec!["predictor", "eval", "--data", d, "--split", "all"],
+    ] {
+        let e = assert_error(&gracht(&args));
+        assert!(
+            e.contains("config.json and metadata.json disagree"),
+            "{args:?}: {e}"
+        );
+    }
+    assert!(!pics.exists() && !model.exists());
+}

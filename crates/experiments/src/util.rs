@@ -95,6 +95,39 @@ impl SeededExperiment {
     }
 }
 
+/// The lock file of a folder that suites and datasets write (`.lock` inside it).
+pub(crate) const LOCK_FILE: &str = ".lock";
+
+/// Takes `dir/NAME` (created with `dir`) as `kind`, or fails saying that another gracht process
+/// is writing the folder.
+pub(crate) fn lock_folder(
+    dir: &Path,
+    name: &str,
+    kind: gracht_world::files::LockKind,
+) -> Result<gracht_world::files::FileLock, ExperimentError> {
+    std::fs::create_dir_all(dir).map_err(|e| ExperimentError::io(dir, e))?;
+    let path = dir.join(name);
+    gracht_world::files::FileLock::try_acquire(&path, kind)?.ok_or_else(|| {
+        ExperimentError::dataset(
+            dir,
+            format!(
+                "another gracht process is writing this folder (it holds {}); wait for it to finish or use another folder",
+                path.display()
+            ),
+        )
+    })
+}
+
+/// The short exclusive lock under which a folder's configuration is written or compared and a
+/// dataset finalised (`.claim.lock`), so that two processes starting at once cannot both write
+/// their configuration.
+pub(crate) fn claim_lock(dir: &Path) -> Result<gracht_world::files::FileLock, ExperimentError> {
+    std::fs::create_dir_all(dir).map_err(|e| ExperimentError::io(dir, e))?;
+    Ok(gracht_world::files::FileLock::wait_exclusive(
+        &dir.join(".claim.lock"),
+    )?)
+}
+
 /// Creates `dir` with its `subdirs` and writes its configuration file `config_name` (`text`).
 /// When the file exists the folder is being resumed: `compatible(old text)` must say it was
 /// started with a configuration that defines the same episodes, or the call fails with
@@ -107,6 +140,7 @@ pub(crate) fn claim_folder(
     compatible: impl FnOnce(&str) -> Result<bool, ExperimentError>,
     refusal: &str,
 ) -> Result<(), ExperimentError> {
+    let _claim = claim_lock(dir)?;
     for sub in subdirs {
         let d = dir.join(sub);
         std::fs::create_dir_all(&d).map_err(|e| ExperimentError::io(&d, e))?;

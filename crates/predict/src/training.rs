@@ -400,6 +400,8 @@ pub const NORMALISATION_FILE: &str = "normalisation.json";
 pub const ENCODER_FILE: &str = "encoder.safetensors";
 pub const MODEL_FILE: &str = "model.safetensors";
 pub const CURVE_FILE: &str = "curve.csv";
+/// The lock a training holds in its model folder while it runs.
+pub const LOCK_FILE: &str = ".lock";
 /// Every validation's FDE per map, the model's and CVM's.
 pub const VALIDATION_FILE: &str = "validation.csv";
 pub const CHECKPOINT_DIR: &str = "checkpoint";
@@ -871,12 +873,13 @@ pub fn train(
 
 /// Checks a fine-tuning start against `cfg` (its features, widths and weights id) and claims
 /// `dir`: a folder with another run's configuration is refused (a run may be resumed with other
-/// limits only); `cfg` is written there.
+/// limits only); `cfg` is written there. The returned lock refuses a second training into the
+/// folder while it lives.
 fn claim_folder(
     dir: &Path,
     cfg: &TrainingConfig,
     init_model: Option<&InitModel>,
-) -> Result<(), PredictError> {
+) -> Result<gracht_world::files::FileLock, PredictError> {
     cfg.validate()?;
     if let Some(im) = init_model {
         let cp = im.dir.join(CONFIG_FILE);
@@ -906,6 +909,20 @@ fn claim_folder(
         ));
     }
     std::fs::create_dir_all(dir).map_err(|e| PredictError::io(dir, e))?;
+    let lock_path = dir.join(LOCK_FILE);
+    let lock = gracht_world::files::FileLock::try_acquire(
+        &lock_path,
+        gracht_world::files::LockKind::Exclusive,
+    )?
+    .ok_or_else(|| {
+        PredictError::file(
+            dir,
+            format!(
+                "another gracht process is training into this folder (it holds {}); wait for it to finish or use another folder",
+                lock_path.display()
+            ),
+        )
+    })?;
     let cfg_path = dir.join(CONFIG_FILE);
     if cfg_path.exists() {
         // A run may be resumed with other limits (steps, wall time), nothing else.
@@ -923,7 +940,7 @@ fn claim_folder(
         }
     }
     write_json(&cfg_path, cfg)?;
-    Ok(())
+    Ok(lock)
 }
 
 /// Synthetic moored and drifting boats, as a 1 Hz tracker sees them, added to the training
@@ -995,7 +1012,7 @@ pub fn train_from(
     init_model: Option<&InitModel>,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<TrainReport, PredictError> {
-    claim_folder(dir, cfg, init_model)?;
+    let _lock = claim_folder(dir, cfg, init_model)?;
     let started = Instant::now();
     let device = training_device();
     let fc = &cfg.features;

@@ -68,6 +68,71 @@ pub fn write_atomic_with(
     })
 }
 
+/// How a [`FileLock`] is held.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LockKind {
+    /// One process at a time.
+    Exclusive,
+    /// Any number of processes at once, none while another holds it exclusively.
+    Shared,
+}
+
+/// An advisory lock on a lock file (`flock`), held while this value lives and released with it
+/// (also when the process dies). gracht takes one before writing a folder that another process
+/// could be writing too, so that two writers refuse each other instead of mixing their files.
+/// The lock file is left in place: removing it could let a third process lock a new file while
+/// the old one is still held.
+#[derive(Debug)]
+pub struct FileLock {
+    path: PathBuf,
+    _file: std::fs::File,
+}
+
+impl FileLock {
+    /// Takes the lock on `path` (created when missing) without waiting: `Ok(None)` when another
+    /// process holds a conflicting one.
+    pub fn try_acquire(path: &Path, kind: LockKind) -> Result<Option<Self>, WorldError> {
+        let file = Self::open(path)?;
+        let got = match kind {
+            LockKind::Exclusive => file.try_lock(),
+            LockKind::Shared => file.try_lock_shared(),
+        };
+        match got {
+            Ok(()) => Ok(Some(Self {
+                path: path.to_path_buf(),
+                _file: file,
+            })),
+            Err(std::fs::TryLockError::WouldBlock) => Ok(None),
+            Err(std::fs::TryLockError::Error(e)) => Err(WorldError::io(path, e)),
+        }
+    }
+
+    /// Takes the lock on `path` exclusively, waiting for other holders (for short critical
+    /// sections only, such as writing a folder's configuration).
+    pub fn wait_exclusive(path: &Path) -> Result<Self, WorldError> {
+        let file = Self::open(path)?;
+        file.lock().map_err(|e| WorldError::io(path, e))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            _file: file,
+        })
+    }
+
+    fn open(path: &Path) -> Result<std::fs::File, WorldError> {
+        std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(path)
+            .map_err(|e| WorldError::io(path, e))
+    }
+
+    /// The lock file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -91,5 +156,40 @@ mod tests {
         assert!(err.to_string().contains("a.csv"), "{err}");
         assert_eq!(std::fs::read(&p).unwrap(), b"old");
         assert!(!temporary_path(&p).exists());
+    }
+
+    #[test]
+    fn locks_refuse_conflicting_holders_and_release_on_drop() {
+        let dir = std::env::temp_dir().join(format!("gracht-lock-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(".lock");
+        let a = FileLock::try_acquire(&p, LockKind::Exclusive).unwrap();
+        assert!(a.is_some());
+        assert!(
+            FileLock::try_acquire(&p, LockKind::Exclusive)
+                .unwrap()
+                .is_none()
+        );
+        assert!(
+            FileLock::try_acquire(&p, LockKind::Shared)
+                .unwrap()
+                .is_none()
+        );
+        drop(a);
+        let s1 = FileLock::try_acquire(&p, LockKind::Shared).unwrap();
+        let s2 = FileLock::try_acquire(&p, LockKind::Shared).unwrap();
+        assert!(s1.is_some() && s2.is_some());
+        assert!(
+            FileLock::try_acquire(&p, LockKind::Exclusive)
+                .unwrap()
+                .is_none()
+        );
+        drop((s1, s2));
+        assert!(
+            FileLock::try_acquire(&p, LockKind::Exclusive)
+                .unwrap()
+                .is_some()
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

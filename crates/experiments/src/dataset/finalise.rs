@@ -97,6 +97,8 @@ pub(super) fn verify_part(dir: &Path, s: &ExperimentSummary) -> Result<(), Exper
 /// Writes `trajectories.parquet`, `metadata.json` and `splits.json` when every planned experiment
 /// is present. Returns whether it did.
 pub fn finalise_if_complete(dir: &Path, cfg: &DatasetConfig) -> Result<bool, ExperimentError> {
+    // Two shards finishing at once would write the same files through the same temporaries.
+    let _claim = crate::util::claim_lock(dir)?;
     if !missing(dir, cfg).is_empty() {
         return Ok(false);
     }
@@ -154,6 +156,11 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<DatasetConfig, Experiment
             ));
         }
     }
+    let _lock = crate::util::lock_folder(
+        out,
+        crate::util::LOCK_FILE,
+        gracht_world::files::LockKind::Exclusive,
+    )?;
     claim(out, &cfg)?;
     for s in shards {
         for e in cfg.plan() {

@@ -96,6 +96,7 @@ pub fn generate(
     progress: &(dyn Fn(&ExperimentSummary) + Sync),
 ) -> Result<GenerateReport, ExperimentError> {
     cfg.validate()?;
+    let _locks = lock_shard(dir, shard)?;
     claim(dir, cfg)?;
     let mine: Vec<PlannedExperiment> = cfg
         .plan()
@@ -124,6 +125,28 @@ pub fn generate(
         frames,
         finalised,
     })
+}
+
+/// The locks of a generation of `shard` into `dir`: the whole dataset takes the folder's lock
+/// exclusively; a shard takes it shared (shards of one dataset run at once, as a Slurm job array
+/// does) and its own shard's lock exclusively, so the same shard twice is refused.
+fn lock_shard(
+    dir: &Path,
+    shard: Shard,
+) -> Result<Vec<gracht_world::files::FileLock>, ExperimentError> {
+    use crate::util::{LOCK_FILE, lock_folder};
+    use gracht_world::files::LockKind;
+    if shard.is_all() {
+        return Ok(vec![lock_folder(dir, LOCK_FILE, LockKind::Exclusive)?]);
+    }
+    Ok(vec![
+        lock_folder(dir, LOCK_FILE, LockKind::Shared)?,
+        lock_folder(
+            dir,
+            &format!(".shard-{}-of-{}.lock", shard.index, shard.count),
+            LockKind::Exclusive,
+        )?,
+    ])
 }
 
 /// Experiments of the whole dataset that are not yet in `dir`.

@@ -125,7 +125,7 @@ pub fn import_csv(
         rows.push((e.clone(), row));
     }
     refuse_other_weights(dir, cfg)?;
-    claim(dir, cfg)?;
+    let _lock = claim(dir, cfg)?;
     for (e, row) in rows {
         let p = row_path(dir, &e, &row.method);
         if p.exists() {

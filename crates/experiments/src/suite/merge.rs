@@ -158,7 +158,7 @@ pub fn merge(
     for dir in given.values() {
         load_rows(dir, &cfg)?;
     }
-    claim(out, &cfg)?;
+    let _lock = claim(out, &cfg)?;
     if read_shard(out)? != Shard::ALL {
         return Err(ExperimentError::dataset(
             &out.join("shard.json"),

@@ -182,7 +182,7 @@ pub fn run_suite_shard(
     }
     // Rows of other predictor weights are refused before anything is written or sailed.
     refuse_other_weights(dir, cfg)?;
-    claim(dir, cfg)?;
+    let _lock = claim(dir, cfg)?;
     claim_shard(dir, shard)?;
     load_rows(dir, cfg)?;
     let methods: Vec<Method> = cfg

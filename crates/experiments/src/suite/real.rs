@@ -326,6 +326,11 @@ pub fn run_real_suite(
     let text = toml::to_string_pretty(cfg)
         .map_err(|e| ExperimentError::Invalid(format!("cannot write the suite config: {e}")))?;
     let cfg_path = dir.join("config.toml");
+    let _lock = crate::util::lock_folder(
+        dir,
+        crate::util::LOCK_FILE,
+        gracht_world::files::LockKind::Exclusive,
+    )?;
     claim_folder(
         dir,
         &["rows", "trajectories"],

@@ -146,8 +146,17 @@ pub fn read_config(dir: &Path) -> Result<SuiteConfig, ExperimentError> {
     toml::from_str(&text).map_err(|e| ExperimentError::dataset(&path, e.to_string()))
 }
 
-/// Writes `config.toml`, or checks that the folder being resumed ran the same experiments.
-pub(super) fn claim(dir: &Path, cfg: &SuiteConfig) -> Result<(), ExperimentError> {
+/// Writes `config.toml`, or checks that the folder being resumed ran the same experiments; the
+/// returned lock refuses every other process writing the folder while it lives.
+pub(super) fn claim(
+    dir: &Path,
+    cfg: &SuiteConfig,
+) -> Result<gracht_world::files::FileLock, ExperimentError> {
+    let lock = crate::util::lock_folder(
+        dir,
+        crate::util::LOCK_FILE,
+        gracht_world::files::LockKind::Exclusive,
+    )?;
     let text = toml::to_string_pretty(cfg)
         .map_err(|e| ExperimentError::Invalid(format!("cannot write the suite config: {e}")))?;
     let path = dir.join("config.toml");
@@ -162,7 +171,8 @@ pub(super) fn claim(dir: &Path, cfg: &SuiteConfig) -> Result<(), ExperimentError
             Ok(old.same_experiments(cfg))
         },
         "this folder holds a suite run with a different seed, regions, vessel, simulator, planner or cost configuration; resume it with the same settings or use a new folder",
-    )
+    )?;
+    Ok(lock)
 }
 
 /// The shard a suite folder holds (`shard.json`; none: the whole suite).
