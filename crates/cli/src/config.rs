@@ -46,7 +46,7 @@ impl RunConfig {
         let cfg: RunConfig = match path {
             None => RunConfig::default(),
             Some(p) => {
-                let text = std::fs::read_to_string(p)
+                let text = gracht_world::files::read_text(p)
                     .with_context(|| format!("cannot read config {}", p.display()))?;
                 toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
             }
@@ -62,7 +62,7 @@ impl RunConfig {
 
     /// Whether the TOML file at `path` sets the key `path_keys` (e.g. `["planner", "seed"]`).
     pub fn file_sets(path: &Path, keys: &[&str]) -> Result<bool> {
-        let text = std::fs::read_to_string(path)
+        let text = gracht_world::files::read_text(path)
             .with_context(|| format!("cannot read config {}", path.display()))?;
         let mut v: toml::Value =
             toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;

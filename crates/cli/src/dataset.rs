@@ -175,7 +175,7 @@ pub fn override_from_file<T>(cfg: &T, p: &Path, allowed: &[&str]) -> Result<T>
 where
     T: serde::Serialize + serde::de::DeserializeOwned,
 {
-    let text = std::fs::read_to_string(p)
+    let text = gracht_world::files::read_text(p)
         .with_context(|| format!("cannot read config {}", p.display()))?;
     let over: toml::Value =
         toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
@@ -294,7 +294,7 @@ fn show(
     use rand::seq::SliceRandom;
     let meta: dataset::Metadata = {
         let p = dir.join("metadata.json");
-        let text = std::fs::read_to_string(&p)
+        let text = gracht_world::files::read_text(&p)
             .with_context(|| format!("cannot read {} (is the dataset complete?)", p.display()))?;
         serde_json::from_str(&text).with_context(|| format!("{}", p.display()))?
     };

@@ -17,6 +17,13 @@ pub enum PredictorCommand {
     /// Displacement error per prediction step, LBM vs constant velocity, per map (Fig. 4 PNGs,
     /// table.md, eval.json).
     Eval(EvalArgs),
+    /// Record the SHA-256 of a model folder's files (SHA256SUMS) after checking that they load
+    /// as a model: for a folder you trust that was written before checksums, or by hand. gracht
+    /// writes SHA256SUMS with every model it trains and refuses a folder whose files differ.
+    Seal {
+        /// The model folder.
+        dir: PathBuf,
+    },
 }
 
 #[derive(Debug, Args)]
@@ -140,11 +147,22 @@ pub fn run(cmd: PredictorCommand) -> Result<()> {
     match cmd {
         PredictorCommand::Train(a) => train(a),
         PredictorCommand::Eval(a) => eval(a),
+        PredictorCommand::Seal { dir } => {
+            let files = gracht_predict::inference::ModelFiles::read_unverified(&dir)?;
+            LbmPredictor::from_files(files, &dir)?;
+            gracht_predict::checksums::seal(&dir)?;
+            crate::say!(
+                "{}: wrote {}",
+                dir.display(),
+                gracht_predict::checksums::CHECKSUMS_FILE
+            )?;
+            Ok(())
+        }
     }
 }
 
 fn read_config(p: &Path) -> Result<TrainingConfig> {
-    let text = std::fs::read_to_string(p)
+    let text = gracht_world::files::read_text(p)
         .with_context(|| format!("cannot read config {}", p.display()))?;
     let is_toml = p.extension().is_some_and(|e| e == "toml");
     if is_toml {
@@ -170,7 +188,7 @@ fn resolve_config(
     let mut cfg = match (config, init) {
         (Some(p), Some(im)) => {
             // Features and widths default to the starting model's.
-            let text = std::fs::read_to_string(p)
+            let text = gracht_world::files::read_text(p)
                 .with_context(|| format!("cannot read config {}", p.display()))?;
             let mut given: toml::Table = if p.extension().is_some_and(|e| e == "toml") {
                 toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?

@@ -1,7 +1,7 @@
 //! `gracht animate` and `gracht view`: a recorded run (a `gracht run` folder) as a GIF or as a
 //! self-contained HTML replay.
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Args;
 use gracht_viz::{AnimateOptions, Replay, write_gif, write_replay_html};
 use gracht_world::resolve_map_in;
@@ -40,10 +40,56 @@ pub struct ViewArgs {
 
 fn load(dir: &std::path::Path) -> Result<(gracht_world::Map, Replay)> {
     let replay = Replay::load(dir)?;
-    // A relative map path in summary.json is relative to the run folder, not to where gracht runs.
-    let map = resolve_map_in(&replay.map, dir, None)
-        .with_context(|| format!("the map of {}", dir.display()))?;
+    let map = run_map(dir, &replay.map)?;
     Ok((map, replay))
+}
+
+/// The map `summary.json` names: a shipped map, or a map file — a relative path is relative to
+/// the run folder and must stay inside it once links are resolved; any path must lead to a
+/// regular `.toml` or map_server `.yaml` file. (A run folder is something users pass around: it
+/// must not make `view` read whatever file a link points at.)
+fn run_map(dir: &std::path::Path, source: &str) -> Result<gracht_world::Map> {
+    let context = || format!("the map of {}", dir.display());
+    if gracht_world::shipped::find_shipped(source).is_some() {
+        return resolve_map_in(source, dir, None).with_context(context);
+    }
+    let given = std::path::Path::new(source);
+    let full = if given.is_relative() {
+        dir.join(given)
+    } else {
+        given.to_path_buf()
+    };
+    let summary = dir.join(gracht_world::run_folder::files::SUMMARY);
+    let real = full.canonicalize().with_context(|| {
+        format!(
+            "{} names map {source}, which cannot be opened",
+            summary.display()
+        )
+    })?;
+    if given.is_relative() {
+        let inside = dir
+            .canonicalize()
+            .with_context(|| format!("cannot resolve {}", dir.display()))?;
+        if !real.starts_with(&inside) {
+            bail!(
+                "{} names map {source}, which leads out of the run folder (to {}); refusing to read it",
+                summary.display(),
+                real.display()
+            );
+        }
+    }
+    let map_file = real.is_file()
+        && real
+            .extension()
+            .is_some_and(|e| e == "toml" || e == "yaml" || e == "yml");
+    if !map_file {
+        bail!(
+            "{} names map {source}, which is not a map file (it leads to {}; a map is a regular .toml or map_server .yaml file)",
+            summary.display(),
+            real.display()
+        );
+    }
+    gracht_world::Map::load(&real).with_context(context)
 }
 
 /// Refuses an output that is one of the run's own files (it would overwrite the recording).

@@ -1253,6 +1253,40 @@ fn predictor_train_eval_and_bench_on_the_tiny_dataset() {
         "{windows}"
     );
     assert!(windows.lines().count() > 1);
+    // The model's files are checked against its SHA256SUMS: a changed file is refused; `predictor
+    // seal` records the files as they are (for a folder you vouch for), after loading them.
+    let eval_model = || {
+        gracht(&[
+            "predictor",
+            "eval",
+            "--model",
+            model.to_str().unwrap(),
+            "--data",
+            ds.join("trajectories.parquet").to_str().unwrap(),
+            "--map",
+            "open-crossing",
+            "--out",
+            eval.to_str().unwrap(),
+        ])
+    };
+    let norm = model.join("normalisation.json");
+    let text = std::fs::read_to_string(&norm).unwrap();
+    std::fs::write(&norm, text.replace(':', ": ")).unwrap();
+    let e = assert_error(&eval_model());
+    assert!(
+        e.contains("normalisation.json") && e.contains("changed or damaged"),
+        "{e}"
+    );
+    let o = gracht(&["predictor", "seal", model.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = eval_model();
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(&norm, r#"{"velocity_scale_mps": 1e308}"#).unwrap();
+    let e = assert_error(&gracht(&["predictor", "seal", model.to_str().unwrap()]));
+    assert!(e.contains("velocity_scale_mps"), "{e}");
+    std::fs::write(&norm, &text).unwrap();
+    let o = gracht(&["predictor", "seal", model.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
     // A map that does not exist is named as the option it came from; a time range with no
     // records is refused naming the file; the shipped model needs --out.
     let data = ds.join("trajectories.parquet");
@@ -1776,4 +1810,43 @@ fn every_reader_refuses_a_dataset_that_check_refuses() {
         );
     }
     assert!(!pics.exists() && !model.exists());
+}
+
+/// `view` and `animate` read only the map a run folder names: a link in the folder to another
+/// file (`m.toml → /etc/passwd`), a relative path out of the folder, or an absolute path to
+/// something that is not a map file are refused without reading them.
+#[test]
+fn view_reads_no_file_a_run_folder_links_to() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = tiny_run(dir.path());
+    let summary_path = run.join("summary.json");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary_path).unwrap()).unwrap();
+    std::os::unix::fs::symlink("/etc/passwd", run.join("m.toml")).unwrap();
+    std::os::unix::fs::symlink("/etc/passwd", dir.path().join("passwd.toml")).unwrap();
+    std::fs::write(dir.path().join("outside.toml"), "not = 'a map'\n").unwrap();
+    let outside_link = dir.path().join("passwd.toml");
+    for (source, says) in [
+        ("m.toml", "leads out of the run folder"),
+        ("../outside.toml", "leads out of the run folder"),
+        (outside_link.to_str().unwrap(), "not a map file"),
+    ] {
+        let mut s = summary.clone();
+        s["map_source"] = serde_json::json!(source);
+        std::fs::write(&summary_path, serde_json::to_string_pretty(&s).unwrap()).unwrap();
+        for cmd in ["view", "animate"] {
+            let out = dir.path().join(format!("out-{cmd}"));
+            let e = assert_error(&gracht(&[
+                cmd,
+                run.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ]));
+            assert!(
+                e.contains(says) && !e.contains("root:"),
+                "{cmd} {source}: {e}"
+            );
+            assert!(!out.exists());
+        }
+    }
 }

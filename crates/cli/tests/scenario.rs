@@ -170,3 +170,85 @@ fn bad_scenario_files_name_the_file_and_the_vessel() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no map"), "{}", stderr(&o));
 }
+
+/// A replayed track that is not a regular file of bounded size — a link to `/dev/zero`, a FIFO,
+/// a 3 GiB (sparse) file — is refused at once, naming the file, instead of exhausting memory or
+/// blocking forever.
+#[test]
+fn tracks_that_are_no_regular_file_of_bounded_size_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let repo = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios");
+    let own = std::fs::read_to_string(format!("{repo}/own/own.toml")).unwrap();
+    let scenario = |name: &str, track: &Path| {
+        let text = own
+            .replace(
+                "map = \"../mixed-canal/canal.yaml\"",
+                &format!("map = \"{repo}/mixed-canal/canal.yaml\""),
+            )
+            .replace(
+                "vessel_presets = \"boat.toml\"",
+                &format!("vessel_presets = \"{repo}/own/boat.toml\""),
+            )
+            .replace(
+                "track = \"../mixed-canal/traffic.csv\"",
+                &format!("track = \"{}\"", track.display()),
+            );
+        assert!(text.contains(&track.display().to_string()));
+        let p = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let zero = dir.path().join("zero.csv");
+    std::os::unix::fs::symlink("/dev/zero", &zero).unwrap();
+    let fifo = dir.path().join("fifo.csv");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let big = dir.path().join("big.csv");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(3 << 30)
+        .unwrap();
+    for (name, track, says) in [
+        ("zero", &zero, "a device, not a regular file"),
+        ("fifo", &fifo, "a FIFO, not a regular file"),
+        ("big", &big, "larger than this file may be"),
+    ] {
+        let file = scenario(name, track);
+        let out = dir.path().join(format!("out-{name}"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_gracht"))
+            .args([
+                "run",
+                "--scenario",
+                file.to_str().unwrap(),
+                "--config",
+                TINY,
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        while child.try_wait().unwrap().is_none() {
+            if std::time::Instant::now() > deadline {
+                child.kill().unwrap();
+                panic!("{name}: still reading after 60 s");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        let o = child.wait_with_output().unwrap();
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {e}");
+        assert!(
+            e.contains(says) && e.contains(&track.display().to_string()),
+            "{name}: {e}"
+        );
+        assert!(!out.exists(), "{name}");
+    }
+}

@@ -10,7 +10,7 @@ use std::path::Path;
 
 /// SHA-256 of the file at `path`, as 64 lower-case hex digits.
 pub fn sha256_file(path: &Path) -> Result<String, DatasetError> {
-    let mut f = std::fs::File::open(path).map_err(|e| DatasetError::io(path, e))?;
+    let mut f = gracht_world::files::open_regular(path, gracht_world::files::MAX_TRACK_FILE_BYTES)?;
     let mut h = Sha256::new();
     let mut buf = vec![0u8; 1 << 16];
     loop {
@@ -43,11 +43,10 @@ pub fn verify(path: &Path, expected: &str) -> Result<(), DatasetError> {
 /// that the predictor can verify a dataset too.
 pub fn recorded_trajectories_hash(dir: &Path) -> Result<Option<String>, DatasetError> {
     let path = dir.join(crate::files::METADATA);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(e) => return Err(DatasetError::io(&path, e)),
-    };
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = gracht_world::files::read_text(&path)?;
     let v: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| DatasetError::format(&path, format!("invalid JSON: {e}")))?;
     Ok(v.get("trajectories_sha256")

@@ -158,11 +158,44 @@ pub fn write(path: &Path, records: &[TrajectoryRecord]) -> Result<(), DatasetErr
 /// recorded track has no goal): a vessel's goal is then its last position in the file, and its
 /// yaw rate the backward difference of its heading (the first row copying the second), as a
 /// tracker would report it.
+///
+/// What it takes in is bounded: a regular file (not a FIFO or device) of at most
+/// [`gracht_world::files::MAX_TRACK_FILE_BYTES`], at most
+/// [`gracht_world::log::MAX_TRACK_ROWS`] rows, map names of at most
+/// [`gracht_world::log::MAX_MAP_NAME_BYTES`]; the `map` column is read as a dictionary, so
+/// that a small file of long repeated names is never expanded row by row.
 pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, DatasetError> {
-    let file = std::fs::File::open(path).map_err(|e| DatasetError::io(path, e))?;
+    use parquet::arrow::arrow_reader::{ArrowReaderMetadata, ArrowReaderOptions};
+    let file = gracht_world::files::open_regular(path, gracht_world::files::MAX_TRACK_FILE_BYTES)?;
     let bad = |m: String| DatasetError::format(path, m);
-    let reader = ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| bad(format!("not a Parquet file: {e}")))?
+    let meta = ArrowReaderMetadata::load(&file, ArrowReaderOptions::new())
+        .map_err(|e| bad(format!("not a Parquet file: {e}")))?;
+    let rows = meta.metadata().file_metadata().num_rows();
+    if rows < 0 || rows as u64 > gracht_world::log::MAX_TRACK_ROWS as u64 {
+        return Err(bad(format!(
+            "{rows} rows, more than a track file may hold ({})",
+            gracht_world::log::MAX_TRACK_ROWS
+        )));
+    }
+    let fields: Vec<Field> = meta
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| match f.data_type() {
+            DataType::Utf8 | DataType::LargeUtf8 if f.name() == "map" => Field::new(
+                f.name(),
+                DataType::Dictionary(Box::new(DataType::Int32), Box::new(f.data_type().clone())),
+                f.is_nullable(),
+            ),
+            _ => f.as_ref().clone(),
+        })
+        .collect();
+    let meta = ArrowReaderMetadata::try_new(
+        meta.metadata().clone(),
+        ArrowReaderOptions::new().with_schema(Arc::new(Schema::new(fields))),
+    )
+    .map_err(|e| bad(format!("not a Parquet file: {e}")))?;
+    let reader = ParquetRecordBatchReaderBuilder::new_with_metadata(file, meta)
         .build()
         .map_err(|e| bad(e.to_string()))?;
     let mut out = Vec::new();
@@ -245,6 +278,16 @@ pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, DatasetError> {
         let maps = strings(need("map")?).ok_or_else(|| {
             bad("column `map` is not a string column (Utf8, LargeUtf8 or Utf8View)".into())
         })?;
+        if let Some(row) =
+            (0..n).find(|i| maps.get(*i).len() > gracht_world::log::MAX_MAP_NAME_BYTES)
+        {
+            return Err(bad(format!(
+                "column `map`, row {}: a map name of {} bytes (at most {})",
+                row0 + row,
+                maps.get(row).len(),
+                gracht_world::log::MAX_MAP_NAME_BYTES
+            )));
+        }
         for i in 0..n {
             out.push(TrajectoryRecord {
                 timestamp: t[i],
@@ -253,7 +296,7 @@ pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, DatasetError> {
                 y: y[i],
                 vx: vx[i],
                 vy: vy[i],
-                map: maps[i].clone(),
+                map: maps.get(i).to_string(),
                 experiment_id: exp[i],
                 heading: h[i],
                 yaw_rate: r.as_ref().map_or(0.0, |r| r[i]),
@@ -290,29 +333,47 @@ fn integers(c: &ArrayRef) -> Option<Vec<i128>> {
         .or_else(|| get::<UInt8Type>(c))
 }
 
-/// Any string column's values (`None` for another type).
-fn strings(c: &ArrayRef) -> Option<Vec<String>> {
-    use arrow_array::{LargeStringArray, StringViewArray};
+/// A string column's values, without copying them.
+enum Strings<'a> {
+    Plain(&'a arrow_array::StringArray),
+    Large(&'a arrow_array::LargeStringArray),
+    View(&'a arrow_array::StringViewArray),
+    /// Dictionary-encoded: each row's key into the values.
+    Dict(Vec<usize>, Box<Strings<'a>>),
+}
+
+impl Strings<'_> {
+    fn get(&self, i: usize) -> &str {
+        match self {
+            Strings::Plain(a) => a.value(i),
+            Strings::Large(a) => a.value(i),
+            Strings::View(a) => a.value(i),
+            Strings::Dict(keys, values) => values.get(keys[i]),
+        }
+    }
+}
+
+/// Any string column's values (`None` for another type); a dictionary's keys are checked.
+fn strings(c: &ArrayRef) -> Option<Strings<'_>> {
+    use arrow_array::{DictionaryArray, LargeStringArray, StringViewArray, types::Int32Type};
     let any = c.as_any();
     if let Some(a) = any.downcast_ref::<StringArray>() {
-        return Some(
-            a.iter()
-                .map(|s| s.unwrap_or_default().to_string())
-                .collect(),
-        );
+        return Some(Strings::Plain(a));
     }
     if let Some(a) = any.downcast_ref::<LargeStringArray>() {
-        return Some(
-            a.iter()
-                .map(|s| s.unwrap_or_default().to_string())
-                .collect(),
-        );
+        return Some(Strings::Large(a));
     }
-    any.downcast_ref::<StringViewArray>().map(|a| {
-        a.iter()
-            .map(|s| s.unwrap_or_default().to_string())
-            .collect()
-    })
+    if let Some(a) = any.downcast_ref::<StringViewArray>() {
+        return Some(Strings::View(a));
+    }
+    let d = any.downcast_ref::<DictionaryArray<Int32Type>>()?;
+    let values = strings(d.values())?;
+    let len = d.values().len();
+    let keys: Vec<usize> = d.keys().values().iter().map(|k| *k as usize).collect();
+    if keys.iter().any(|k| *k >= len) {
+        return None;
+    }
+    Some(Strings::Dict(keys, Box::new(values)))
 }
 
 #[cfg(test)]
@@ -429,5 +490,57 @@ mod tests {
         write_batch(cols);
         let e = read(&p).unwrap_err().to_string();
         assert!(e.contains("goal_x and goal_y"), "{e}");
+    }
+
+    /// A small file whose `map` column repeats one 50 kB name 200 000 times (10 GB expanded) is
+    /// refused naming the row, without expanding it; so is a file that does not say it is
+    /// dictionary-encoded (as pandas writes it).
+    #[test]
+    fn long_repeated_map_names_are_refused_without_expanding_them() {
+        use arrow_array::{DictionaryArray, types::Int32Type};
+        use parquet::arrow::arrow_writer::ArrowWriterOptions;
+        let dir = tempfile::tempdir().unwrap();
+        let n = 200_000;
+        let name = "m".repeat(50_000);
+        for skip_arrow_schema in [false, true] {
+            let keys = arrow_array::Int32Array::from(vec![0; n]);
+            let values = Arc::new(StringArray::from(vec![name.as_str()]));
+            let map: ArrayRef =
+                Arc::new(DictionaryArray::<Int32Type>::try_new(keys, values).unwrap());
+            let f = |v: f64| Arc::new(Float64Array::from(vec![v; n])) as ArrayRef;
+            let fields: Vec<Field> = COLUMNS
+                .iter()
+                .map(|c| {
+                    let t = if *c == "map" {
+                        DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8))
+                    } else {
+                        data_type(c)
+                    };
+                    Field::new(*c, t, false)
+                })
+                .collect();
+            let columns: Vec<ArrayRef> = COLUMNS
+                .iter()
+                .map(|c| match *c {
+                    "map" => map.clone(),
+                    "vessel_id" => Arc::new(UInt32Array::from(vec![1; n])) as ArrayRef,
+                    "experiment_id" => Arc::new(UInt64Array::from(vec![1; n])) as ArrayRef,
+                    _ => f(0.5),
+                })
+                .collect();
+            let batch = RecordBatch::try_new(Arc::new(Schema::new(fields)), columns).unwrap();
+            let path = dir.path().join(format!("long-{skip_arrow_schema}.parquet"));
+            let file = std::fs::File::create(&path).unwrap();
+            let options = ArrowWriterOptions::new().with_skip_arrow_metadata(skip_arrow_schema);
+            let mut w = ArrowWriter::try_new_with_options(file, batch.schema(), options).unwrap();
+            w.write(&batch).unwrap();
+            w.close().unwrap();
+            assert!(std::fs::metadata(&path).unwrap().len() < 2_000_000);
+            let e = read(&path).unwrap_err().to_string();
+            assert!(
+                e.contains("column `map`, row 0: a map name of 50000 bytes"),
+                "{skip_arrow_schema}: {e}"
+            );
+        }
     }
 }

@@ -59,7 +59,7 @@ impl Splits {
 
     /// Reads a `splits.json`; a malformed file or overlapping parts are errors naming the file.
     pub fn read(path: &Path) -> Result<Self, DatasetError> {
-        let text = std::fs::read_to_string(path).map_err(|e| DatasetError::io(path, e))?;
+        let text = gracht_world::files::read_text(path)?;
         let s: Splits =
             serde_json::from_str(&text).map_err(|e| DatasetError::format(path, e.to_string()))?;
         let mut all: Vec<u64> = s

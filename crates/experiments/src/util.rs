@@ -148,7 +148,7 @@ pub(crate) fn claim_folder(
     std::fs::create_dir_all(dir).map_err(|e| ExperimentError::io(dir, e))?;
     let path = dir.join(config_name);
     if path.exists() {
-        let old = std::fs::read_to_string(&path).map_err(|e| ExperimentError::io(&path, e))?;
+        let old = gracht_world::files::read_text(&path)?;
         if !compatible(&old)? {
             return Err(ExperimentError::dataset(&path, refusal));
         }

@@ -137,7 +137,8 @@ pub fn write_untrained(dir: &Path, cfg: &TrainingConfig) -> Result<(), PredictEr
     .map(&mut SequentialIds::default());
     training::save_module(&ae.encoder, &dir.join(ENCODER_FILE))?;
     let model = Lbm::new(&mut Init::new(2, &d), &cfg.model, fc);
-    training::save_module(&model, &dir.join(MODEL_FILE))
+    training::save_module(&model, &dir.join(MODEL_FILE))?;
+    crate::checksums::seal(dir)
 }
 
 /// Forecast timings on a moving 4-vessel scene (6 s of 10 Hz history, advanced 0.1 s per call).

@@ -82,6 +82,24 @@ pub struct Normalisation {
     pub velocity_scale_mps: f64,
 }
 
+impl Normalisation {
+    /// The range a boat's RMS velocity can have, m/s; anything else is a damaged file.
+    pub const VELOCITY_SCALE_RANGE_MPS: (f64, f64) = (0.01, 100.0);
+
+    /// Refuses a scale no boat has (`path` names the file).
+    pub fn validate(&self, path: &std::path::Path) -> Result<(), PredictError> {
+        let (lo, hi) = Self::VELOCITY_SCALE_RANGE_MPS;
+        let v = self.velocity_scale_mps;
+        if !(v.is_finite() && (lo..=hi).contains(&v)) {
+            return Err(PredictError::file(
+                path,
+                format!("velocity_scale_mps must be between {lo} and {hi} m/s, got {v}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A map patch: map name, patch cell (see [`features::patch_cell`]) and heading bin (0 in the
 /// world frame).
 pub type PatchKey = (String, (i64, i64), u16);

@@ -75,13 +75,17 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, Predi
 }
 
 /// The bytes of a file; a missing one is [`PredictError::Missing`].
+/// Bounded as every reader of user files (`gracht_world::files::read_bytes`): a regular file of
+/// at most 256 MiB.
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>, PredictError> {
-    match std::fs::read(path) {
-        Ok(b) => Ok(b),
+    match std::fs::metadata(path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(PredictError::Missing {
             path: path.to_path_buf(),
         }),
-        Err(e) => Err(PredictError::io(path, e)),
+        _ => Ok(gracht_world::files::read_bytes(
+            path,
+            gracht_world::files::MAX_TEXT_FILE_BYTES,
+        )?),
     }
 }
 

@@ -64,6 +64,11 @@ impl Dense {
         Self::from_rows(&w, b, d_in, d_out)
     }
 
+    /// Whether every weight and bias is finite.
+    fn is_finite(&self) -> bool {
+        self.packed.iter().chain(&self.b).all(|v| v.is_finite())
+    }
+
     /// `out[r] (+)= x[r]·W (+ b)` for `rows` rows; `add_bias` adds b, `accumulate` keeps `out`.
     fn apply(&self, x: &[f32], rows: usize, out: &mut [f32], accumulate: bool, add_bias: bool) {
         let (di, dout) = (self.d_in, self.d_out);
@@ -158,10 +163,16 @@ pub struct FastLbm {
     residual_velocity: bool,
 }
 
+/// ReLU as burn computes it: NaN stays NaN (`f32::max` would make it 0 and hide a damaged model).
 fn relu(v: &mut [f32]) {
     for x in v {
-        *x = x.max(0.0);
+        *x = relu1(*x);
     }
+}
+
+#[inline(always)]
+fn relu1(x: f32) -> f32 {
+    if x.is_nan() { x } else { x.max(0.0) }
 }
 
 impl FastLbm {
@@ -281,6 +292,8 @@ struct Conv {
     c_in: usize,
     k: usize,
     pad: usize,
+    /// Whether every weight is finite (then fields of open water give the bias alone).
+    finite: bool,
 }
 
 impl Conv {
@@ -303,8 +316,10 @@ impl Conv {
             Some(b) => b.val().into_data().iter::<f32>().collect(),
             None => vec![0.0; c_out],
         };
+        let dense = Dense::from_rows(&rows, b, k * k * c_in, c_out);
         Self {
-            dense: Dense::from_rows(&rows, b, k * k * c_in, c_out),
+            finite: dense.is_finite(),
+            dense,
             c_in,
             k,
             pad,
@@ -349,12 +364,14 @@ impl Conv {
         // Receptive fields of open water (all zero) give the bias: only the others are
         // multiplied (patches are mostly water), packed together, then scattered back.
         let co_n = self.dense.d_out;
+        // (With a weight that is not finite, 0 · w is not 0: every field is multiplied, as burn
+        // does, so that the damage shows.)
         let live: Vec<usize> = (0..oh * ow)
-            .filter(|r| cols[r * width..(r + 1) * width].iter().any(|v| *v != 0.0))
+            .filter(|r| !self.finite || cols[r * width..(r + 1) * width].iter().any(|v| *v != 0.0))
             .collect();
         out.clear();
         for _ in 0..oh * ow {
-            out.extend(self.dense.b.iter().map(|b| b.max(0.0)));
+            out.extend(self.dense.b.iter().map(|b| relu1(*b)));
         }
         if !live.is_empty() {
             if live.len() < oh * ow {

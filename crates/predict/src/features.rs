@@ -224,27 +224,31 @@ impl FeatureConfig {
                 format!("must be ≥ 0, got {}", self.heading_min_speed_mps),
             ));
         }
-        if self.heading_bins == 0 || self.heading_bins > u16::MAX as usize {
-            return Err(PredictError::config(
-                "features.heading_bins",
-                format!("must be in 1..=65535, got {}", self.heading_bins),
-            ));
-        }
-        if self.obs_steps == 0 || self.pred_steps == 0 {
-            return Err(PredictError::config(
-                "features.obs_steps/pred_steps",
-                "must be at least 1",
-            ));
+        // Upper bounds far above any useful model, so that a damaged file is an error, not an
+        // allocation of gigabytes.
+        for (key, v, min, max) in [
+            ("features.obs_steps", self.obs_steps, 1, 1000),
+            ("features.pred_steps", self.pred_steps, 1, 1000),
+            ("features.neighbours", self.neighbours, 0, 64),
+            ("features.heading_bins", self.heading_bins, 1, 3600),
+        ] {
+            if v < min || v > max {
+                return Err(PredictError::config(
+                    key,
+                    format!("must be in {min}..={max}, got {v}"),
+                ));
+            }
         }
         // The autoencoder's three stride-2 convolutions need W/4 odd (…, 20, 28, …, 60).
         if self.patch_cells < 12
+            || self.patch_cells > 1000
             || !self.patch_cells.is_multiple_of(4)
             || (self.patch_cells / 4).is_multiple_of(2)
         {
             return Err(PredictError::config(
                 "features.patch_cells",
                 format!(
-                    "must be a multiple of 4 whose quarter is odd (20, 28, …, 60), got {}",
+                    "must be a multiple of 4 whose quarter is odd (20, 28, …, 60; at most 1000), got {}",
                     self.patch_cells
                 ),
             ));

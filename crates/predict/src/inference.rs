@@ -103,25 +103,54 @@ fn velocity_at(h: &AgentHistory, t: f64) -> Option<Vec2> {
     features::interpolate(&times, &vel, t, f64::INFINITY)
 }
 
-impl LbmPredictor {
-    /// Loads `config.json`, `normalisation.json`, `encoder.safetensors` and `model.safetensors`
-    /// from a model folder; any missing or inconsistent file is an error naming it.
-    pub fn load(dir: &Path) -> Result<Self, PredictError> {
+impl ModelFiles {
+    /// Reads the four files of a model folder and checks them against its `SHA256SUMS`
+    /// ([`crate::checksums`]); any missing, unlisted or changed file is an error naming it.
+    pub fn read(dir: &Path) -> Result<Self, PredictError> {
+        let files = Self::read_unverified(dir)?;
+        files.verify(dir, &crate::checksums::read(dir)?)?;
+        Ok(files)
+    }
+
+    /// [`ModelFiles::read`] without the checksums (for [`crate::checksums::seal`]'s caller, who
+    /// vouches for the files).
+    pub fn read_unverified(dir: &Path) -> Result<Self, PredictError> {
         if !dir.is_dir() {
             return Err(PredictError::file(
                 dir,
                 "not a model folder (no such directory)",
             ));
         }
-        Self::from_files(
-            ModelFiles {
-                config: read_text(&dir.join(CONFIG_FILE))?,
-                normalisation: read_text(&dir.join(NORMALISATION_FILE))?,
-                encoder: read_bytes(&dir.join(ENCODER_FILE))?,
-                model: read_bytes(&dir.join(MODEL_FILE))?,
-            },
+        let files = Self {
+            config: read_text(&dir.join(CONFIG_FILE))?,
+            normalisation: read_text(&dir.join(NORMALISATION_FILE))?,
+            encoder: read_bytes(&dir.join(ENCODER_FILE))?,
+            model: read_bytes(&dir.join(MODEL_FILE))?,
+        };
+        Ok(files)
+    }
+
+    /// Checks the contents against a checksum file's text `sums` (`dir` names them in errors).
+    pub fn verify(&self, dir: &Path, sums: &str) -> Result<(), PredictError> {
+        crate::checksums::verify(
             dir,
+            sums,
+            [
+                self.config.as_bytes(),
+                self.normalisation.as_bytes(),
+                &self.encoder,
+                &self.model,
+            ],
         )
+    }
+}
+
+impl LbmPredictor {
+    /// Loads `config.json`, `normalisation.json`, `encoder.safetensors` and `model.safetensors`
+    /// from a model folder, checked against its `SHA256SUMS`; any missing, changed or
+    /// inconsistent file is an error naming it.
+    pub fn load(dir: &Path) -> Result<Self, PredictError> {
+        Self::from_files(ModelFiles::read(dir)?, dir)
     }
 
     /// A model from the contents of its folder's four files; `dir` names them in errors (and is
@@ -134,10 +163,7 @@ impl LbmPredictor {
             .map_err(|e| PredictError::file(&cp, e.to_string()))?;
         let np = dir.join(NORMALISATION_FILE);
         let normalisation: Normalisation = parse_json(&files.normalisation, &np)?;
-        if !(normalisation.velocity_scale_mps.is_finite() && normalisation.velocity_scale_mps > 0.0)
-        {
-            return Err(PredictError::file(&np, "velocity_scale_mps must be > 0"));
-        }
+        normalisation.validate(&np)?;
         let device = Device::flex();
         let fc = &config.features;
         let encoder = load_module_bytes(

@@ -12,6 +12,7 @@
 //! - [`shipped`]: the model of `models/lbm/`, compiled in.
 
 pub mod bench;
+pub mod checksums;
 pub mod data;
 pub mod error;
 pub mod fast;
@@ -23,6 +24,7 @@ pub mod model;
 pub mod shipped;
 pub mod synthetic;
 pub mod training;
+pub mod weights;
 
 pub use error::PredictError;
 pub use inference::LbmPredictor;

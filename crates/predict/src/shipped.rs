@@ -36,17 +36,22 @@ pub fn folder_weights_id(dir: &Path) -> Result<String, PredictError> {
     Ok(weights_id(&model, &encoder))
 }
 
-/// The shipped model's files.
-pub fn files() -> ModelFiles {
-    ModelFiles {
+/// The shipped model's files, checked against the `SHA256SUMS` compiled in with them.
+pub fn files() -> Result<ModelFiles, PredictError> {
+    let f = ModelFiles {
         config: include_str!("../../../models/lbm/config.json").to_string(),
         normalisation: include_str!("../../../models/lbm/normalisation.json").to_string(),
         encoder: ENCODER.to_vec(),
         model: MODEL.to_vec(),
-    }
+    };
+    f.verify(
+        Path::new(DIR),
+        include_str!("../../../models/lbm/SHA256SUMS"),
+    )?;
+    Ok(f)
 }
 
 /// The shipped model.
 pub fn load() -> Result<LbmPredictor, PredictError> {
-    LbmPredictor::from_files(files(), Path::new(DIR))
+    LbmPredictor::from_files(files()?, Path::new(DIR))
 }

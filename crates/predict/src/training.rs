@@ -195,25 +195,25 @@ pub struct InitModel {
 impl InitModel {
     /// The files of a model folder.
     pub fn load(dir: &Path) -> Result<Self, PredictError> {
-        Ok(Self {
-            config: read_json(&dir.join(CONFIG_FILE))?,
-            normalisation: read_json(&dir.join(NORMALISATION_FILE))?,
-            encoder: crate::error::read_bytes(&dir.join(ENCODER_FILE))?,
-            model: crate::error::read_bytes(&dir.join(MODEL_FILE))?,
-            dir: dir.to_path_buf(),
-        })
+        Self::from_files(crate::inference::ModelFiles::read(dir)?, dir.to_path_buf())
     }
 
     /// The shipped model's files.
     pub fn shipped() -> Result<Self, PredictError> {
-        let f = crate::shipped::files();
-        let dir = PathBuf::from(crate::shipped::DIR);
+        Self::from_files(crate::shipped::files()?, PathBuf::from(crate::shipped::DIR))
+    }
+
+    fn from_files(f: crate::inference::ModelFiles, dir: PathBuf) -> Result<Self, PredictError> {
+        let config: TrainingConfig = crate::error::parse_json(&f.config, &dir.join(CONFIG_FILE))?;
+        config
+            .validate()
+            .map_err(|e| PredictError::file(&dir.join(CONFIG_FILE), e.to_string()))?;
+        let np = dir.join(NORMALISATION_FILE);
+        let normalisation: Normalisation = crate::error::parse_json(&f.normalisation, &np)?;
+        normalisation.validate(&np)?;
         Ok(Self {
-            config: crate::error::parse_json(&f.config, &dir.join(CONFIG_FILE))?,
-            normalisation: crate::error::parse_json(
-                &f.normalisation,
-                &dir.join(NORMALISATION_FILE),
-            )?,
+            config,
+            normalisation,
             encoder: f.encoder,
             model: f.model,
             dir,
@@ -494,6 +494,8 @@ pub fn save_module<M: Module + ModuleSnapshot>(
     let bytes = store
         .get_bytes()
         .map_err(|e| PredictError::file(path, format!("cannot serialise the weights: {e}")))?;
+    let bytes = crate::weights::canonical(&bytes)
+        .map_err(|e| PredictError::file(path, format!("cannot serialise the weights: {e}")))?;
     write_atomic(path, &bytes)
 }
 
@@ -509,6 +511,23 @@ pub fn load_module_bytes<M: Module + ModuleSnapshot>(
     bytes: Vec<u8>,
     path: &Path,
 ) -> Result<M, PredictError> {
+    match crate::weights::first_non_finite(&bytes) {
+        Ok(Some(name)) => {
+            return Err(PredictError::file(
+                path,
+                format!(
+                    "weight `{name}` holds a value that is not finite (NaN or infinite): the file is damaged"
+                ),
+            ));
+        }
+        Ok(None) => {}
+        Err(e) => {
+            return Err(PredictError::file(
+                path,
+                format!("not readable as safetensors weights: {e}"),
+            ));
+        }
+    }
     let mut store = SafetensorsStore::from_bytes(Some(bytes)).allow_partial(true);
     let res = module.load_from(&mut store).map_err(|e| {
         let text = e.to_string();
@@ -1262,6 +1281,7 @@ pub fn train_from(
                 state.best_step = state.step;
                 state.evals_without_improvement = 0;
                 save_module(&valid, &dir.join(MODEL_FILE))?;
+                crate::checksums::seal(dir)?;
             } else {
                 state.evals_without_improvement += 1;
                 if state.step >= cfg.min_steps && state.evals_without_improvement >= cfg.patience {
@@ -1297,6 +1317,7 @@ pub fn train_from(
     if !dir.join(MODEL_FILE).exists() {
         save_module(&model.valid(), &dir.join(MODEL_FILE))?;
     }
+    crate::checksums::seal(dir)?;
     let done = state.step - first_step;
     Ok(TrainReport {
         steps: state.step,
@@ -1317,7 +1338,7 @@ pub fn train_from(
 /// The curve rows of a model folder's `curve.csv` (for tests and reports).
 pub fn read_curve(dir: &Path) -> Result<Vec<(usize, f64)>, PredictError> {
     let p: PathBuf = dir.join(CURVE_FILE);
-    let text = std::fs::read_to_string(&p).map_err(|e| PredictError::io(&p, e))?;
+    let text = gracht_world::files::read_text(&p)?;
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate().skip(1) {
         let mut f = line.split(',');

@@ -299,12 +299,76 @@ fn bad_model_folders_give_errors_naming_the_file() {
             "normalisation.json",
             "encoder.safetensors",
             "model.safetensors",
+            "SHA256SUMS",
         ] {
             std::fs::copy(good.join(f), d.join(f)).unwrap();
         }
         d
     };
     let msg = |d: &Path| LbmPredictor::load(d).unwrap_err().to_string();
+    // What the checksums stop: a file changed after the model was written, even by one bit.
+    let d = copy("flipped-bit");
+    let mut bytes = std::fs::read(d.join("model.safetensors")).unwrap();
+    let last = bytes.len() - 3;
+    bytes[last] ^= 0x40;
+    std::fs::write(d.join("model.safetensors"), &bytes).unwrap();
+    let m = msg(&d);
+    assert!(
+        m.contains("model.safetensors") && m.contains("changed or damaged"),
+        "{m}"
+    );
+    let d = copy("no-checksums");
+    std::fs::remove_file(d.join("SHA256SUMS")).unwrap();
+    let m = msg(&d);
+    assert!(
+        m.contains("SHA256SUMS") && m.contains("predictor seal"),
+        "{m}"
+    );
+    // Past the checksums (re-sealed, as a user who vouches for the files would), the contents
+    // are checked too: a weight that is not finite, a normalisation no boat has, sizes that
+    // would allocate gigabytes.
+    let sealed = |name: &str, file: &str, bytes: &[u8]| {
+        let d = copy(name);
+        std::fs::write(d.join(file), bytes).unwrap();
+        gracht_predict::checksums::seal(&d).unwrap();
+        msg(&d)
+    };
+    let mut nan = std::fs::read(good.join("model.safetensors")).unwrap();
+    let n = nan.len();
+    nan[n - 4..].copy_from_slice(&f32::NAN.to_le_bytes());
+    let m = sealed("nan-weight", "model.safetensors", &nan);
+    assert!(
+        m.contains("model.safetensors") && m.contains("not finite"),
+        "{m}"
+    );
+    let m = sealed(
+        "absurd-normalisation",
+        "normalisation.json",
+        br#"{"velocity_scale_mps": 1e308}"#,
+    );
+    assert!(
+        m.contains("normalisation.json") && m.contains("velocity_scale_mps must be between"),
+        "{m}"
+    );
+    for (key, value) in [
+        ("neighbours", 100_000_000u64),
+        ("pred_steps", 1_000_000_000),
+        ("patch_cells", 40_004),
+    ] {
+        let mut c: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(good.join("config.json")).unwrap())
+                .unwrap();
+        c["features"][key] = serde_json::json!(value);
+        let m = sealed(
+            &format!("huge-{key}"),
+            "config.json",
+            serde_json::to_string(&c).unwrap().as_bytes(),
+        );
+        assert!(
+            m.contains("config.json") && m.contains(&format!("features.{key}")),
+            "{m}"
+        );
+    }
 
     assert!(msg(&tmp.path().join("nowhere")).contains("nowhere"));
     for f in [
@@ -320,9 +384,11 @@ fn bad_model_folders_give_errors_naming_the_file() {
     }
     let d = copy("garbage-weights");
     std::fs::write(d.join("model.safetensors"), b"not safetensors").unwrap();
+    gracht_predict::checksums::seal(&d).unwrap();
     assert!(msg(&d).contains("model.safetensors"));
     let d = copy("bad-json");
     std::fs::write(d.join("config.json"), b"{ nope").unwrap();
+    gracht_predict::checksums::seal(&d).unwrap();
     assert!(msg(&d).contains("config.json"));
     // A config that does not match the weights (another width).
     let d = copy("wrong-width");
@@ -333,6 +399,7 @@ fn bad_model_folders_give_errors_naming_the_file() {
         serde_json::to_string(&other).unwrap(),
     )
     .unwrap();
+    gracht_predict::checksums::seal(&d).unwrap();
     let m = msg(&d);
     assert!(
         m.contains("model.safetensors") && m.contains("do not match"),
@@ -341,6 +408,7 @@ fn bad_model_folders_give_errors_naming_the_file() {
     // Encoder weights in the model's place.
     let d = copy("swapped");
     std::fs::copy(d.join("encoder.safetensors"), d.join("model.safetensors")).unwrap();
+    gracht_predict::checksums::seal(&d).unwrap();
     assert!(msg(&d).contains("model.safetensors"));
 }
 
@@ -389,6 +457,67 @@ fn the_plain_rust_forward_matches_burn() {
             }
         }
     }
+}
+
+/// A damaged weight is NaN in both forward passes (the plain-Rust ReLU and the encoder's
+/// open-water shortcut used to turn it into numbers): the two paths never disagree on whether a
+/// forecast is a number.
+#[test]
+fn a_poisoned_model_is_nan_in_both_forward_passes() {
+    use burn::module::Param;
+    let d = Device::flex();
+    let fc = FeatureConfig::default();
+    let mc = ModelConfig::tiny();
+    let poison = |w: Tensor<2>| -> Tensor<2> {
+        let dims = w.dims();
+        let mut v: Vec<f32> = w.into_data().iter::<f32>().collect();
+        v[0] = f32::NAN;
+        Tensor::from_data(TensorData::new(v, dims), &d)
+    };
+    let mut model = Lbm::new(&mut Init::new(8, &d), &mc, &fc);
+    model.phi_x.weight = Param::from_tensor(poison(model.phi_x.weight.val()));
+    let [v, emb, i] = random_inputs(2, &fc, mc.autoencoder.embedding, &d);
+    let flat = |t: &Tensor<3>| -> Vec<f32> { t.to_data().iter::<f32>().collect() };
+    let fast = gracht_predict::fast::FastLbm::new(&model).forward(
+        2,
+        fc.obs_steps,
+        &flat(&v),
+        &flat(&emb),
+        &flat(&i),
+    );
+    let slow: Vec<f32> = model
+        .forward(v, emb, i, None)
+        .mean
+        .narrow(1, fc.obs_steps - 1, 1)
+        .into_data()
+        .iter::<f32>()
+        .collect();
+    assert!(slow.iter().all(|x| x.is_nan()), "burn: {:?}", &slow[..4]);
+    for j in 0..slow.len() / 2 {
+        for q in 0..2 {
+            assert!(
+                fast[j * 4 + q].is_nan(),
+                "plain Rust, value {j}: {}",
+                fast[j * 4 + q]
+            );
+        }
+    }
+    // The encoder on open water (all-zero patches), a convolution weight poisoned.
+    let mut enc =
+        MapAutoencoder::new(&mut Init::new(3, &d), &ModelConfig::tiny().autoencoder, 20).encoder;
+    let w = enc.conv1.weight.val();
+    let dims = w.dims();
+    let mut vals: Vec<f32> = w.into_data().iter::<f32>().collect();
+    vals[0] = f32::NAN;
+    enc.conv1.weight = Param::from_tensor(Tensor::from_data(TensorData::new(vals, dims), &d));
+    let water = vec![0.0f32; 2 * 400];
+    let fast = gracht_predict::fast::FastEncoder::new(&enc).forward(&water, 20);
+    let slow = data::embed_patches(&enc, &water, 20, &d);
+    assert_eq!(fast.len(), slow.len());
+    for (a, b) in fast.iter().zip(&slow) {
+        assert_eq!(a.is_nan(), b.is_nan(), "{a} vs {b}");
+    }
+    assert!(slow.iter().any(|x| x.is_nan()));
 }
 
 #[test]
@@ -650,4 +779,23 @@ fn map_weights_name_training_maps_and_early_stopping_can_watch_the_fde_ratio() {
             .unwrap()
             .ends_with("val_worst_fde_ratio")
     );
+}
+
+/// Two identical trainings write identical model folders, byte for byte (burn's safetensors
+/// metadata comes out in any order; gracht writes the header canonically), checksums included.
+#[test]
+fn identical_trainings_write_identical_bytes() {
+    let cfg = smoke_cfg(2);
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    training::train(&a, smoke_data(&cfg), &cfg, &mut |_| {}).unwrap();
+    training::train(&b, smoke_data(&cfg), &cfg, &mut |_| {}).unwrap();
+    for f in ["model.safetensors", "encoder.safetensors", "SHA256SUMS"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    assert!(LbmPredictor::load(&a).is_ok());
 }

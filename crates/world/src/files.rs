@@ -68,6 +68,76 @@ pub fn write_atomic_with(
     })
 }
 
+/// The largest track file (CSV or Parquet) a reader takes in: 2 GiB.
+pub const MAX_TRACK_FILE_BYTES: u64 = 2 << 30;
+/// The largest configuration, map, scenario, JSON or model file a reader takes in: 256 MiB.
+pub const MAX_TEXT_FILE_BYTES: u64 = 256 << 20;
+
+/// Opens a user's file for reading, refusing what could block or exhaust memory: anything but a
+/// regular file (after links: a FIFO, a device such as `/dev/zero`, a folder) and a file larger
+/// than `max_bytes`. The error names the file and says which.
+pub fn open_regular(path: &Path, max_bytes: u64) -> Result<std::fs::File, WorldError> {
+    let meta = std::fs::metadata(path).map_err(|e| WorldError::io(path, e))?;
+    let refuse = |message: String| WorldError::Parse {
+        origin: path.display().to_string(),
+        message,
+    };
+    if !meta.is_file() {
+        let kind = {
+            use std::os::unix::fs::FileTypeExt;
+            let t = meta.file_type();
+            if t.is_dir() {
+                "a folder"
+            } else if t.is_fifo() {
+                "a FIFO"
+            } else if t.is_char_device() || t.is_block_device() {
+                "a device"
+            } else if t.is_socket() {
+                "a socket"
+            } else {
+                "not a file"
+            }
+        };
+        return Err(refuse(format!("{kind}, not a regular file")));
+    }
+    if meta.len() > max_bytes {
+        return Err(refuse(format!(
+            "{} bytes, larger than this file may be ({max_bytes} bytes)",
+            meta.len()
+        )));
+    }
+    std::fs::File::open(path).map_err(|e| WorldError::io(path, e))
+}
+
+/// Reads a user's file as bytes through [`open_regular`] (at most `max_bytes`, also if it grows
+/// while being read).
+pub fn read_bytes(path: &Path, max_bytes: u64) -> Result<Vec<u8>, WorldError> {
+    use std::io::Read;
+    let file = open_regular(path, max_bytes)?;
+    let mut out = Vec::new();
+    file.take(max_bytes + 1)
+        .read_to_end(&mut out)
+        .map_err(|e| WorldError::io(path, e))?;
+    if out.len() as u64 > max_bytes {
+        return Err(WorldError::Parse {
+            origin: path.display().to_string(),
+            message: format!("grew beyond {max_bytes} bytes while being read"),
+        });
+    }
+    Ok(out)
+}
+
+/// Reads a user's text file (UTF-8) through [`open_regular`], at most [`MAX_TEXT_FILE_BYTES`].
+pub fn read_text(path: &Path) -> Result<String, WorldError> {
+    let bytes = read_bytes(path, MAX_TEXT_FILE_BYTES)?;
+    String::from_utf8(bytes).map_err(|e| {
+        WorldError::io(
+            path,
+            std::io::Error::new(std::io::ErrorKind::InvalidData, e.utf8_error()),
+        )
+    })
+}
+
 /// How a [`FileLock`] is held.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LockKind {

@@ -75,9 +75,18 @@ pub fn write_csv(path: &Path, records: &[TrajectoryRecord]) -> Result<(), WorldE
     })
 }
 
-/// Reads a CSV log; a malformed row is an error naming the file and line.
+/// The most rows a track file (CSV or Parquet) may hold: 30 million, three times the paper's
+/// whole dataset (about 4 GB in memory).
+pub const MAX_TRACK_ROWS: usize = 30_000_000;
+/// The longest map name (or path) a track row may carry.
+pub const MAX_MAP_NAME_BYTES: usize = 1024;
+
+/// Reads a CSV log; a malformed row is an error naming the file and line. Bounded as every
+/// reader of tracks: a regular file of at most [`crate::files::MAX_TRACK_FILE_BYTES`],
+/// [`MAX_TRACK_ROWS`] rows and map names of [`MAX_MAP_NAME_BYTES`].
 pub fn read_csv(path: &Path) -> Result<Vec<TrajectoryRecord>, WorldError> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| csv_err(path, e))?;
+    let file = crate::files::open_regular(path, crate::files::MAX_TRACK_FILE_BYTES)?;
+    let mut r = csv::Reader::from_reader(std::io::BufReader::new(file));
     let headers = r.headers().map_err(|e| csv_err(path, e))?.clone();
     let has = |c: &str| headers.iter().any(|h| h == c);
     let missing: Vec<&str> = COLUMNS
@@ -133,6 +142,21 @@ pub fn read_csv(path: &Path) -> Result<Vec<TrajectoryRecord>, WorldError> {
             return Err(WorldError::Parse {
                 origin: format!("{}: line {}", path.display(), out.len() + 2),
                 message: "non-finite number".into(),
+            });
+        }
+        if rec.map.len() > MAX_MAP_NAME_BYTES {
+            return Err(WorldError::Parse {
+                origin: format!("{}: line {}", path.display(), out.len() + 2),
+                message: format!(
+                    "a map name of {} bytes (at most {MAX_MAP_NAME_BYTES})",
+                    rec.map.len()
+                ),
+            });
+        }
+        if out.len() == MAX_TRACK_ROWS {
+            return Err(WorldError::Parse {
+                origin: format!("{}: line {}", path.display(), out.len() + 2),
+                message: format!("more rows than a track file may hold ({MAX_TRACK_ROWS})"),
             });
         }
         out.push(rec);

@@ -185,7 +185,7 @@ impl Map {
                 message: "not a map file: expected a .toml map or a map_server .yaml".into(),
             });
         }
-        let text = std::fs::read_to_string(path).map_err(|e| WorldError::io(path, e))?;
+        let text = crate::files::read_text(path)?;
         Self::from_toml_str(&text, &path.display().to_string(), resolution_m)
     }
 

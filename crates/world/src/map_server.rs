@@ -29,7 +29,7 @@ struct MapServerYaml {
 /// Loads a map_server YAML and the image it names (relative to the YAML's folder).
 pub fn load(path: &Path) -> Result<Map, WorldError> {
     let origin_s = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| WorldError::io(path, e))?;
+    let text = crate::files::read_text(path)?;
     let y: MapServerYaml = serde_yaml_ng::from_str(&text).map_err(|e| WorldError::Parse {
         origin: origin_s.clone(),
         message: e.to_string(),
@@ -88,7 +88,9 @@ pub fn load(path: &Path) -> Result<Map, WorldError> {
             format!("names {}, which does not exist", image_path.display()),
         ));
     }
-    // The size from the header, before the pixels are decoded and the grid allocated.
+    // A regular file (not a FIFO that would block), then the size from the header, before the
+    // pixels are decoded and the grid allocated.
+    crate::files::open_regular(&image_path, crate::files::MAX_TEXT_FILE_BYTES)?;
     let (w, h) = image::ImageReader::open(&image_path)
         .and_then(|r| r.with_guessed_format())
         .map_err(|e| WorldError::io(&image_path, e))?

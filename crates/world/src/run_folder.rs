@@ -188,7 +188,7 @@ impl RunSummary {
     /// Reads `summary.json` of any version this gracht knows; a newer or malformed one is an
     /// error naming the file and what is wrong.
     pub fn read(path: &Path) -> Result<Self, WorldError> {
-        let text = std::fs::read_to_string(path).map_err(|e| WorldError::io(path, e))?;
+        let text = crate::files::read_text(path)?;
         Self::from_json(&text, &path.display().to_string())
     }
 
@@ -314,7 +314,7 @@ pub struct PlansFile {
 impl PlansFile {
     /// Reads `plans.json`; malformed is an error naming the file.
     pub fn read(path: &Path) -> Result<Self, WorldError> {
-        let text = std::fs::read_to_string(path).map_err(|e| WorldError::io(path, e))?;
+        let text = crate::files::read_text(path)?;
         serde_json::from_str(&text).map_err(|e| WorldError::Parse {
             origin: path.display().to_string(),
             message: format!("malformed: {e}"),

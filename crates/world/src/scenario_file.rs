@@ -264,7 +264,7 @@ fn list(ids: &[u64]) -> String {
 impl ScenarioFile {
     /// Reads and parses a scenario file (not yet checked against a map).
     pub fn read(path: &Path) -> Result<Self, WorldError> {
-        let text = std::fs::read_to_string(path).map_err(|e| WorldError::io(path, e))?;
+        let text = crate::files::read_text(path)?;
         toml::from_str(&text).map_err(|e| WorldError::Parse {
             origin: path.display().to_string(),
             message: e.to_string(),

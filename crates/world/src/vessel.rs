@@ -91,7 +91,7 @@ impl VesselParams {
 
     /// Loads all presets of a TOML file laid out like `configs/vessels.toml`.
     pub fn load_presets(path: &Path) -> Result<BTreeMap<String, VesselParams>, WorldError> {
-        let text = std::fs::read_to_string(path).map_err(|e| WorldError::io(path, e))?;
+        let text = crate::files::read_text(path)?;
         parse_presets(&text, &path.display().to_string())
     }
 

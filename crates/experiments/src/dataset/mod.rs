@@ -49,7 +49,7 @@ pub(super) fn part_path(dir: &Path, id: u64, ext: &str) -> PathBuf {
 }
 
 pub(super) fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ExperimentError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::io(path, e))?;
+    let text = gracht_world::files::read_text(path)?;
     serde_json::from_str(&text).map_err(|e| ExperimentError::dataset(path, e.to_string()))
 }
 

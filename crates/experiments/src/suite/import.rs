@@ -45,7 +45,7 @@ pub fn import_csv(
             csv.display()
         )));
     }
-    let text = std::fs::read_to_string(csv).map_err(|e| ExperimentError::io(csv, e))?;
+    let text = gracht_world::files::read_text(csv)?;
     let mut lines = text.lines();
     check_header(csv, lines.next(), CSV_HEADER)?;
     let timings = read_timings(&csv.with_file_name("timings.csv"))?;
@@ -174,7 +174,7 @@ fn recorded_weights(path: &Path) -> Result<Option<String>, ExperimentError> {
     if !path.exists() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::io(path, e))?;
+    let text = gracht_world::files::read_text(path)?;
     let value: toml::Value = toml::from_str(&text)
         .map_err(|e| ExperimentError::dataset(path, format!("not a suite's config.toml: {e}")))?;
     Ok(value
@@ -204,7 +204,7 @@ fn read_defence(path: &Path) -> Result<DefenceCounts, ExperimentError> {
     if !path.exists() {
         return Ok(out);
     }
-    let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::io(path, e))?;
+    let text = gracht_world::files::read_text(path)?;
     let mut lines = text.lines();
     check_header(path, lines.next(), DEFENCE_HEADER)?;
     for (i, line) in lines.enumerate() {
@@ -246,7 +246,7 @@ fn read_timings(path: &Path) -> Result<Timings, ExperimentError> {
     if !path.exists() {
         return Ok(out);
     }
-    let text = std::fs::read_to_string(path).map_err(|e| ExperimentError::io(path, e))?;
+    let text = gracht_world::files::read_text(path)?;
     let mut lines = text.lines();
     check_header(path, lines.next(), TIMINGS_HEADER)?;
     for (i, line) in lines.enumerate() {

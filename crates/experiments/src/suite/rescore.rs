@@ -47,8 +47,7 @@ pub fn rescore(dir: &Path, cfg: &SuiteConfig) -> Result<Vec<RunRow>, ExperimentE
             if !path.exists() {
                 continue;
             }
-            let text =
-                std::fs::read_to_string(&path).map_err(|err| ExperimentError::io(&path, err))?;
+            let text = gracht_world::files::read_text(&path)?;
             let mut row: RunRow = serde_json::from_str(&text)
                 .map_err(|err| ExperimentError::dataset(&path, err.to_string()))?;
             let log = trajectory_path(dir, e, m);

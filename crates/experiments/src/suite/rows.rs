@@ -142,7 +142,7 @@ pub fn trajectory_path(dir: &Path, e: &SuiteExperiment, method: &str) -> PathBuf
 /// Reads a suite folder's `config.toml`.
 pub fn read_config(dir: &Path) -> Result<SuiteConfig, ExperimentError> {
     let path = dir.join("config.toml");
-    let text = std::fs::read_to_string(&path).map_err(|e| ExperimentError::io(&path, e))?;
+    let text = gracht_world::files::read_text(&path)?;
     toml::from_str(&text).map_err(|e| ExperimentError::dataset(&path, e.to_string()))
 }
 
@@ -189,7 +189,7 @@ pub(super) fn read_shard(dir: &Path) -> Result<Shard, ExperimentError> {
     if !path.exists() {
         return Ok(Shard::ALL);
     }
-    let text = std::fs::read_to_string(&path).map_err(|e| ExperimentError::io(&path, e))?;
+    let text = gracht_world::files::read_text(&path)?;
     let f: ShardFile =
         serde_json::from_str(&text).map_err(|e| ExperimentError::dataset(&path, e.to_string()))?;
     if f.count == 0 || f.index >= f.count {
@@ -239,7 +239,7 @@ pub(super) fn claim_shard(dir: &Path, shard: Shard) -> Result<(), ExperimentErro
 
 /// One finished episode's row file (a suite's [`RunRow`], or the real suite's row).
 pub(super) fn read_row<T: serde::de::DeserializeOwned>(p: &Path) -> Result<T, ExperimentError> {
-    let text = std::fs::read_to_string(p).map_err(|err| ExperimentError::io(p, err))?;
+    let text = gracht_world::files::read_text(p)?;
     serde_json::from_str(&text).map_err(|err| ExperimentError::dataset(p, err.to_string()))
 }
 
