@@ -1850,3 +1850,24 @@ fn view_reads_no_file_a_run_folder_links_to() {
         }
     }
 }
+
+/// `predictor train --smoke --config F` is refused (it used to drop --smoke silently and train
+/// for minutes), and so is `--max-steps 0` (it used to save an untrained model with exit 0).
+#[test]
+fn training_options_that_contradict_each_other_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("train.toml");
+    std::fs::write(&cfg, "max_steps = 5\n").unwrap();
+    let (d, m) = (dir.path().join("ds"), dir.path().join("model"));
+    let (d, m) = (d.to_str().unwrap(), m.to_str().unwrap());
+    let base = ["predictor", "train", "--data", d, "--out", m];
+    let mut smoke_and_config = base.to_vec();
+    smoke_and_config.extend(["--smoke", "--config", cfg.to_str().unwrap()]);
+    let e = assert_error(&gracht(&smoke_and_config));
+    assert!(e.contains("--smoke") && e.contains("--config"), "{e}");
+    let mut zero = base.to_vec();
+    zero.extend(["--smoke", "--max-steps", "0"]);
+    let e = assert_error(&gracht(&zero));
+    assert!(e.contains("--max-steps"), "{e}");
+    assert!(!Path::new(m).exists());
+}

@@ -1,7 +1,8 @@
 //! Fault injection (issue 14): a write that fails as on a full disk (`GRACHT_FAULT_WRITE`, see
 //! `gracht_world::files::injected_fault`) at each output of `run`, `animate`, `view`, `dataset
-//! generate`, `dataset merge` and `suite` is an error (exit 2) that leaves the earlier outputs as they were and no
-//! temporary file behind; the interrupted dataset and suite resume to completion.
+//! generate`, `dataset merge`, `suite` and `predictor train` is an error (exit 2) that leaves the
+//! earlier outputs as they were and no temporary file behind; the interrupted dataset, suite and
+//! training resume to completion.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::collections::BTreeMap;
@@ -214,4 +215,79 @@ fn a_failed_write_at_any_output_loses_nothing() {
     let o = gracht(&suite, None);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(s.join("table.md").exists());
+}
+
+/// `predictor train`: each of its outputs failing in turn is an error naming the full disk that
+/// leaves no temporary file; the same command then resumes to a complete model whose files match
+/// their checksums.
+#[test]
+fn a_failed_write_in_training_leaves_a_folder_that_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = tmp.path().join("ds");
+    let d = ds.display().to_string();
+    let o = gracht(
+        &[
+            "dataset", "generate", "--preset", "tiny", "--quiet", "--out", &d,
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "config.json",
+        "normalisation.json",
+        "encoder.safetensors",
+        "model.safetensors",
+        "SHA256SUMS",
+        "curve.csv",
+        "validation.csv",
+        "state.json",
+    ] {
+        let model = tmp.path().join(format!("model-{f}"));
+        let m = model.display().to_string();
+        let train = [
+            "predictor",
+            "train",
+            "--data",
+            &d,
+            "--out",
+            &m,
+            "--smoke",
+            "--max-steps",
+            "4",
+            "--validation-split",
+            "test",
+            "--quiet",
+        ];
+        failed(&gracht(&train, Some(f)), f);
+        if model.exists() {
+            no_temporaries(&model);
+        }
+        let o = gracht(&train, None);
+        assert!(
+            o.status.success(),
+            "{f}, resumed: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        no_temporaries(&model);
+        let o = gracht(
+            &[
+                "predictor",
+                "eval",
+                "--model",
+                &m,
+                "--data",
+                &format!("{d}/trajectories.parquet"),
+                "--map",
+                "open-crossing",
+                "--out",
+                &format!("{m}-eval"),
+            ],
+            None,
+        );
+        assert!(
+            o.status.success(),
+            "{f}, the resumed model: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
 }
