@@ -2,13 +2,13 @@
 //! are the scenario TOML (beside the shipped mixed-canal track) or the track CSV (beside the
 //! shipped scenario); a scenario that builds is simulated for 20 steps with its traffic driven.
 #![no_main]
-use gracht_world::traffic::Driver;
-use gracht_world::{
-    Map, RouteConfig, RoutePlanner, ScenarioFile, Thrust, VesselParams, VesselState,
-};
+use gracht_world::{Map, RouteConfig, RoutePlanner, VesselParams};
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
 use std::sync::OnceLock;
+
+#[path = "../../crates/world/tests/common/sail.rs"]
+mod sailing;
 
 const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/mixed-canal");
 
@@ -36,50 +36,10 @@ fuzz_target!(|data: &[u8]| {
     let (map, params, rp, toml, csv) = fixture();
     let dir = std::env::temp_dir().join(format!("gracht-fuzz-scenario-{}", std::process::id()));
     let _ = std::fs::create_dir_all(&dir);
-    let file = dir.join("mixed.toml");
-    let (t, c): (&[u8], &[u8]) = if which % 2 == 0 {
+    let files: (&[u8], &[u8]) = if which % 2 == 0 {
         (rest, csv.as_bytes())
     } else {
         (toml.as_bytes(), rest)
     };
-    if std::fs::write(&file, t).is_err() || std::fs::write(dir.join("traffic.csv"), c).is_err() {
-        return;
-    }
-    let Ok(sf) = ScenarioFile::read(&file) else {
-        return;
-    };
-    let mut read_track = |p: &str| gracht_world::log::read_csv(&dir.join(p));
-    let Ok(scenario) = sf.scenario("fuzz.toml", map, rp, params, &mut read_track) else {
-        return;
-    };
-    let Ok(mut world) = gracht_world::World::new(
-        std::sync::Arc::new(map.clone()),
-        gracht_world::SimConfig::default(),
-        scenario.sim_vessels(params),
-        scenario.routes.clone(),
-    ) else {
-        return;
-    };
-    let mut drivers: Vec<Option<Driver>> = scenario
-        .vessels
-        .iter()
-        .zip(&scenario.routes)
-        .map(|(v, r)| Driver::new(&v.behaviour, r, params))
-        .collect();
-    let thrusts = vec![Thrust::default(); world.vessels.len()];
-    for _ in 0..20 {
-        let placed: Vec<Option<VesselState>> = drivers
-            .iter_mut()
-            .enumerate()
-            .map(|(i, d)| {
-                let v = &world.vessels[i];
-                d.as_mut()
-                    .filter(|_| v.is_active())
-                    .map(|d| d.next(&world.map, &v.state, world.time_s, world.config.dt_s, &[]))
-            })
-            .collect();
-        if world.step_mixed(&thrusts, &placed).is_err() || world.is_over() {
-            break;
-        }
-    }
+    sailing::sail(&dir, files, (map, params, rp), 20);
 });

@@ -491,6 +491,21 @@ fn tiny_run(dir: &Path) -> std::path::PathBuf {
     out
 }
 
+/// `dataset generate --preset tiny --quiet --out OUT` with `extra` arguments.
+fn generate_tiny(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "dataset",
+        "generate",
+        "--preset",
+        "tiny",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    gracht(&args)
+}
+
 fn find_browser() -> Option<std::path::PathBuf> {
     let path = std::env::var_os("PATH")?;
     ["chromium", "chromium-browser", "google-chrome"]
@@ -1694,19 +1709,7 @@ fn folders_that_another_process_writes_are_refused() {
     assert!(o.status.success(), "{}", stderr(&o));
 
     let ds = dir.path().join("ds");
-    let generate = |extra: &[&str]| {
-        let mut args = vec![
-            "dataset",
-            "generate",
-            "--preset",
-            "tiny",
-            "--quiet",
-            "--out",
-            ds.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        gracht(&args)
-    };
+    let generate = |extra: &[&str]| generate_tiny(&ds, extra);
     // A whole generation holds the folder: a second one (another seed, say) is refused.
     let held = hold(&ds, ".lock", LockKind::Exclusive);
     let e = assert_error(&generate(&["--seed", "5"]));
@@ -1763,17 +1766,7 @@ fn folders_that_another_process_writes_are_refused() {
 fn every_reader_refuses_a_dataset_that_check_refuses() {
     let dir = tempfile::tempdir().unwrap();
     let ds = dir.path().join("ds");
-    let o = gracht(&[
-        "dataset",
-        "generate",
-        "--preset",
-        "tiny",
-        "--maps",
-        "open-crossing",
-        "--quiet",
-        "--out",
-        ds.to_str().unwrap(),
-    ]);
+    let o = generate_tiny(&ds, &["--maps", "open-crossing"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let cfg_path = ds.join("config.json");
     let mut cfg: serde_json::Value =

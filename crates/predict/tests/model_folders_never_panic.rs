@@ -15,15 +15,12 @@ use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+#[path = "../../world/tests/common/edits.rs"]
+mod edits;
+use edits::{apply, byte_edit};
+
 fn config() -> ProptestConfig {
-    ProptestConfig {
-        cases: std::env::var("PROPTEST_CASES")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(40),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
+    edits::config(40)
 }
 
 /// A model folder with untrained smoke-sized weights (written once).
@@ -36,57 +33,6 @@ fn model() -> &'static (tempfile::TempDir, PathBuf) {
         assert!(LbmPredictor::load(&dir).is_ok());
         (tmp, dir)
     })
-}
-
-#[derive(Clone, Debug)]
-enum Edit {
-    Flip(usize, u8),
-    Cut(usize, usize),
-    Splice(usize, Vec<u8>),
-}
-
-fn edit() -> impl Strategy<Value = Edit> {
-    prop_oneof![
-        (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Edit::Flip(i, b)),
-        (any::<usize>(), 0usize..64).prop_map(|(i, n)| Edit::Cut(i, n)),
-        (
-            any::<usize>(),
-            proptest::collection::vec(any::<u8>(), 0..16)
-        )
-            .prop_map(|(i, s)| Edit::Splice(i, s)),
-    ]
-}
-
-fn apply(bytes: &[u8], edits: &[Edit], head: bool) -> Vec<u8> {
-    let mut b = bytes.to_vec();
-    for e in edits {
-        // Half of the edits land in the first 300 bytes: the JSON texts and the safetensors
-        // header, where a change is a structural one.
-        let n = if head {
-            b.len().clamp(1, 300)
-        } else {
-            b.len().max(1)
-        };
-        match e {
-            Edit::Flip(i, x) => {
-                if !b.is_empty() {
-                    b[i % n] ^= x;
-                }
-            }
-            Edit::Cut(i, len) => {
-                let s = i % n;
-                let t = (s + len).min(b.len());
-                if s < t {
-                    b.drain(s..t);
-                }
-            }
-            Edit::Splice(i, s) => {
-                let at = (i % n).min(b.len());
-                b.splice(at..at, s.iter().copied());
-            }
-        }
-    }
-    b
 }
 
 /// One forecast of a vessel sailing east on the open crossing.
@@ -121,7 +67,7 @@ fn forecast(p: &LbmPredictor) {
     }
 }
 
-fn try_load(which: usize, edits: &[Edit], head: bool, reseal: bool) {
+fn try_load(which: usize, edits: &[edits::Edit], head: bool, reseal: bool) {
     let (_, good) = model();
     let dir = tempfile::tempdir().unwrap();
     let d: &Path = dir.path();
@@ -130,7 +76,10 @@ fn try_load(which: usize, edits: &[Edit], head: bool, reseal: bool) {
     }
     let f = MODEL_FILES[which % MODEL_FILES.len()];
     let bytes = std::fs::read(d.join(f)).unwrap();
-    std::fs::write(d.join(f), apply(&bytes, edits, head)).unwrap();
+    // Half of the cases edit only the first 300 bytes: the JSON texts and the safetensors
+    // header, where a change is a structural one.
+    let within = head.then_some(300);
+    std::fs::write(d.join(f), apply(&bytes, edits, within)).unwrap();
     if reseal {
         seal(d).unwrap();
     }
@@ -155,7 +104,7 @@ proptest! {
     #[test]
     fn edited_model_files(
         which in 0usize..4,
-        edits in proptest::collection::vec(edit(), 1..4),
+        edits in proptest::collection::vec(byte_edit(), 1..4),
         head in any::<bool>(),
         reseal in any::<bool>(),
     ) {

@@ -12,71 +12,12 @@ use gracht_world::test_maps::STRAIGHT_WITH_PIER;
 use gracht_world::{Map, shipped};
 use proptest::prelude::*;
 
+#[path = "common/edits.rs"]
+mod edits;
+use edits::{apply, edit, extreme};
+
 fn config() -> ProptestConfig {
-    ProptestConfig {
-        cases: std::env::var("PROPTEST_CASES")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(48),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
-}
-
-/// A change to a valid text: bytes flipped, a range cut, or random text spliced in.
-#[derive(Clone, Debug)]
-enum Edit {
-    Flip(usize, u8),
-    Cut(usize, usize),
-    Splice(usize, String),
-}
-
-fn edit() -> impl Strategy<Value = Edit> {
-    prop_oneof![
-        (any::<usize>(), any::<u8>()).prop_map(|(i, b)| Edit::Flip(i, b)),
-        (any::<usize>(), 0usize..200).prop_map(|(i, n)| Edit::Cut(i, n)),
-        (any::<usize>(), "\\PC{0,40}").prop_map(|(i, s)| Edit::Splice(i, s)),
-    ]
-}
-
-fn apply(text: &str, edits: &[Edit]) -> Vec<u8> {
-    let mut b = text.as_bytes().to_vec();
-    for e in edits {
-        let n = b.len().max(1);
-        match e {
-            Edit::Flip(i, x) => {
-                if !b.is_empty() {
-                    b[i % n] ^= x;
-                }
-            }
-            Edit::Cut(i, len) => {
-                let s = i % n;
-                let t = (s + len).min(b.len());
-                if s < t {
-                    b.drain(s..t);
-                }
-            }
-            Edit::Splice(i, s) => {
-                let at = (i % n).min(b.len());
-                b.splice(at..at, s.bytes());
-            }
-        }
-    }
-    b
-}
-
-/// Numbers a hostile file might hold.
-fn extreme() -> impl Strategy<Value = String> {
-    prop_oneof![
-        Just("nan".to_string()),
-        Just("inf".to_string()),
-        Just("-inf".to_string()),
-        Just("1e308".to_string()),
-        Just("5e-324".to_string()),
-        Just("-1.0".to_string()),
-        Just("0.0".to_string()),
-        any::<f64>().prop_map(|v| format!("{v:?}")),
-    ]
+    edits::config(48)
 }
 
 proptest! {
@@ -84,7 +25,7 @@ proptest! {
 
     #[test]
     fn toml_maps_with_edits(edits in proptest::collection::vec(edit(), 1..6)) {
-        let text = String::from_utf8_lossy(&apply(STRAIGHT_WITH_PIER, &edits)).to_string();
+        let text = String::from_utf8_lossy(&apply(STRAIGHT_WITH_PIER.as_bytes(), &edits, None)).to_string();
         let _ = Map::from_toml_str(&text, "fuzz.toml", None);
     }
 
@@ -101,7 +42,7 @@ proptest! {
     #[test]
     fn shipped_maps_with_edits(which in 0usize..5, edits in proptest::collection::vec(edit(), 1..4)) {
         let m = &shipped::SHIPPED_MAPS[which % shipped::SHIPPED_MAPS.len()];
-        let text = String::from_utf8_lossy(&apply(m.text, &edits)).to_string();
+        let text = String::from_utf8_lossy(&apply(m.text.as_bytes(), &edits, None)).to_string();
         // Coarse, to keep each case fast; the caps are what is under test.
         let _ = Map::from_toml_str(&text, "fuzz.toml", Some(0.5));
     }
@@ -126,7 +67,7 @@ proptest! {
             "image: m.pgm\nresolution: {res}\norigin: [{ox}, 0.0, 0.0]\nnegate: {negate}\noccupied_thresh: 0.65\nfree_thresh: {thresh}\n"
         );
         let p = dir.path().join("m.yaml");
-        std::fs::write(&p, apply(&yaml, &edits)).unwrap();
+        std::fs::write(&p, apply(yaml.as_bytes(), &edits, None)).unwrap();
         let _ = Map::load(&p);
     }
 
@@ -137,19 +78,19 @@ proptest! {
                     0.1,0,1.05,2.0,0.5,0.0,prinsengracht,0,0.0,0.0,10.0,2.0\n";
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("trajectory.csv");
-        std::fs::write(&p, apply(good, &edits)).unwrap();
+        std::fs::write(&p, apply(good.as_bytes(), &edits, None)).unwrap();
         let _ = read_csv(&p);
     }
 
     #[test]
     fn run_summaries_and_plans_with_edits(edits in proptest::collection::vec(edit(), 1..6)) {
         let summary = r#"{"format_version": 2, "map": "prinsengracht", "map_source": "prinsengracht", "dt_s": 0.1, "vessels": [], "outcome": {"kind": "success", "time_s": 1.0}}"#;
-        let text = String::from_utf8_lossy(&apply(summary, &edits)).to_string();
+        let text = String::from_utf8_lossy(&apply(summary.as_bytes(), &edits, None)).to_string();
         let _ = RunSummary::from_json(&text, "summary.json");
         let plans = r#"{"frames": [{"time_s": 0.0, "vessels": [{"id": 0, "goal": [1.0, 2.0], "plan": [[0.0, 0.0]], "estimated": []}]}]}"#;
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("plans.json");
-        std::fs::write(&p, apply(plans, &edits)).unwrap();
+        std::fs::write(&p, apply(plans.as_bytes(), &edits, None)).unwrap();
         let _ = PlansFile::read(&p);
     }
 
