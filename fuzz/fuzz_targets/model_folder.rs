@@ -17,7 +17,7 @@ fn fixture() -> &'static (PathBuf, Map) {
         let dir = std::env::temp_dir().join(format!("gracht-fuzz-model-{}", std::process::id()));
         gracht_predict::bench::write_untrained(
             &dir,
-            &gracht_predict::training::TrainingConfig::smoke(),
+            &gracht_predict::config::TrainingConfig::smoke(),
         )
         .expect("a model folder");
         let map = gracht_world::load_shipped("open-crossing", Some(1.0)).expect("a shipped map");

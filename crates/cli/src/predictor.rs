@@ -3,8 +3,9 @@
 use anyhow::{Context, Result, bail};
 use clap::{Args, Subcommand};
 use gracht_dataset::Split;
+use gracht_predict::config::TrainingConfig;
 use gracht_predict::data::{self, load_maps, read_dataset, read_records};
-use gracht_predict::training::{self, Phase, TrainingConfig, TrainingData};
+use gracht_predict::training::{self, Phase, TrainingData};
 use gracht_predict::{LbmPredictor, metrics};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -148,7 +149,7 @@ pub fn run(cmd: PredictorCommand) -> Result<()> {
         PredictorCommand::Train(a) => train(a),
         PredictorCommand::Eval(a) => eval(a),
         PredictorCommand::Seal { dir } => {
-            let files = gracht_predict::inference::ModelFiles::read_unverified(&dir)?;
+            let files = gracht_predict::model_folder::ModelFiles::read_unverified(&dir)?;
             LbmPredictor::from_files(files, &dir)?;
             gracht_predict::checksums::seal(&dir)?;
             crate::say!(
@@ -182,7 +183,7 @@ const REAL_EXPERIMENT_BASE: u64 = 1 << 48;
 fn resolve_config(
     config: Option<&Path>,
     smoke: bool,
-    init: Option<&training::InitModel>,
+    init: Option<&gracht_predict::model_folder::InitModel>,
     max_steps: Option<usize>,
 ) -> Result<TrainingConfig> {
     let mut cfg = match (config, init) {
@@ -223,7 +224,7 @@ fn resolve_config(
         cfg.max_steps = n;
     }
     if let Some(im) = init {
-        cfg.fine_tuned_from = Some(training::FineTunedFrom {
+        cfg.fine_tuned_from = Some(gracht_predict::config::FineTunedFrom {
             weights_id: im.weights_id(),
         });
     }
@@ -306,8 +307,10 @@ fn add_real_tracks(
 fn train(a: TrainArgs) -> Result<()> {
     let init = match a.init.as_deref() {
         None => None,
-        Some("shipped") => Some(training::InitModel::shipped()?),
-        Some(dir) => Some(training::InitModel::load(Path::new(dir))?),
+        Some("shipped") => Some(gracht_predict::model_folder::InitModel::shipped()?),
+        Some(dir) => Some(gracht_predict::model_folder::InitModel::load(Path::new(
+            dir,
+        ))?),
     };
     let cfg = resolve_config(
         a.config.as_deref(),
@@ -380,8 +383,8 @@ fn train(a: TrainArgs) -> Result<()> {
         report.stopped_by,
         report.ms_per_step,
         match cfg.validation_metric {
-            training::ValidationMetric::Nll => "NLL",
-            training::ValidationMetric::WorstFdeRatio => "worst FDE ratio to CVM",
+            gracht_predict::config::ValidationMetric::Nll => "NLL",
+            gracht_predict::config::ValidationMetric::WorstFdeRatio => "worst FDE ratio to CVM",
         },
         report.best_val_nll,
         report.best_step,
@@ -498,8 +501,8 @@ mod card_tests {
             .unwrap_or_else(|e| panic!("{e}"))
         };
         // The shipped model: fine-tuned from the paper-preset model with its train.toml.
-        let init =
-            training::InitModel::load(&models.join("lbm-paper")).unwrap_or_else(|e| panic!("{e}"));
+        let init = gracht_predict::model_folder::InitModel::load(&models.join("lbm-paper"))
+            .unwrap_or_else(|e| panic!("{e}"));
         let dir = models.join("lbm");
         let given = resolve_config(Some(&dir.join("train.toml")), false, Some(&init), None)
             .unwrap_or_else(|e| panic!("{e}"));

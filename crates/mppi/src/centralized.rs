@@ -3,7 +3,8 @@
 //! main job of `gracht run`.
 
 use crate::goals::route_goal;
-use crate::optimizer::{Plan, Planner};
+use crate::optimizer::Planner;
+use crate::plan::Plan;
 use crate::system::PlanAgent;
 use gracht_world::{Thrust, World};
 

@@ -8,6 +8,16 @@ use serde::{Deserialize, Serialize};
 /// scheduling, and thousands of threads make a machine unusable.
 pub const MAX_THREADS: usize = 256;
 
+/// Lanes that share a decision. Two of the planner's shortcuts are taken per group of this many
+/// lanes, not per lane: [`crate::costs::compute_pairs`] computes the exact footprint gap for every lane of a
+/// group where the bounding circles of the pair come close in any lane of it (elsewhere it keeps
+/// the gap between the bounding circles, smaller, so conservative, and cheap), and the
+/// static-obstacle term skips the bow and stern lookups of a group whose hull centres are all far
+/// from the quays. The groups are counted from the block's first lane, so a block of a multiple
+/// of 64 lanes — 384 for the default K, 256 for K = 1000, or 64 — decides what 64-lane blocks
+/// decide: the same plans for every such block size (`tests/exact.rs`).
+pub const LANE_GROUP: usize = 64;
+
 /// IA-MPPI sampling settings. Defaults are the paper's K and T with λ, ν, Σ tuned for `roboat-full`
 /// (see ARCHITECTURE.md, "Tuning").
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -39,7 +49,7 @@ pub struct PlannerConfig {
     pub seed: u64,
     /// The most samples per rayon task (default: 384). Only splits the work: from 64 up, the
     /// blocks are sized by [`Self::block_lanes`] in multiples of 64, and the plans are the same
-    /// for any of them ([`crate::costs::LANE_GROUP`], `tests/exact.rs`).
+    /// for any of them ([`LANE_GROUP`], `tests/exact.rs`).
     pub block_size: usize,
     /// Cell size of the planner's copy of the distance field, m: coarser than the map's 0.1 m
     /// keeps it in cache; coarsening is conservative (default: 0.2).
@@ -172,9 +182,9 @@ impl PlannerConfig {
     /// 4 of 256, not 3 of 384).
     /// Fewer, larger blocks spend less on the per-block, per-step calls; the padding lanes past K
     /// are rolled out for nothing. A `block_size` under 64 is taken as it is (and plans
-    /// differently: the shortcuts of [`crate::costs::LANE_GROUP`] are taken per 64 lanes).
+    /// differently: the shortcuts of [`LANE_GROUP`] are taken per 64 lanes).
     pub fn block_lanes(&self) -> usize {
-        const GROUP: usize = crate::costs::LANE_GROUP;
+        const GROUP: usize = LANE_GROUP;
         let (k, cap) = (self.n_samples.max(1), self.block_size.max(1));
         if cap < GROUP {
             return cap;
@@ -191,12 +201,12 @@ impl PlannerConfig {
     }
 
     /// Lanes of all blocks together: K rounded up to the 64-lane groups of
-    /// [`crate::costs::LANE_GROUP`] — blocks of [`Self::block_lanes`], the last one as many
+    /// [`LANE_GROUP`] — blocks of [`Self::block_lanes`], the last one as many
     /// groups as the rest of K needs (K = 4500: 11 × 384 + 320 = 4 544). A group of padding lanes
     /// alone would decide nothing for any sample. With blocks under 64 lanes, whole blocks.
     pub fn sample_lanes(&self) -> usize {
         let (k, b) = (self.n_samples.max(1), self.block_lanes());
-        let unit = b.min(crate::costs::LANE_GROUP);
+        let unit = b.min(LANE_GROUP);
         k.div_ceil(unit) * unit
     }
 

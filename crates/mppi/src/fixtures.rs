@@ -1,7 +1,7 @@
 //! Planning situations shared by tests, benchmarks and the CLI's `bench` command.
 
 use crate::goals::forecast_states;
-use crate::optimizer::MovingObstacle;
+use crate::plan::MovingObstacle;
 use crate::system::PlanAgent;
 use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
 use gracht_world::{

@@ -34,6 +34,7 @@ pub mod goals;
 pub mod navigator;
 pub mod noise;
 pub mod optimizer;
+pub mod plan;
 pub mod rules;
 pub mod simd;
 pub mod system;
@@ -41,7 +42,6 @@ pub mod system;
 pub use centralized::CentralizedController;
 pub use config::{CostConfig, PlannerConfig};
 pub use error::PlanError;
-pub use optimizer::{
-    AgentPlan, MovingObstacle, Plan, PlanTimings, Planner, TermCost, WarmStart, select_system,
-};
+pub use optimizer::{Planner, WarmStart, select_system};
+pub use plan::{AgentPlan, MovingObstacle, Plan, PlanTimings, TermCost};
 pub use system::{PlanAgent, PlannerField};

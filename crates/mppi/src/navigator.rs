@@ -11,7 +11,8 @@ use crate::defence::{
 };
 use crate::error::PlanError;
 use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states, route_goal};
-use crate::optimizer::{MovingObstacle, Plan, Planner, select_system};
+use crate::optimizer::{Planner, select_system};
+use crate::plan::{MovingObstacle, Plan};
 use crate::system::PlanAgent;
 use gracht_world::predict::{AgentHistory, Forecast, PredictionScene, Predictor};
 use gracht_world::{

@@ -220,6 +220,97 @@ pub fn ln(x: f32) -> f32 {
     e as f32 * std::f32::consts::LN_2 + series
 }
 
+/// A block's noise on knots, `values[(knot · channels + channel) · lanes + lane]`, and what
+/// draws it: the RNG streams of a group of 16 lanes and the random bits they drew.
+#[derive(Debug, Default)]
+pub struct NoiseScratch {
+    pub values: Vec<f32>,
+    pub rngs: XoshiroLanes,
+    pub bits: Vec<u32>,
+}
+
+/// Where the sampling noise comes from: sample k's stream is seeded from the iteration's seed and
+/// k alone, so any sample's noise can be drawn again, by any thread, bit for bit.
+#[derive(Debug)]
+pub struct NoiseSource<'a> {
+    pub iter_seed: u64,
+    /// σ per noise value (knot-major, channel-minor), already scaled by √ν.
+    pub sigma: &'a [f32],
+    /// Per Box–Muller pair of a block's noise (values i and i + ⌈n/2⌉): whether the rollout
+    /// reads either value — it reads only the sampled vessels' channels; empty: every pair.
+    pub needed: &'a [bool],
+    pub k_total: usize,
+}
+
+impl NoiseSource<'_> {
+    /// The seed of sample k's stream (Xoshiro256++ seeded from it with SplitMix64).
+    pub fn seed(&self, k: usize) -> u64 {
+        self.iter_seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+    }
+
+    /// Noise of the block of `b` lanes whose first lane is sample `first` into `sc.values`, lanes
+    /// in groups of 16.
+    pub fn block(&self, first: usize, b: usize, sc: &mut NoiseScratch) {
+        const GROUP: usize = 16;
+        let per_sample = self.sigma.len();
+        sc.values.resize(per_sample * b, 0.0);
+        for g0 in (0..b).step_by(GROUP) {
+            let gn = GROUP.min(b - g0);
+            for gl in 0..gn {
+                sc.rngs.seed_lane(gl, self.seed(first + g0 + gl));
+            }
+            fill_some_lanes_xoshiro(
+                &mut sc.rngs,
+                gn,
+                self.sigma,
+                self.needed,
+                &mut sc.values[g0..],
+                b,
+                &mut sc.bits,
+            );
+        }
+        self.zero_unperturbed((0..b).map(|l| (l, first + l)), &mut sc.values, b);
+    }
+
+    /// Zeroes the noise of lane l, for each `(l, k)`, where sample k is not perturbed: the prior
+    /// (sample 0) and the padding past K. Value i of lane l is at `i · stride + l`.
+    fn zero_unperturbed(
+        &self,
+        lanes: impl Iterator<Item = (usize, usize)>,
+        noise: &mut [f32],
+        stride: usize,
+    ) {
+        for (l, k) in lanes {
+            if k == 0 || k >= self.k_total {
+                for i in 0..self.sigma.len() {
+                    noise[i * stride + l] = 0.0;
+                }
+            }
+        }
+    }
+
+    /// Noise of up to 16 samples `ks` (every value of each, the fixed vessels' channels too) into
+    /// `sc.values`: value i of `ks[l]` at `i · 16 + l`.
+    pub fn samples(&self, ks: &[usize], sc: &mut NoiseScratch) {
+        const LANES: usize = MAX_LANES;
+        let ks = &ks[..ks.len().min(LANES)];
+        let per_sample = self.sigma.len();
+        sc.values.resize(per_sample * LANES, 0.0);
+        for (l, &k) in ks.iter().enumerate() {
+            sc.rngs.seed_lane(l, self.seed(k));
+        }
+        fill_lanes_xoshiro(
+            &mut sc.rngs,
+            ks.len(),
+            self.sigma,
+            &mut sc.values,
+            LANES,
+            &mut sc.bits,
+        );
+        self.zero_unperturbed(ks.iter().copied().enumerate(), &mut sc.values, LANES);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

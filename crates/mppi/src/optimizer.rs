@@ -17,88 +17,19 @@ use crate::dynamics::{
     InputLanes, KnotInputs, sampled_input, step_first_lanes, step_first_lanes_sampled,
 };
 use crate::error::PlanError;
-use crate::noise::{XoshiroLanes, fill_lanes_xoshiro, fill_some_lanes_xoshiro, pairs_needed};
+use crate::noise::{NoiseScratch, NoiseSource, pairs_needed};
+use crate::plan::{AgentPlan, MovingObstacle, Plan, PlanTimings, TermCost};
 use crate::rules::{find_crossings, find_head_on};
 use crate::system::{
     AgentInfo, AgentLanes, Footprint, LaneState, Lanes, ModelF32, PairLanes, PlanAgent,
     PlannerField, SystemInfo,
 };
 use gracht_world::seed::splitmix;
-use gracht_world::{AgentId, Map, Thrust, Vec2, VesselParams, VesselState, holding_thrust};
+use gracht_world::{AgentId, Map, VesselParams, VesselState, holding_thrust};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
-
-/// A vessel that decoupled planning does not steer: it follows `states` (its current state, then
-/// one per planner step; the last is held beyond the end) whatever the ego does.
-#[derive(Clone, Debug, PartialEq)]
-pub struct MovingObstacle {
-    pub id: AgentId,
-    /// Its estimated local goal (reported in the plan; costs nothing).
-    pub goal: Vec2,
-    pub states: Vec<VesselState>,
-}
-
-/// One planned vessel's part of a plan.
-#[derive(Clone, Debug, PartialEq)]
-pub struct AgentPlan {
-    pub id: AgentId,
-    /// The local goal it was planned towards.
-    pub goal: Vec2,
-    /// The optimal input sequence U* (T inputs), N.
-    pub inputs: Vec<Thrust>,
-    /// The trajectory U* produces: T + 1 states starting with the current one.
-    pub trajectory: Vec<VesselState>,
-}
-
-/// The cost of one term for the optimal input sequence, summed over the horizon.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TermCost {
-    pub name: &'static str,
-    pub value: f64,
-}
-
-/// Where the time of one iteration went, ms.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PlanTimings {
-    pub noise_ms: f64,
-    pub rollout_ms: f64,
-    pub update_ms: f64,
-    pub total_ms: f64,
-}
-
-/// The result of one planning call.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Plan {
-    /// The input to apply now to the first agent of the call (the ego), N.
-    pub command: Thrust,
-    /// Every planned vessel, in the order given (ego first).
-    pub agents: Vec<AgentPlan>,
-    /// Cost per term of the optimal sequence.
-    pub costs: Vec<TermCost>,
-    pub total_cost: f64,
-    /// Lowest sampled cost S_min.
-    pub min_sample_cost: f64,
-    /// Effective sample size `1 / Σ w_k²`.
-    pub effective_samples: f64,
-    pub timings: PlanTimings,
-    /// Set when planning failed; `command` is then the safe fallback (all thrusters off).
-    pub failure: Option<PlanError>,
-}
-
-impl Plan {
-    /// The first input of the optimal sequence of vessel `id`, if it was planned.
-    pub fn command_for(&self, id: AgentId) -> Option<Thrust> {
-        if self.failure.is_some() {
-            return self.agents.iter().any(|a| a.id == id).then_some([0.0; 4]);
-        }
-        self.agents
-            .iter()
-            .find(|a| a.id == id)
-            .and_then(|a| a.inputs.first().copied())
-    }
-}
 
 /// A planner's warm starts at one moment ([`Planner::warm_start`]).
 #[derive(Clone, Debug)]
@@ -113,11 +44,8 @@ struct BlockScratch {
     agents: AgentLanes,
     pairs: PairLanes,
     inputs: InputLanes,
-    /// The block's noise on knots, `noise[(knot · channels + channel) · lanes + lane]`.
-    noise: Vec<f32>,
-    /// Noise generation: the RNG streams of a group of 16 lanes and the random bits they drew.
-    rngs: XoshiroLanes,
-    bits: Vec<u32>,
+    /// The block's noise on knots and what draws it.
+    noise: NoiseScratch,
 }
 
 impl BlockScratch {
@@ -129,9 +57,7 @@ impl BlockScratch {
             // One lane's: only the single-lane rollout of U* reads inputs from here
             // (`optimal_rollout`); the blocks compute theirs in the model's loop.
             inputs: std::array::from_fn(|_| vec![0.0; n_agents]),
-            noise: Vec::new(),
-            rngs: XoshiroLanes::default(),
-            bits: Vec::new(),
+            noise: NoiseScratch::default(),
         }
     }
 }
@@ -572,7 +498,7 @@ impl Planner {
             let mut guard = scratch[slot].0.lock().unwrap_or_else(|e| e.into_inner());
             let sc = &mut *guard;
             let t_n = Instant::now();
-            noise_for.block(blk * b, cost.len(), sc);
+            noise_for.block(blk * b, cost.len(), &mut sc.noise);
             noise_ns.fetch_add(t_n.elapsed().as_nanos() as u64, Ordering::Relaxed);
             sc.lanes.reset(starts);
             cost.fill(0.0);
@@ -643,11 +569,11 @@ impl Planner {
         // samples at a time; then each sample's sum in index order.
         for group in weighted.chunks(crate::noise::MAX_LANES) {
             let sc = &mut self.single;
-            noise_for.samples(group, sc);
+            noise_for.samples(group, &mut sc.noise);
             for (l, &k) in group.iter().enumerate() {
                 let w = self.weights[k];
                 for (i, v) in nz.iter_mut().enumerate() {
-                    *v = sc.noise[i * crate::noise::MAX_LANES + l];
+                    *v = sc.noise.values[i * crate::noise::MAX_LANES + l];
                 }
                 for t in 0..n_steps {
                     let q = t / interval;
@@ -780,7 +706,7 @@ impl Shared<'_> {
     ) {
         let nc = 4 * self.system.n_agents();
         let inputs = KnotInputs {
-            noise: &sc.noise,
+            noise: &sc.noise.values,
             prior: &prior[t * nc..(t + 1) * nc],
             q: t / interval,
             alpha: (t % interval) as f32 / interval as f32,
@@ -834,87 +760,6 @@ impl Shared<'_> {
 #[derive(Debug)]
 #[repr(align(128))]
 struct Padded<T>(T);
-
-/// Where the sampling noise comes from: sample k's stream is seeded from the iteration's seed and
-/// k alone, so any sample's noise can be drawn again, by any thread, bit for bit.
-struct NoiseSource<'a> {
-    iter_seed: u64,
-    /// σ per noise value (knot-major, channel-minor), already scaled by √ν.
-    sigma: &'a [f32],
-    /// Per Box–Muller pair of a block's noise (values i and i + ⌈n/2⌉): whether the rollout
-    /// reads either value — it reads only the sampled vessels' channels; empty: every pair.
-    needed: &'a [bool],
-    k_total: usize,
-}
-
-impl NoiseSource<'_> {
-    /// The seed of sample k's stream (Xoshiro256++ seeded from it with SplitMix64).
-    fn seed(&self, k: usize) -> u64 {
-        self.iter_seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-    }
-
-    /// Noise of the block of `b` lanes whose first lane is sample `first` into `sc.noise`, lanes
-    /// in groups of 16.
-    fn block(&self, first: usize, b: usize, sc: &mut BlockScratch) {
-        const GROUP: usize = 16;
-        let per_sample = self.sigma.len();
-        sc.noise.resize(per_sample * b, 0.0);
-        for g0 in (0..b).step_by(GROUP) {
-            let gn = GROUP.min(b - g0);
-            for gl in 0..gn {
-                sc.rngs.seed_lane(gl, self.seed(first + g0 + gl));
-            }
-            fill_some_lanes_xoshiro(
-                &mut sc.rngs,
-                gn,
-                self.sigma,
-                self.needed,
-                &mut sc.noise[g0..],
-                b,
-                &mut sc.bits,
-            );
-        }
-        self.zero_unperturbed((0..b).map(|l| (l, first + l)), &mut sc.noise, b);
-    }
-
-    /// Zeroes the noise of lane l, for each `(l, k)`, where sample k is not perturbed: the prior
-    /// (sample 0) and the padding past K. Value i of lane l is at `i · stride + l`.
-    fn zero_unperturbed(
-        &self,
-        lanes: impl Iterator<Item = (usize, usize)>,
-        noise: &mut [f32],
-        stride: usize,
-    ) {
-        for (l, k) in lanes {
-            if k == 0 || k >= self.k_total {
-                for i in 0..self.sigma.len() {
-                    noise[i * stride + l] = 0.0;
-                }
-            }
-        }
-    }
-
-    /// Noise of up to 16 samples `ks` (every value of each, the fixed vessels' channels too) into
-    /// `sc.noise`: value i of `ks[l]` at `i · 16 + l`.
-    fn samples(&self, ks: &[usize], sc: &mut BlockScratch) {
-        const LANES: usize = crate::noise::MAX_LANES;
-        let ks = &ks[..ks.len().min(LANES)];
-        let per_sample = self.sigma.len();
-        sc.noise.resize(per_sample * LANES, 0.0);
-        for (l, &k) in ks.iter().enumerate() {
-            sc.rngs.seed_lane(l, self.seed(k));
-        }
-        fill_lanes_xoshiro(
-            &mut sc.rngs,
-            ks.len(),
-            self.sigma,
-            &mut sc.noise,
-            LANES,
-            &mut sc.bits,
-        );
-        self.zero_unperturbed(ks.iter().copied().enumerate(), &mut sc.noise, LANES);
-    }
-}
 
 /// The ego (first) and every other vessel within `radius_m` of it, nearest first.
 pub fn select_system(ego: &PlanAgent, others: &[PlanAgent], radius_m: f64) -> Vec<PlanAgent> {

@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use gracht_predict::bench;
-use gracht_predict::training::TrainingConfig;
+use gracht_predict::config::TrainingConfig;
 
 fn main() {
     let threads: usize = std::env::args()

@@ -2,14 +2,14 @@
 //! per forecast (an ego's 3 neighbours, one forward pass), for `gracht bench predictor` and the
 //! `bench` example. Run them inside a one-thread rayon pool to measure one core.
 
+use crate::config::TrainingConfig;
 use crate::data::Normalisation;
 use crate::error::{PredictError, write_json};
 use crate::features::FeatureConfig;
 use crate::inference::LbmPredictor;
 use crate::model::{Init, Lbm, MapAutoencoder, SequentialIds};
-use crate::training::{
-    self, CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE, TrainingConfig,
-};
+use crate::model_folder::{self, CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE};
+use crate::training;
 use crate::{loss, synthetic};
 use burn::module::Module;
 use burn::optim::{GradientsParams, RmsPropConfig};
@@ -135,9 +135,9 @@ pub fn write_untrained(dir: &Path, cfg: &TrainingConfig) -> Result<(), PredictEr
         fc.patch_cells,
     )
     .map(&mut SequentialIds::default());
-    training::save_module(&ae.encoder, &dir.join(ENCODER_FILE))?;
+    model_folder::save_module(&ae.encoder, &dir.join(ENCODER_FILE))?;
     let model = Lbm::new(&mut Init::new(2, &d), &cfg.model, fc);
-    training::save_module(&model, &dir.join(MODEL_FILE))?;
+    model_folder::save_module(&model, &dir.join(MODEL_FILE))?;
     crate::checksums::seal(dir)
 }
 

@@ -4,7 +4,7 @@
 //! file, not different forecasts.
 
 use crate::error::{PredictError, write_atomic};
-use crate::training::{CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE};
+use crate::model_folder::{CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE};
 use sha2::{Digest, Sha256};
 use std::path::Path;
 

@@ -9,13 +9,14 @@
 //! back. Map embeddings are cached per (map, patch cell, heading bin), so a planner asking every
 //! 0.1 s mostly hits the cache.
 
+use crate::config::TrainingConfig;
 use crate::data::Normalisation;
-use crate::error::{PredictError, parse_json, read_bytes, read_text};
+use crate::error::{PredictError, parse_json};
 use crate::fast::{FastEncoder, FastLbm};
 use crate::features::{self, Neighbour, Rotation, VelocitySource};
 use crate::model::{Init, Lbm, MapAutoencoder, MapEncoder};
-use crate::training::{
-    CONFIG_FILE, ENCODER_FILE, MODEL_FILE, NORMALISATION_FILE, TrainingConfig, load_module_bytes,
+use crate::model_folder::{
+    CONFIG_FILE, ENCODER_FILE, MODEL_FILE, ModelFiles, NORMALISATION_FILE, load_module_bytes,
 };
 use burn::tensor::Device;
 use gracht_world::predict::{AgentHistory, Forecast, PredictionScene, Predictor};
@@ -42,19 +43,6 @@ pub struct LbmPredictor {
     fast_encoder: FastEncoder,
     device: Device,
     cache: Mutex<HashMap<CacheKey, Vec<f32>>>,
-}
-
-/// The contents of a model folder's files.
-#[derive(Clone, Debug)]
-pub struct ModelFiles {
-    /// `config.json`
-    pub config: String,
-    /// `normalisation.json`
-    pub normalisation: String,
-    /// `encoder.safetensors`
-    pub encoder: Vec<u8>,
-    /// `model.safetensors`
-    pub model: Vec<u8>,
 }
 
 /// The model inputs of one vessel at its current time.
@@ -101,48 +89,6 @@ fn velocity_at(h: &AgentHistory, t: f64) -> Option<Vec2> {
     let times: Vec<f64> = h.states.iter().map(|(t, _)| *t).collect();
     let vel: Vec<Vec2> = h.states.iter().map(|(_, s)| s.velocity()).collect();
     features::interpolate(&times, &vel, t, f64::INFINITY)
-}
-
-impl ModelFiles {
-    /// Reads the four files of a model folder and checks them against its `SHA256SUMS`
-    /// ([`crate::checksums`]); any missing, unlisted or changed file is an error naming it.
-    pub fn read(dir: &Path) -> Result<Self, PredictError> {
-        let files = Self::read_unverified(dir)?;
-        files.verify(dir, &crate::checksums::read(dir)?)?;
-        Ok(files)
-    }
-
-    /// [`ModelFiles::read`] without the checksums (for [`crate::checksums::seal`]'s caller, who
-    /// vouches for the files).
-    pub fn read_unverified(dir: &Path) -> Result<Self, PredictError> {
-        if !dir.is_dir() {
-            return Err(PredictError::file(
-                dir,
-                "not a model folder (no such directory)",
-            ));
-        }
-        let files = Self {
-            config: read_text(&dir.join(CONFIG_FILE))?,
-            normalisation: read_text(&dir.join(NORMALISATION_FILE))?,
-            encoder: read_bytes(&dir.join(ENCODER_FILE))?,
-            model: read_bytes(&dir.join(MODEL_FILE))?,
-        };
-        Ok(files)
-    }
-
-    /// Checks the contents against a checksum file's text `sums` (`dir` names them in errors).
-    pub fn verify(&self, dir: &Path, sums: &str) -> Result<(), PredictError> {
-        crate::checksums::verify(
-            dir,
-            sums,
-            [
-                self.config.as_bytes(),
-                self.normalisation.as_bytes(),
-                &self.encoder,
-                &self.model,
-            ],
-        )
-    }
 }
 
 impl LbmPredictor {

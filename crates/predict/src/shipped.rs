@@ -3,7 +3,8 @@
 //! the binary.
 
 use crate::PredictError;
-use crate::inference::{LbmPredictor, ModelFiles};
+use crate::inference::LbmPredictor;
+use crate::model_folder::ModelFiles;
 use std::path::Path;
 
 /// Where the shipped model lives in the repository (and how errors name it).
@@ -31,8 +32,8 @@ pub fn shipped_weights_id() -> String {
 
 /// [`weights_id`] of the model folder `dir`.
 pub fn folder_weights_id(dir: &Path) -> Result<String, PredictError> {
-    let model = crate::error::read_bytes(&dir.join(crate::training::MODEL_FILE))?;
-    let encoder = crate::error::read_bytes(&dir.join(crate::training::ENCODER_FILE))?;
+    let model = crate::error::read_bytes(&dir.join(crate::model_folder::MODEL_FILE))?;
+    let encoder = crate::error::read_bytes(&dir.join(crate::model_folder::ENCODER_FILE))?;
     Ok(weights_id(&model, &encoder))
 }
 

@@ -4,10 +4,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use gracht_predict::LbmPredictor;
+use gracht_predict::config::TrainingConfig;
 use gracht_predict::data::{self, Tracks};
 use gracht_predict::features::{self, FeatureConfig, Frame, Rotation, VelocitySource};
 use gracht_predict::synthetic;
-use gracht_predict::training::{self, TrainingConfig, TrainingData};
+use gracht_predict::training::{self, TrainingData};
 use gracht_world::log::TrajectoryRecord;
 use gracht_world::predict::{AgentHistory, PredictionScene};
 use gracht_world::{Map, Vec2, VesselState, load_shipped};

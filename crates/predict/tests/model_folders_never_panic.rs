@@ -8,7 +8,7 @@
 
 use gracht_predict::LbmPredictor;
 use gracht_predict::checksums::{MODEL_FILES, seal};
-use gracht_predict::training::TrainingConfig;
+use gracht_predict::config::TrainingConfig;
 use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
 use gracht_world::{VesselState, load_shipped};
 use proptest::prelude::*;

@@ -3,10 +3,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use burn::tensor::{Device, Tensor, TensorData};
+use gracht_predict::config::{self, TrainingConfig};
 use gracht_predict::data::{self, Tracks};
 use gracht_predict::features::FeatureConfig;
 use gracht_predict::model::{Init, Lbm, MapAutoencoder, ModelConfig};
-use gracht_predict::training::{self, TrainingConfig, TrainingData};
+use gracht_predict::model_folder;
+use gracht_predict::training::{self, TrainingData};
 use gracht_predict::{LbmPredictor, loss, metrics, synthetic};
 use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
 use gracht_world::{Map, VesselState, load_shipped};
@@ -114,8 +116,8 @@ fn forward_shapes_and_bit_identical_save_load() {
 
     let tmp = tempfile::tempdir().unwrap();
     let p = tmp.path().join("m.safetensors");
-    training::save_module(&model, &p).unwrap();
-    let loaded = training::load_module(Lbm::new(&mut Init::new(99, &d), &mc, &fc), &p).unwrap();
+    model_folder::save_module(&model, &p).unwrap();
+    let loaded = model_folder::load_module(Lbm::new(&mut Init::new(99, &d), &mc, &fc), &p).unwrap();
     let out2 = loaded.forward(v, e, i, None);
     let a: Vec<f32> = out.mean.into_data().iter::<f32>().collect();
     let b: Vec<f32> = out2.mean.into_data().iter::<f32>().collect();
@@ -129,7 +131,7 @@ fn forward_shapes_and_bit_identical_save_load() {
         vrnn_hidden: 128,
         ..ModelConfig::paper()
     };
-    let err = training::load_module(Lbm::new(&mut Init::new(1, &d), &other, &fc), &p)
+    let err = model_folder::load_module(Lbm::new(&mut Init::new(1, &d), &other, &fc), &p)
         .unwrap_err()
         .to_string();
     assert!(
@@ -641,10 +643,10 @@ fn fine_tuning_starts_from_the_model_it_names() {
         tmp.path().join("c"),
     );
     training::train(&a, smoke_data(&cfg), &cfg, &mut |_| {}).unwrap();
-    let init = training::InitModel::load(&a).unwrap();
+    let init = model_folder::InitModel::load(&a).unwrap();
     let tuned = TrainingConfig {
         seed: 9,
-        fine_tuned_from: Some(training::FineTunedFrom {
+        fine_tuned_from: Some(config::FineTunedFrom {
             weights_id: init.weights_id(),
         }),
         ..smoke_cfg(0)
@@ -711,7 +713,7 @@ fn fine_tuning_starts_from_the_model_it_names() {
     // Another model's id, other features or no id at all are refused.
     let d = tmp.path().join("d");
     let wrong_id = TrainingConfig {
-        fine_tuned_from: Some(training::FineTunedFrom {
+        fine_tuned_from: Some(config::FineTunedFrom {
             weights_id: "0000".into(),
         }),
         ..tuned.clone()
@@ -763,7 +765,7 @@ fn map_weights_name_training_maps_and_early_stopping_can_watch_the_fde_ratio() {
     assert!(negative.validate().is_err());
     let good = TrainingConfig {
         map_weights: [(MAP.to_string(), 2.0)].into_iter().collect(),
-        validation_metric: training::ValidationMetric::WorstFdeRatio,
+        validation_metric: config::ValidationMetric::WorstFdeRatio,
         ..bad
     };
     let dir = tmp.path().join("b");

@@ -14,21 +14,18 @@
 pub mod error;
 pub mod files;
 pub mod geometry;
-pub mod grid;
-pub mod log;
-pub mod map;
-pub mod map_server;
-pub mod predict;
+pub mod maps;
 pub mod route;
-pub mod run_folder;
-pub mod scenario;
-pub mod scenario_file;
+pub mod scenarios;
 pub mod seed;
-pub mod shipped;
-pub mod sim;
-pub mod test_maps;
+pub mod simulation;
 pub mod traffic;
-pub mod vessel;
+
+// The modules of the folders under their own names, as the other crates use them.
+pub use files::{log, run_folder};
+pub use maps::{grid, map, map_server, shipped, test_maps};
+pub use scenarios::{scenario, scenario_file};
+pub use simulation::{predict, sim, vessel};
 
 pub use error::WorldError;
 pub use geometry::{OrientedRect, Polygon, Vec2, wrap_angle};

@@ -101,15 +101,8 @@ pub fn all_terms(config: &CostConfig) -> Vec<Box<dyn CostTerm>> {
     v
 }
 
-/// Lanes that share a decision. Two of the planner's shortcuts are taken per group of this many
-/// lanes, not per lane: [`compute_pairs`] computes the exact footprint gap for every lane of a
-/// group where the bounding circles of the pair come close in any lane of it (elsewhere it keeps
-/// the gap between the bounding circles, smaller, so conservative, and cheap), and the
-/// static-obstacle term skips the bow and stern lookups of a group whose hull centres are all far
-/// from the quays. The groups are counted from the block's first lane, so a block of a multiple
-/// of 64 lanes — 384 for the default K, 256 for K = 1000, or 64 — decides what 64-lane blocks
-/// decide: the same plans for every such block size (`tests/exact.rs`).
-pub const LANE_GROUP: usize = 64;
+/// Lanes that share a decision (defined with the block layout it constrains).
+pub use crate::config::LANE_GROUP;
 
 crate::simd::simd_fn! {
     /// Fills the agent intermediates for the current state.

@@ -60,7 +60,7 @@ use crate::map::{Map, RegionTag};
 use crate::route::RoutePlanner;
 use crate::scenario::{Scenario, ScenarioVessel};
 use crate::sim::AgentId;
-use crate::traffic::{Behaviour, ReplayTrack, SkipperConfig, VesselKind};
+use crate::traffic::{Behaviour, ReplayTrack, SkipperConfig, TrackRef, VesselKind};
 use crate::vessel::{VesselParams, VesselState};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -150,16 +150,6 @@ impl FileVessel {
             ..Default::default()
         }
     }
-}
-
-/// Where a replayed track comes from (kept so that `--save-scenario` writes it back).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct TrackRef {
-    /// The file as the scenario file names it.
-    pub path: String,
-    pub experiment: Option<u64>,
-    pub vessel: Option<AgentId>,
-    pub start_s: Option<f64>,
 }
 
 /// Picks one vessel's track out of a trajectory file's records: the experiment and vessel the

@@ -1,5 +1,11 @@
 //! Writing output files so that a reader (or a crash) never sees half of one: every output of
-//! gracht goes through a temporary file beside the target and a rename.
+//! gracht goes through a temporary file beside the target and a rename; reading a user's files
+//! within bounds; locking a folder against a second writer. Its submodules are the files gracht
+//! writes: the trajectory log (`log`) and the run folder (`run_folder`), re-exported at the crate
+//! root.
+
+pub mod log;
+pub mod run_folder;
 
 use crate::error::WorldError;
 use std::io::Write;

@@ -22,27 +22,27 @@ pub const SHIPPED_MAPS: [ShippedMap; 5] = [
     ShippedMap {
         name: "herengracht",
         code: "HG",
-        text: include_str!("../../../maps/herengracht.toml"),
+        text: include_str!("../../../../maps/herengracht.toml"),
     },
     ShippedMap {
         name: "prinsengracht",
         code: "PG",
-        text: include_str!("../../../maps/prinsengracht.toml"),
+        text: include_str!("../../../../maps/prinsengracht.toml"),
     },
     ShippedMap {
         name: "bloemgracht",
         code: "BG",
-        text: include_str!("../../../maps/bloemgracht.toml"),
+        text: include_str!("../../../../maps/bloemgracht.toml"),
     },
     ShippedMap {
         name: "open-crossing",
         code: "OC",
-        text: include_str!("../../../maps/open-crossing.toml"),
+        text: include_str!("../../../../maps/open-crossing.toml"),
     },
     ShippedMap {
         name: "amstel",
         code: "AM",
-        text: include_str!("../../../maps/amstel.toml"),
+        text: include_str!("../../../../maps/amstel.toml"),
     },
 ];
 

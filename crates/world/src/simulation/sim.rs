@@ -12,8 +12,7 @@ use crate::vessel::{self, Thrust, VesselParams, VesselState};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-/// Identifies a vessel; unique within an episode (and, in datasets, across episodes).
-pub type AgentId = u32;
+pub use crate::vessel::AgentId;
 
 /// Simulator settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -538,6 +537,68 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn line(a: (f64, f64), b: (f64, f64)) -> Route {
+        Route::from_points(vec![Vec2::new(a.0, a.1), Vec2::new(b.0, b.1)])
+    }
+
+    #[test]
+    fn driven_vessels_do_not_end_the_episode_and_pass_through_each_other() {
+        let map = std::sync::Arc::new(straight());
+        let p = VesselParams::preset("roboat-full").unwrap();
+        let mut vessels = vec![
+            SimVessel::new(
+                0,
+                p.clone(),
+                VesselState::at_rest(Vec2::new(20.0, 14.0), 0.0),
+                Vec2::new(21.0, 14.0),
+            ),
+            SimVessel {
+                kind: VesselKind::Stubborn,
+                ..SimVessel::new(
+                    1,
+                    p.clone(),
+                    VesselState::at_rest(Vec2::new(30.0, 24.0), 0.0),
+                    Vec2::new(90.0, 24.0),
+                )
+            },
+            SimVessel {
+                kind: VesselKind::Replay,
+                ..SimVessel::new(
+                    2,
+                    p.clone(),
+                    VesselState::at_rest(Vec2::new(40.0, 24.0), 0.0),
+                    Vec2::new(90.0, 24.0),
+                )
+            },
+        ];
+        vessels[0].state.vx = 1.0;
+        let routes = vec![
+            line((20.0, 14.0), (21.0, 14.0)),
+            line((30.0, 24.0), (90.0, 24.0)),
+            line((40.0, 24.0), (90.0, 24.0)),
+        ];
+        let world = World::new(map, SimConfig::default(), vessels, routes).unwrap();
+        // The two driven vessels on top of each other, one of them half on the pier's quay:
+        // neither is a collision; the autonomous vessel arrives and the episode succeeds.
+        let on_top = VesselState::at_rest(Vec2::new(50.0, 28.5), 0.0);
+        let mut w = world.clone();
+        let out = w
+            .step_mixed(&[[0.0; 4]; 3], &[None, Some(on_top), Some(on_top)])
+            .unwrap();
+        assert!(matches!(out, Some(Outcome::Success { .. })), "{out:?}");
+        assert!(w.vessels[1].is_active() && w.vessels[2].is_active());
+        // Placed states must be finite.
+        let mut w2 = world.clone();
+        let bad = VesselState {
+            x: f64::NAN,
+            ..on_top
+        };
+        assert!(
+            w2.step_mixed(&[[0.0; 4]; 3], &[None, Some(bad), None])
+                .is_err()
+        );
+    }
 
     #[test]
     fn unbounded_simulator_settings_are_refused_with_their_range() {

@@ -14,8 +14,11 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// Identifies a vessel; unique within an episode (and, in datasets, across episodes).
+pub type AgentId = u32;
+
 /// The presets shipped in `configs/vessels.toml`.
-pub const BUILTIN_PRESETS: &str = include_str!("../../../configs/vessels.toml");
+pub const BUILTIN_PRESETS: &str = include_str!("../../../../configs/vessels.toml");
 
 /// A vessel's physical parameters, as written in the presets file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
