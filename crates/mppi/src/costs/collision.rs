@@ -2,19 +2,11 @@
 //! are closer than `collision_margin_m` (hull shape, not centre distance), plus a graded
 //! `proximity · (1 − gap/proximity_m)²` when closer than `proximity_m`, which keeps a safe berth.
 
-use super::{CostTerm, StepContext};
+use super::StepContext;
 use crate::fastmath::{at_least, exact_reciprocal};
 
-#[derive(Debug, Clone, Copy, Default)]
-pub struct CollisionCost;
-
-impl CostTerm for CollisionCost {
-    fn name(&self) -> &'static str {
-        "collision"
-    }
-    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
-        add_lanes(ctx, cost);
-    }
+super::cost_term! {
+    CollisionCost, "collision", add_lanes
 }
 
 crate::simd::simd_fn! {

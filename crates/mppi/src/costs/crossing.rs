@@ -13,18 +13,10 @@
 //! crossing it, and nothing for crossing 15 m or more ahead; at speed, crossing ahead was then
 //! the cheaper way.
 
-use super::{CostTerm, StepContext};
+use super::StepContext;
 
-#[derive(Debug, Clone, Copy, Default)]
-pub struct CrossingCost;
-
-impl CostTerm for CrossingCost {
-    fn name(&self) -> &'static str {
-        "crossing"
-    }
-    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
-        add_lanes(ctx, cost);
-    }
+super::cost_term! {
+    CrossingCost, "crossing", add_lanes
 }
 
 crate::simd::simd_fn! {

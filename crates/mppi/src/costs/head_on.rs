@@ -8,18 +8,10 @@
 //! violation metric judges it when j comes abeam however the vessels turned or slowed meanwhile.
 //! Vector algebra only: no angles, nothing to wrap.
 
-use super::{CostTerm, StepContext};
+use super::StepContext;
 
-#[derive(Debug, Clone, Copy, Default)]
-pub struct HeadOnCost;
-
-impl CostTerm for HeadOnCost {
-    fn name(&self) -> &'static str {
-        "head_on"
-    }
-    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
-        add_lanes(ctx, cost);
-    }
+super::cost_term! {
+    HeadOnCost, "head_on", add_lanes
 }
 
 crate::simd::simd_fn! {

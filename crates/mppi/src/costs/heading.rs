@@ -1,19 +1,11 @@
 //! Heading towards the goal: `w · (1 − ĥ · (p_g − p)/‖p_g − p‖)`, zero when aligned, 2w when facing
 //! away; only farther than `heading_min_distance_m` from the goal (where the direction is defined).
 
-use super::{CostTerm, StepContext};
+use super::StepContext;
 use crate::fastmath::at_least;
 
-#[derive(Debug, Clone, Copy, Default)]
-pub struct HeadingCost;
-
-impl CostTerm for HeadingCost {
-    fn name(&self) -> &'static str {
-        "heading"
-    }
-    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
-        add_lanes(ctx, cost);
-    }
+super::cost_term! {
+    HeadingCost, "heading", add_lanes
 }
 
 crate::simd::simd_fn! {

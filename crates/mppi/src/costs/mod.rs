@@ -1,4 +1,5 @@
-//! Cost terms ("critics"). Each term lives in its own file behind [`CostTerm`]: at every horizon
+//! Cost terms ("critics"). Each term lives in its own file behind [`CostTerm`] (the three that
+//! square one quantity share `squared.rs`; [`cost_term!`] writes a stateless term's impl): at every horizon
 //! step it *adds* its cost for every sample of a block into a shared per-sample vector, reading
 //! only the read-only [`StepContext`]. One dynamic call per term per block and step, never per
 //! sample; inner loops run over contiguous lanes.
@@ -16,25 +17,21 @@ mod collision;
 mod crossing;
 mod head_on;
 mod heading;
-mod lateral;
-mod reversing;
 mod speed;
+mod squared;
 mod stand_on;
 mod static_obstacle;
 mod tracking;
-mod yaw_rate;
 
 pub use collision::CollisionCost;
 pub use crossing::CrossingCost;
 pub use head_on::HeadOnCost;
 pub use heading::HeadingCost;
-pub use lateral::LateralCost;
-pub use reversing::ReversingCost;
 pub use speed::SpeedCost;
+pub use squared::{LateralCost, ReversingCost, YawRateCost};
 pub use stand_on::StandOnCost;
 pub use static_obstacle::StaticObstacleCost;
 pub use tracking::TrackingCost;
-pub use yaw_rate::YawRateCost;
 
 /// Everything a term may read at one horizon step.
 #[derive(Clone, Copy, Debug)]
@@ -64,6 +61,26 @@ impl StepContext<'_> {
         p * self.state.lanes..(p + 1) * self.state.lanes
     }
 }
+
+/// A stateless cost term: the unit struct `$name`, reported as `$label`, whose
+/// [`CostTerm::add`] is `$add` (a `fn(&StepContext, &mut [f32])`, or a closure calling one).
+macro_rules! cost_term {
+    ($(#[$meta:meta])* $name:ident, $label:literal, $add:expr) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, Default)]
+        pub struct $name;
+
+        impl $crate::costs::CostTerm for $name {
+            fn name(&self) -> &'static str {
+                $label
+            }
+            fn add(&self, ctx: &$crate::costs::StepContext<'_>, cost: &mut [f32]) {
+                ($add)(ctx, cost)
+            }
+        }
+    };
+}
+pub(crate) use cost_term;
 
 /// One cost term.
 pub trait CostTerm: Send + Sync + std::fmt::Debug {

@@ -1,19 +1,11 @@
 //! Speed above the cruise speed: `w · max(0, |v| − v_ref − margin)²`. One-sided: a limit, not a
 //! target (the reference's two-sided version also punishes slowing down for others).
 
-use super::{CostTerm, StepContext};
+use super::StepContext;
 use crate::fastmath::at_least;
 
-#[derive(Debug, Clone, Copy, Default)]
-pub struct SpeedCost;
-
-impl CostTerm for SpeedCost {
-    fn name(&self) -> &'static str {
-        "speed"
-    }
-    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
-        add_lanes(ctx, cost);
-    }
+super::cost_term! {
+    SpeedCost, "speed", add_lanes
 }
 
 crate::simd::simd_fn! {

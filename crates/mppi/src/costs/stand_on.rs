@@ -2,18 +2,10 @@
 //! change from the start of the horizon costs `stand_on · 2·(1 − ĥ(τ)·ĥ(0))` (≈ Δψ² for small
 //! changes, computed without angles).
 
-use super::{CostTerm, StepContext};
+use super::StepContext;
 
-#[derive(Debug, Clone, Copy, Default)]
-pub struct StandOnCost;
-
-impl CostTerm for StandOnCost {
-    fn name(&self) -> &'static str {
-        "stand_on"
-    }
-    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
-        add_lanes(ctx, cost);
-    }
+super::cost_term! {
+    StandOnCost, "stand_on", add_lanes
 }
 
 crate::simd::simd_fn! {

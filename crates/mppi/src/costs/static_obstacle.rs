@@ -2,19 +2,11 @@
 //! obstacle costs `static_collision` per step; within `static_margin_m` of one,
 //! `static_graded · (1 − gap/margin)²`.
 
-use super::{CostTerm, StepContext};
+use super::StepContext;
 use crate::fastmath::{at_least, at_most};
 
-#[derive(Debug, Clone, Copy, Default)]
-pub struct StaticObstacleCost;
-
-impl CostTerm for StaticObstacleCost {
-    fn name(&self) -> &'static str {
-        "static_obstacle"
-    }
-    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
-        add_lanes(ctx, cost);
-    }
+super::cost_term! {
+    StaticObstacleCost, "static_obstacle", add_lanes
 }
 
 crate::simd::simd_fn! {

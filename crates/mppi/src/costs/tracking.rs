@@ -10,18 +10,10 @@
 //! floor it succeeded in 5 of 6. An estimated goal on a moving vessel's forecast lies about r_pg
 //! away, so there the floor changes little; own and communicated goals keep eq. 5 as written.
 
-use super::{CostTerm, StepContext};
+use super::StepContext;
 
-#[derive(Debug, Clone, Copy, Default)]
-pub struct TrackingCost;
-
-impl CostTerm for TrackingCost {
-    fn name(&self) -> &'static str {
-        "tracking"
-    }
-    fn add(&self, ctx: &StepContext<'_>, cost: &mut [f32]) {
-        add_lanes(ctx, cost);
-    }
+super::cost_term! {
+    TrackingCost, "tracking", add_lanes
 }
 
 crate::simd::simd_fn! {
