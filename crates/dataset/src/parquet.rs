@@ -165,6 +165,25 @@ pub fn write(path: &Path, records: &[TrajectoryRecord]) -> Result<(), DatasetErr
 /// [`gracht_world::log::MAX_MAP_NAME_BYTES`]; the `map` column is read as a dictionary, so
 /// that a small file of long repeated names is never expanded row by row.
 pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, DatasetError> {
+    let reader = open_reader(path)?;
+    let mut out = Vec::new();
+    let (mut has_goal, mut has_yaw) = (true, true);
+    for batch in reader {
+        let batch = batch.map_err(|e| DatasetError::format(path, e.to_string()))?;
+        let (goal, yaw) = append_batch(path, &batch, &mut out)?;
+        has_goal &= goal;
+        has_yaw &= yaw;
+    }
+    if !has_goal || !has_yaw {
+        gracht_world::log::fill_track_columns(&mut out, !has_goal, !has_yaw);
+    }
+    Ok(out)
+}
+
+/// The file's batches, its size and rows checked and its `map` column read as a dictionary.
+fn open_reader(
+    path: &Path,
+) -> Result<parquet::arrow::arrow_reader::ParquetRecordBatchReader, DatasetError> {
     use parquet::arrow::arrow_reader::{ArrowReaderMetadata, ArrowReaderOptions};
     let file = gracht_world::files::open_regular(path, gracht_world::files::MAX_TRACK_FILE_BYTES)?;
     let bad = |m: String| DatasetError::format(path, m);
@@ -198,117 +217,115 @@ pub fn read(path: &Path) -> Result<Vec<TrajectoryRecord>, DatasetError> {
     let reader = ParquetRecordBatchReaderBuilder::new_with_metadata(file, meta)
         .build()
         .map_err(|e| bad(e.to_string()))?;
-    let mut out = Vec::new();
-    let (mut has_goal, mut has_yaw) = (true, true);
-    for batch in reader {
-        let batch = batch.map_err(|e| bad(e.to_string()))?;
-        let row0 = out.len();
-        let n = batch.num_rows();
-        let col = |name: &str| -> Result<Option<&ArrayRef>, DatasetError> {
-            let Some(c) = batch.column_by_name(name) else {
-                return Ok(None);
-            };
-            if let Some(row) = (0..c.len()).find(|i| c.is_null(*i)) {
-                return Err(bad(format!("column `{name}`, row {}: null", row0 + row)));
-            }
-            Ok(Some(c))
+    Ok(reader)
+}
+
+/// Appends one batch's records to `out`; returns whether it has the goal and yaw-rate columns.
+fn append_batch(
+    path: &Path,
+    batch: &RecordBatch,
+    out: &mut Vec<TrajectoryRecord>,
+) -> Result<(bool, bool), DatasetError> {
+    let bad = |m: String| DatasetError::format(path, m);
+    let row0 = out.len();
+    let n = batch.num_rows();
+    let col = |name: &str| -> Result<Option<&ArrayRef>, DatasetError> {
+        let Some(c) = batch.column_by_name(name) else {
+            return Ok(None);
         };
-        let need = |name: &str| -> Result<&ArrayRef, DatasetError> {
-            col(name)?.ok_or_else(|| bad(format!("missing column `{name}`")))
-        };
-        let floats = |name: &str, c: &ArrayRef| -> Result<Vec<f64>, DatasetError> {
-            let v: Vec<f64> = if let Some(a) = c.as_any().downcast_ref::<Float64Array>() {
-                a.values().to_vec()
-            } else if let Some(a) = c.as_any().downcast_ref::<Float32Array>() {
-                a.values().iter().map(|v| *v as f64).collect()
-            } else {
-                return Err(bad(format!(
-                    "column `{name}` is {:?}, expected Float64 (or Float32)",
-                    c.data_type()
-                )));
-            };
-            if let Some(row) = v.iter().position(|v| !v.is_finite()) {
-                return Err(bad(format!(
-                    "column `{name}`, row {}: non-finite value",
-                    row0 + row
-                )));
-            }
-            Ok(v)
-        };
-        let f = |name: &str| floats(name, need(name)?);
-        let opt = |name: &str| -> Result<Option<Vec<f64>>, DatasetError> {
-            col(name)?.map(|c| floats(name, c)).transpose()
-        };
-        let ints = |name: &str, max: u64| -> Result<Vec<u64>, DatasetError> {
-            let c = need(name)?;
-            let v = integers(c).ok_or_else(|| {
-                bad(format!(
-                    "column `{name}` is {:?}, expected an integer type",
-                    c.data_type()
-                ))
-            })?;
-            if let Some(row) = v.iter().position(|x| *x < 0 || *x as u64 > max) {
-                return Err(bad(format!(
-                    "column `{name}`, row {}: {} is not a valid id (0 to {max})",
-                    row0 + row,
-                    v[row]
-                )));
-            }
-            Ok(v.into_iter().map(|x| x as u64).collect())
-        };
-        let (t, x, y, vx, vy, h) = (
-            f("timestamp")?,
-            f("x")?,
-            f("y")?,
-            f("vx")?,
-            f("vy")?,
-            f("heading")?,
-        );
-        let (r, gx, gy) = (opt("yaw_rate")?, opt("goal_x")?, opt("goal_y")?);
-        if gx.is_some() != gy.is_some() {
-            return Err(bad(
-                "give both goal_x and goal_y, or neither (a goal is then each vessel's last position)"
-                    .into(),
-            ));
+        if let Some(row) = (0..c.len()).find(|i| c.is_null(*i)) {
+            return Err(bad(format!("column `{name}`, row {}: null", row0 + row)));
         }
-        has_goal &= gx.is_some();
-        has_yaw &= r.is_some();
-        let ids = ints("vessel_id", u32::MAX as u64)?;
-        let exp = ints("experiment_id", i64::MAX as u64)?;
-        let maps = strings(need("map")?).ok_or_else(|| {
-            bad("column `map` is not a string column (Utf8, LargeUtf8 or Utf8View)".into())
-        })?;
-        if let Some(row) =
-            (0..n).find(|i| maps.get(*i).len() > gracht_world::log::MAX_MAP_NAME_BYTES)
-        {
+        Ok(Some(c))
+    };
+    let need = |name: &str| -> Result<&ArrayRef, DatasetError> {
+        col(name)?.ok_or_else(|| bad(format!("missing column `{name}`")))
+    };
+    let floats = |name: &str, c: &ArrayRef| -> Result<Vec<f64>, DatasetError> {
+        let v: Vec<f64> = if let Some(a) = c.as_any().downcast_ref::<Float64Array>() {
+            a.values().to_vec()
+        } else if let Some(a) = c.as_any().downcast_ref::<Float32Array>() {
+            a.values().iter().map(|v| *v as f64).collect()
+        } else {
             return Err(bad(format!(
-                "column `map`, row {}: a map name of {} bytes (at most {})",
-                row0 + row,
-                maps.get(row).len(),
-                gracht_world::log::MAX_MAP_NAME_BYTES
+                "column `{name}` is {:?}, expected Float64 (or Float32)",
+                c.data_type()
+            )));
+        };
+        if let Some(row) = v.iter().position(|v| !v.is_finite()) {
+            return Err(bad(format!(
+                "column `{name}`, row {}: non-finite value",
+                row0 + row
             )));
         }
-        for i in 0..n {
-            out.push(TrajectoryRecord {
-                timestamp: t[i],
-                vessel_id: ids[i] as u32,
-                x: x[i],
-                y: y[i],
-                vx: vx[i],
-                vy: vy[i],
-                map: maps.get(i).to_string(),
-                experiment_id: exp[i],
-                heading: h[i],
-                yaw_rate: r.as_ref().map_or(0.0, |r| r[i]),
-                goal_x: gx.as_ref().map_or(0.0, |g| g[i]),
-                goal_y: gy.as_ref().map_or(0.0, |g| g[i]),
-            });
+        Ok(v)
+    };
+    let f = |name: &str| floats(name, need(name)?);
+    let opt = |name: &str| -> Result<Option<Vec<f64>>, DatasetError> {
+        col(name)?.map(|c| floats(name, c)).transpose()
+    };
+    let ints = |name: &str, max: u64| -> Result<Vec<u64>, DatasetError> {
+        let c = need(name)?;
+        let v = integers(c).ok_or_else(|| {
+            bad(format!(
+                "column `{name}` is {:?}, expected an integer type",
+                c.data_type()
+            ))
+        })?;
+        if let Some(row) = v.iter().position(|x| *x < 0 || *x as u64 > max) {
+            return Err(bad(format!(
+                "column `{name}`, row {}: {} is not a valid id (0 to {max})",
+                row0 + row,
+                v[row]
+            )));
         }
+        Ok(v.into_iter().map(|x| x as u64).collect())
+    };
+    let (t, x, y, vx, vy, h) = (
+        f("timestamp")?,
+        f("x")?,
+        f("y")?,
+        f("vx")?,
+        f("vy")?,
+        f("heading")?,
+    );
+    let (r, gx, gy) = (opt("yaw_rate")?, opt("goal_x")?, opt("goal_y")?);
+    if gx.is_some() != gy.is_some() {
+        return Err(bad(
+            "give both goal_x and goal_y, or neither (a goal is then each vessel's last position)"
+                .into(),
+        ));
     }
-    if !has_goal || !has_yaw {
-        gracht_world::log::fill_track_columns(&mut out, !has_goal, !has_yaw);
+    let ids = ints("vessel_id", u32::MAX as u64)?;
+    let exp = ints("experiment_id", i64::MAX as u64)?;
+    let maps = strings(need("map")?).ok_or_else(|| {
+        bad("column `map` is not a string column (Utf8, LargeUtf8 or Utf8View)".into())
+    })?;
+    if let Some(row) = (0..n).find(|i| maps.get(*i).len() > gracht_world::log::MAX_MAP_NAME_BYTES) {
+        return Err(bad(format!(
+            "column `map`, row {}: a map name of {} bytes (at most {})",
+            row0 + row,
+            maps.get(row).len(),
+            gracht_world::log::MAX_MAP_NAME_BYTES
+        )));
     }
-    Ok(out)
+    for i in 0..n {
+        out.push(TrajectoryRecord {
+            timestamp: t[i],
+            vessel_id: ids[i] as u32,
+            x: x[i],
+            y: y[i],
+            vx: vx[i],
+            vy: vy[i],
+            map: maps.get(i).to_string(),
+            experiment_id: exp[i],
+            heading: h[i],
+            yaw_rate: r.as_ref().map_or(0.0, |r| r[i]),
+            goal_x: gx.as_ref().map_or(0.0, |g| g[i]),
+            goal_y: gy.as_ref().map_or(0.0, |g| g[i]),
+        });
+    }
+    Ok((gx.is_some(), r.is_some()))
 }
 
 /// Any integer column's values (`None` for another type).

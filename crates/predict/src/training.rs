@@ -581,8 +581,6 @@ pub fn train_from(
     let _lock = claim_folder(dir, cfg, init_model)?;
     let started = Instant::now();
     let device = training_device();
-    let fc = &cfg.features;
-    let emb_dim = cfg.model.autoencoder.embedding;
     let report = |phase, step| Progress {
         phase,
         step,
@@ -592,130 +590,23 @@ pub fn train_from(
         elapsed_s: started.elapsed().as_secs_f64(),
     };
     progress(&report(Phase::Features, 0));
-    data.train.check_maps(&data.maps)?;
-    data.validation.check_maps(&data.maps)?;
-    if let Some(m) = &cfg.moored {
-        add_moored(&mut data, m, fc, cfg.seed)?;
-    }
-    let norm = match init_model {
-        Some(im) => im.normalisation.clone(),
-        None => data.train.normalisation(fc)?,
-    };
-    write_json(&dir.join(NORMALISATION_FILE), &norm)?;
-    data.train.compute_features(fc, &norm);
-    data.validation.compute_features(fc, &norm);
-    let train_windows = data.train.windows(fc, cfg.train_stride);
-    let val_windows = validation_windows(&data.validation, fc, cfg);
-    if train_windows.is_empty() {
-        return Err(PredictError::Data(format!(
-            "no training windows: every training track is shorter than {} grid steps ({:.1} s)",
-            fc.obs_steps + fc.pred_steps + 1,
-            (fc.obs_steps + fc.pred_steps) as f64 * fc.dt_s
-        )));
-    }
-    if val_windows.is_empty() {
-        return Err(PredictError::Data(
-            "no validation windows: the validation split has no track long enough".into(),
-        ));
-    }
+    let (norm, train_windows, val_windows) = prepare_windows(dir, &mut data, cfg, init_model)?;
 
-    // The frozen map encoder: pre-trained once (kept on resume).
     let plain = Device::flex();
-    let enc_path = dir.join(ENCODER_FILE);
-    if let Some(im) = init_model {
-        write_atomic(&enc_path, &im.encoder)?;
-    } else if !enc_path.exists() {
-        progress(&report(Phase::Autoencoder, 0));
-        let (enc, _mse) = train_autoencoder(cfg, &data.train, &train_windows, &data.maps, &device)?;
-        save_module(&enc, &enc_path)?;
-    }
-    let encoder = load_module(
-        MapAutoencoder::new(
-            &mut Init::new(0, &plain),
-            &cfg.model.autoencoder,
-            fc.patch_cells,
-        )
-        .encoder,
-        &enc_path,
+    embed_windows(
+        dir,
+        &mut data,
+        cfg,
+        init_model,
+        (&train_windows, &val_windows),
+        &device,
+        &mut |phase| progress(&report(phase, 0)),
     )?;
-    progress(&report(Phase::Embedding, 0));
-    data.train
-        .embed(&encoder, &data.maps, fc, emb_dim, &train_windows, &plain)?;
-    data.validation
-        .embed(&encoder, &data.maps, fc, emb_dim, &val_windows, &plain)?;
 
-    // The predictor and its optimizer, or the checkpoint's.
-    let mut init = Init::new(cfg.seed, &device);
-    let model = Lbm::new(&mut init, &cfg.model, fc);
-    let model = match init_model {
-        Some(im) => load_module_bytes(model, im.model.clone(), &im.dir.join(MODEL_FILE))?,
-        None => model,
-    };
-    let optim = rmsprop(cfg);
     let (mut model, mut optim, mut state, resumed_from) =
-        match load_checkpoint(dir, model.clone(), optim.clone())? {
-            Some((m, o, s)) => {
-                let step = s.step;
-                (m, o, s, Some(step))
-            }
-            None => (
-                model,
-                optim,
-                CheckpointState {
-                    step: 0,
-                    best_val_nll: f64::INFINITY,
-                    best_step: 0,
-                    evals_without_improvement: 0,
-                    curve: Vec::new(),
-                },
-                None,
-            ),
-        };
-
+        start_model(dir, cfg, init_model, &device)?;
     let n_train = train_windows.len();
-    // The training windows' indices, map by map (for `balance_maps`).
-    let by_map: Vec<Vec<usize>> = {
-        let mut m: std::collections::BTreeMap<&str, Vec<usize>> = Default::default();
-        for (i, w) in train_windows.iter().enumerate() {
-            m.entry(data.train.tracks[w.track as usize].map.as_str())
-                .or_default()
-                .push(i);
-        }
-        m.into_values().collect()
-    };
-    // With map weights, the cumulative weights of `by_map`'s maps (empty: all weigh the same,
-    // the draw of the runs before map weights existed).
-    let map_cumulative: Vec<f64> = if cfg.map_weights.is_empty() {
-        Vec::new()
-    } else {
-        let names: Vec<&str> = {
-            let mut m: std::collections::BTreeSet<&str> = Default::default();
-            for w in &train_windows {
-                m.insert(data.train.tracks[w.track as usize].map.as_str());
-            }
-            m.into_iter().collect()
-        };
-        if let Some(k) = cfg
-            .map_weights
-            .keys()
-            .find(|k| !names.contains(&k.as_str()))
-        {
-            return Err(PredictError::config(
-                &format!("map_weights.{k}"),
-                format!(
-                    "no training windows on map `{k}` (the training maps: {})",
-                    names.join(", ")
-                ),
-            ));
-        }
-        names
-            .iter()
-            .scan(0.0, |acc, n| {
-                *acc += cfg.map_weights.get(*n).copied().unwrap_or(1.0);
-                Some(*acc)
-            })
-            .collect()
-    };
+    let draw = MapDraw::new(cfg, &train_windows, &data.train)?;
     let per_epoch = n_train.div_ceil(cfg.batch_size);
     let mut order: Vec<usize> = Vec::new();
     let mut order_epoch = usize::MAX;
@@ -727,31 +618,7 @@ pub fn train_from(
         let step = state.step;
         let epoch = step / per_epoch;
         if epoch != order_epoch {
-            let mut rng =
-                Xoshiro256PlusPlus::seed_from_u64(splitmix(cfg.seed ^ splitmix(epoch as u64 + 1)));
-            if cfg.balance_maps && map_cumulative.is_empty() {
-                order = (0..n_train)
-                    .map(|_| {
-                        let m = &by_map[rng.random_range(0..by_map.len())];
-                        m[rng.random_range(0..m.len())]
-                    })
-                    .collect();
-            } else if cfg.balance_maps {
-                let total = map_cumulative.last().copied().unwrap_or(1.0);
-                order = (0..n_train)
-                    .map(|_| {
-                        let u = rng.random_range(0.0..total);
-                        let mi = map_cumulative
-                            .partition_point(|&c| c <= u)
-                            .min(by_map.len() - 1);
-                        let m = &by_map[mi];
-                        m[rng.random_range(0..m.len())]
-                    })
-                    .collect();
-            } else {
-                order = (0..n_train).collect();
-                order.shuffle(&mut rng);
-            }
+            order = draw.epoch_order(cfg, epoch, n_train);
             order_epoch = epoch;
         }
         let within = step % per_epoch;
@@ -760,81 +627,17 @@ pub fn train_from(
             .iter()
             .map(|&i| train_windows[i])
             .collect();
-        let b = data.train.batch(fc, emb_dim, &batch)?;
-        let (vel, emb, inter, target) = batch_tensors(&b, fc, emb_dim, &device);
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(splitmix(
-            cfg.seed ^ 0x5EED_0000_0000 ^ splitmix(step as u64),
-        ));
-        let z = cfg.model.latent;
-        let eps: Vec<f32> = (0..b.batch * fc.obs_steps * z)
-            .map(|_| StandardNormal.sample(&mut rng))
-            .collect();
-        let eps = Tensor::<3>::from_data(TensorData::new(eps, [b.batch, fc.obs_steps, z]), &device);
-        let out = model.forward(vel, emb, inter, Some(eps));
-        let beta = cfg.kl.at(step);
-        let lr = cfg.learning_rate.at(step);
-        let l = loss::loss(
-            out,
-            target,
-            beta,
-            cfg.l2,
-            &model,
-            cfg.loss_on_last_step_only,
-        );
-        let (total, nll, kl) = (
-            l.total.clone().into_scalar::<f32>() as f64,
-            l.nll.into_scalar::<f32>() as f64,
-            l.kl.into_scalar::<f32>() as f64,
-        );
-        if !total.is_finite() {
-            return Err(PredictError::Data(format!(
-                "the loss became {total} at step {step} (nll {nll}, kl {kl}); lower the learning rate"
-            )));
-        }
-        let mut grads = GradientsParams::from_grads(l.total.backward(), &model);
-        clip_global_norm(&model, &mut grads, cfg.grad_clip_norm);
-        model = optim.step(lr, model, grads);
+        let mut row;
+        (model, row) = train_step(model, &mut optim, &data.train, &batch, cfg, step, &device)?;
         state.step += 1;
-        let mut row = CurveRow {
-            step: state.step,
-            loss: total,
-            nll,
-            kl,
-            lr,
-            beta,
-            val_nll: None,
-            val_ade_m: None,
-            val_fde_m: None,
-            val_worst_fde_ratio: None,
-            val_by_map: BTreeMap::new(),
-        };
         let mut stop = false;
         if state.step % cfg.eval_every == 0 || state.step == cfg.max_steps {
             let valid = model.valid();
             let v = validate_maps(&valid, &data.validation, &val_windows, cfg, &norm, &plain)?;
-            let (vn, va, vf) = (v.nll, v.ade_m, v.fde_m);
-            row.val_nll = Some(vn);
-            row.val_ade_m = Some(va);
-            row.val_fde_m = Some(vf);
-            row.val_worst_fde_ratio = Some(v.worst_fde_ratio);
-            row.val_by_map = v.by_map.clone();
-            last_val = Some((vn, va, vf));
-            let score = match cfg.validation_metric {
-                ValidationMetric::Nll => vn,
-                ValidationMetric::WorstFdeRatio => v.worst_fde_ratio,
-            };
-            if score < state.best_val_nll {
-                state.best_val_nll = score;
-                state.best_step = state.step;
-                state.evals_without_improvement = 0;
-                save_module(&valid, &dir.join(MODEL_FILE))?;
-                crate::checksums::seal(dir)?;
-            } else {
-                state.evals_without_improvement += 1;
-                if state.step >= cfg.min_steps && state.evals_without_improvement >= cfg.patience {
-                    stopped_by = "early stopping".into();
-                    stop = true;
-                }
+            last_val = Some((v.nll, v.ade_m, v.fde_m));
+            if record_validation(dir, cfg, &valid, &v, &mut row, &mut state)? {
+                stopped_by = "early stopping".into();
+                stop = true;
             }
         }
         if cfg.max_wall_minutes > 0.0
@@ -880,6 +683,302 @@ pub fn train_from(
             0.0
         },
     })
+}
+
+/// The features of both splits (moored boats added, the normalisation computed or the starting
+/// model's, and written) and their windows; no window in either split is an error.
+fn prepare_windows(
+    dir: &Path,
+    data: &mut TrainingData,
+    cfg: &TrainingConfig,
+    init_model: Option<&InitModel>,
+) -> Result<(Normalisation, Vec<WindowRef>, Vec<WindowRef>), PredictError> {
+    let fc = &cfg.features;
+    data.train.check_maps(&data.maps)?;
+    data.validation.check_maps(&data.maps)?;
+    if let Some(m) = &cfg.moored {
+        add_moored(data, m, fc, cfg.seed)?;
+    }
+    let norm = match init_model {
+        Some(im) => im.normalisation.clone(),
+        None => data.train.normalisation(fc)?,
+    };
+    write_json(&dir.join(NORMALISATION_FILE), &norm)?;
+    data.train.compute_features(fc, &norm);
+    data.validation.compute_features(fc, &norm);
+    let train_windows = data.train.windows(fc, cfg.train_stride);
+    let val_windows = validation_windows(&data.validation, fc, cfg);
+    if train_windows.is_empty() {
+        return Err(PredictError::Data(format!(
+            "no training windows: every training track is shorter than {} grid steps ({:.1} s)",
+            fc.obs_steps + fc.pred_steps + 1,
+            (fc.obs_steps + fc.pred_steps) as f64 * fc.dt_s
+        )));
+    }
+    if val_windows.is_empty() {
+        return Err(PredictError::Data(
+            "no validation windows: the validation split has no track long enough".into(),
+        ));
+    }
+    Ok((norm, train_windows, val_windows))
+}
+
+/// The frozen map encoder — the starting model's, or pre-trained once (kept on resume) — and
+/// both splits' windows embedded with it; `phase` is told when each part starts.
+fn embed_windows(
+    dir: &Path,
+    data: &mut TrainingData,
+    cfg: &TrainingConfig,
+    init_model: Option<&InitModel>,
+    (train_windows, val_windows): (&[WindowRef], &[WindowRef]),
+    device: &Device,
+    phase: &mut dyn FnMut(Phase),
+) -> Result<(), PredictError> {
+    let fc = &cfg.features;
+    let emb_dim = cfg.model.autoencoder.embedding;
+    let plain = Device::flex();
+    let enc_path = dir.join(ENCODER_FILE);
+    if let Some(im) = init_model {
+        write_atomic(&enc_path, &im.encoder)?;
+    } else if !enc_path.exists() {
+        phase(Phase::Autoencoder);
+        let (enc, _mse) = train_autoencoder(cfg, &data.train, train_windows, &data.maps, device)?;
+        save_module(&enc, &enc_path)?;
+    }
+    let encoder = load_module(
+        MapAutoencoder::new(
+            &mut Init::new(0, &plain),
+            &cfg.model.autoencoder,
+            fc.patch_cells,
+        )
+        .encoder,
+        &enc_path,
+    )?;
+    phase(Phase::Embedding);
+    data.train
+        .embed(&encoder, &data.maps, fc, emb_dim, train_windows, &plain)?;
+    data.validation
+        .embed(&encoder, &data.maps, fc, emb_dim, val_windows, &plain)?;
+    Ok(())
+}
+
+/// The predictor and its optimizer — fresh, the starting model's weights, or the checkpoint's —
+/// with the training state and the step resumed from.
+fn start_model(
+    dir: &Path,
+    cfg: &TrainingConfig,
+    init_model: Option<&InitModel>,
+    device: &Device,
+) -> Result<(Lbm, ModuleOptimizer, CheckpointState, Option<usize>), PredictError> {
+    let mut init = Init::new(cfg.seed, device);
+    let model = Lbm::new(&mut init, &cfg.model, &cfg.features);
+    let model = match init_model {
+        Some(im) => load_module_bytes(model, im.model.clone(), &im.dir.join(MODEL_FILE))?,
+        None => model,
+    };
+    let optim = rmsprop(cfg);
+    Ok(match load_checkpoint(dir, model.clone(), optim.clone())? {
+        Some((m, o, s)) => {
+            let step = s.step;
+            (m, o, s, Some(step))
+        }
+        None => (
+            model,
+            optim,
+            CheckpointState {
+                step: 0,
+                best_val_nll: f64::INFINITY,
+                best_step: 0,
+                evals_without_improvement: 0,
+                curve: Vec::new(),
+            },
+            None,
+        ),
+    })
+}
+
+/// How an epoch's windows are drawn: the training windows' indices map by map (for
+/// `balance_maps`) and, with map weights, the cumulative weights of those maps (empty: all weigh
+/// the same, the draw of the runs before map weights existed).
+struct MapDraw {
+    by_map: Vec<Vec<usize>>,
+    cumulative: Vec<f64>,
+}
+
+impl MapDraw {
+    fn new(
+        cfg: &TrainingConfig,
+        windows: &[WindowRef],
+        tracks: &Tracks,
+    ) -> Result<Self, PredictError> {
+        let map_of = |w: &WindowRef| tracks.tracks[w.track as usize].map.as_str();
+        let by_map: Vec<Vec<usize>> = {
+            let mut m: BTreeMap<&str, Vec<usize>> = Default::default();
+            for (i, w) in windows.iter().enumerate() {
+                m.entry(map_of(w)).or_default().push(i);
+            }
+            m.into_values().collect()
+        };
+        if cfg.map_weights.is_empty() {
+            return Ok(Self {
+                by_map,
+                cumulative: Vec::new(),
+            });
+        }
+        let names: Vec<&str> = windows
+            .iter()
+            .map(map_of)
+            .collect::<std::collections::BTreeSet<&str>>()
+            .into_iter()
+            .collect();
+        if let Some(k) = cfg
+            .map_weights
+            .keys()
+            .find(|k| !names.contains(&k.as_str()))
+        {
+            return Err(PredictError::config(
+                &format!("map_weights.{k}"),
+                format!(
+                    "no training windows on map `{k}` (the training maps: {})",
+                    names.join(", ")
+                ),
+            ));
+        }
+        let cumulative = names
+            .iter()
+            .scan(0.0, |acc, n| {
+                *acc += cfg.map_weights.get(*n).copied().unwrap_or(1.0);
+                Some(*acc)
+            })
+            .collect();
+        Ok(Self { by_map, cumulative })
+    }
+
+    /// The order of the `n` windows in `epoch`, drawn from the seed and the epoch.
+    fn epoch_order(&self, cfg: &TrainingConfig, epoch: usize, n: usize) -> Vec<usize> {
+        let mut rng =
+            Xoshiro256PlusPlus::seed_from_u64(splitmix(cfg.seed ^ splitmix(epoch as u64 + 1)));
+        let by_map = &self.by_map;
+        if cfg.balance_maps && self.cumulative.is_empty() {
+            (0..n)
+                .map(|_| {
+                    let m = &by_map[rng.random_range(0..by_map.len())];
+                    m[rng.random_range(0..m.len())]
+                })
+                .collect()
+        } else if cfg.balance_maps {
+            let total = self.cumulative.last().copied().unwrap_or(1.0);
+            (0..n)
+                .map(|_| {
+                    let u = rng.random_range(0.0..total);
+                    let mi = self
+                        .cumulative
+                        .partition_point(|&c| c <= u)
+                        .min(by_map.len() - 1);
+                    let m = &by_map[mi];
+                    m[rng.random_range(0..m.len())]
+                })
+                .collect()
+        } else {
+            let mut order: Vec<usize> = (0..n).collect();
+            order.shuffle(&mut rng);
+            order
+        }
+    }
+}
+
+/// One optimizer step on `batch` (its latent noise drawn from the seed and the step): the model
+/// after it and the curve row of its losses.
+fn train_step(
+    model: Lbm,
+    optim: &mut ModuleOptimizer,
+    train: &Tracks,
+    batch: &[WindowRef],
+    cfg: &TrainingConfig,
+    step: usize,
+    device: &Device,
+) -> Result<(Lbm, CurveRow), PredictError> {
+    let fc = &cfg.features;
+    let emb_dim = cfg.model.autoencoder.embedding;
+    let b = train.batch(fc, emb_dim, batch)?;
+    let (vel, emb, inter, target) = batch_tensors(&b, fc, emb_dim, device);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(splitmix(
+        cfg.seed ^ 0x5EED_0000_0000 ^ splitmix(step as u64),
+    ));
+    let z = cfg.model.latent;
+    let eps: Vec<f32> = (0..b.batch * fc.obs_steps * z)
+        .map(|_| StandardNormal.sample(&mut rng))
+        .collect();
+    let eps = Tensor::<3>::from_data(TensorData::new(eps, [b.batch, fc.obs_steps, z]), device);
+    let out = model.forward(vel, emb, inter, Some(eps));
+    let beta = cfg.kl.at(step);
+    let lr = cfg.learning_rate.at(step);
+    let l = loss::loss(
+        out,
+        target,
+        beta,
+        cfg.l2,
+        &model,
+        cfg.loss_on_last_step_only,
+    );
+    let (total, nll, kl) = (
+        l.total.clone().into_scalar::<f32>() as f64,
+        l.nll.into_scalar::<f32>() as f64,
+        l.kl.into_scalar::<f32>() as f64,
+    );
+    if !total.is_finite() {
+        return Err(PredictError::Data(format!(
+            "the loss became {total} at step {step} (nll {nll}, kl {kl}); lower the learning rate"
+        )));
+    }
+    let mut grads = GradientsParams::from_grads(l.total.backward(), &model);
+    clip_global_norm(&model, &mut grads, cfg.grad_clip_norm);
+    let model = optim.step(lr, model, grads);
+    let row = CurveRow {
+        step: step + 1,
+        loss: total,
+        nll,
+        kl,
+        lr,
+        beta,
+        val_nll: None,
+        val_ade_m: None,
+        val_fde_m: None,
+        val_worst_fde_ratio: None,
+        val_by_map: BTreeMap::new(),
+    };
+    Ok((model, row))
+}
+
+/// A validation's metrics into the step's curve row; a better score saves the model (and its
+/// checksums). Returns whether early stopping ends the run.
+fn record_validation(
+    dir: &Path,
+    cfg: &TrainingConfig,
+    valid: &Lbm,
+    v: &ValidationReport,
+    row: &mut CurveRow,
+    state: &mut CheckpointState,
+) -> Result<bool, PredictError> {
+    row.val_nll = Some(v.nll);
+    row.val_ade_m = Some(v.ade_m);
+    row.val_fde_m = Some(v.fde_m);
+    row.val_worst_fde_ratio = Some(v.worst_fde_ratio);
+    row.val_by_map = v.by_map.clone();
+    let score = match cfg.validation_metric {
+        ValidationMetric::Nll => v.nll,
+        ValidationMetric::WorstFdeRatio => v.worst_fde_ratio,
+    };
+    if score < state.best_val_nll {
+        state.best_val_nll = score;
+        state.best_step = state.step;
+        state.evals_without_improvement = 0;
+        save_module(valid, &dir.join(MODEL_FILE))?;
+        crate::checksums::seal(dir)?;
+        return Ok(false);
+    }
+    state.evals_without_improvement += 1;
+    Ok(state.step >= cfg.min_steps && state.evals_without_improvement >= cfg.patience)
 }
 
 /// The curve rows of a model folder's `curve.csv` (for tests and reports).
