@@ -129,7 +129,7 @@ fn simd_level(name: &str) -> Result<gracht_mppi::simd::Level> {
 }
 
 fn step(b: StepBench) -> Result<()> {
-    use gracht_experiments::{EpisodeSetup, Method};
+    use gracht_experiments::Method;
     use gracht_world::{RouteConfig, RoutePlanner, ScenarioRequest, sample_scenario};
     use std::time::Instant;
     if b.steps == 0 {
@@ -156,14 +156,7 @@ fn step(b: StepBench) -> Result<()> {
     }
     let req = ScenarioRequest::new(b.vessels, b.regions, b.seed, &params);
     let scenario = sample_scenario(&map, &rp, &params, &req)?;
-    let setup = EpisodeSetup {
-        map: map.clone(),
-        params: &params,
-        sim: &cfg.sim,
-        planner: &cfg.planner,
-        cost: &cfg.cost,
-        scenario: &scenario,
-    };
+    let setup = cfg.episode(&map, &params, &scenario);
     let mut stamps = vec![Instant::now()];
     // Per ego and step (decentralized methods): its planning time and neighbours in range.
     let mut ego: Vec<(f64, usize)> = Vec::new();

@@ -17,6 +17,25 @@ pub struct RunConfig {
     pub cost: CostConfig,
 }
 
+impl RunConfig {
+    /// An episode of `scenario` on `map` with this configuration's simulator, planner and costs.
+    pub fn episode<'a>(
+        &'a self,
+        map: &std::sync::Arc<gracht_world::Map>,
+        params: &'a gracht_world::VesselParams,
+        scenario: &'a gracht_world::Scenario,
+    ) -> gracht_experiments::EpisodeSetup<'a> {
+        gracht_experiments::EpisodeSetup {
+            map: map.clone(),
+            params,
+            sim: &self.sim,
+            planner: &self.planner,
+            cost: &self.cost,
+            scenario,
+        }
+    }
+}
+
 /// The planner options `run` and `suite` share on the command line.
 #[derive(Clone, Debug, Default, clap::Args)]
 pub struct PlannerArgs {

@@ -5,7 +5,7 @@
 use crate::config::{PlannerArgs, RunConfig};
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use gracht_experiments::{EpisodeSetup, Method, RunInfo, record_run};
+use gracht_experiments::{Method, RunInfo, record_run};
 use gracht_viz::{RenderOptions, Replay, render_map, write_replay_html};
 use gracht_world::files::write_atomic;
 use gracht_world::run_folder::files;
@@ -236,14 +236,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         .fold(0.0, f64::max);
     let timeout_s = cfg.sim.timeout_for(longest / params.v_ref_mps);
     let bar = crate::progress::bar((timeout_s / cfg.sim.dt_s).ceil() as u64, "", args.quiet);
-    let setup = EpisodeSetup {
-        map: map.clone(),
-        params: &params,
-        sim: &cfg.sim,
-        planner: &cfg.planner,
-        cost: &cfg.cost,
-        scenario: &scenario,
-    };
+    let setup = cfg.episode(&map, &params, &scenario);
     let info = RunInfo {
         // A map file is recorded by its absolute path: the replay resolves relative paths
         // against the run folder, wherever it is opened from.

@@ -137,10 +137,7 @@ fn rescore(a: &SuiteArgs, cfg: SuiteConfig) -> Result<()> {
     };
     let rows = suite::rescore(&a.out, &cfg)?;
     write_plots(&a.out, &cfg, &rows)?;
-    crate::say_raw!(
-        "{}",
-        std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
-    )?;
+    print_table(&a.out)?;
     crate::say!("rescored {} rows in {}", rows.len(), a.out.display())?;
     Ok(())
 }
@@ -241,10 +238,7 @@ pub fn run(a: SuiteArgs) -> Result<()> {
         return Ok(());
     }
     write_plots(&a.out, &cfg, &report.rows)?;
-    crate::say_raw!(
-        "{}",
-        std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
-    )?;
+    print_table(&a.out)?;
     crate::say!(
         "suite {} in {}: {} episodes, {} already done, ran {} in {:.1} s; wrote runs.csv, table.md, distance.png, time.png, config.toml",
         cfg.suite,
@@ -349,10 +343,7 @@ fn real(a: &SuiteArgs) -> Result<()> {
     let t0 = Instant::now();
     let rows = pool.install(|| real::run_real_suite(&a.out, &cfg, &scenarios, &progress))?;
     bar.finish_and_clear();
-    crate::say_raw!(
-        "{}",
-        std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
-    )?;
+    print_table(&a.out)?;
     crate::say!(
         "suite real in {}: {} episodes in {:.1} s; wrote runs.csv, encounters.csv, table.md, trajectories/, config.toml",
         a.out.display(),
@@ -369,10 +360,7 @@ fn merge(a: &SuiteArgs) -> Result<()> {
     }
     let (cfg, rows) = suite::merge(&a.out, &a.shards)?;
     write_plots(&a.out, &cfg, &rows)?;
-    crate::say_raw!(
-        "{}",
-        std::fs::read_to_string(a.out.join("table.md")).unwrap_or_default()
-    )?;
+    print_table(&a.out)?;
     crate::say!(
         "merged {} shard(s) of suite {}: {} episodes in {}; wrote runs.csv, table.md, distance.png, time.png, config.toml",
         a.shards.len(),
@@ -479,6 +467,15 @@ fn write_plots(dir: &Path, cfg: &SuiteConfig, rows: &[RunRow]) -> Result<()> {
         let title = format!("{title}, suite {} (common successes)", cfg.suite);
         write_box_plot(&dir.join(file), &title, unit, &labels, &groups)?;
     }
+    Ok(())
+}
+
+/// Prints a suite folder's `table.md` (what a finished suite command shows first).
+fn print_table(dir: &Path) -> Result<()> {
+    crate::say_raw!(
+        "{}",
+        std::fs::read_to_string(dir.join("table.md")).unwrap_or_default()
+    )?;
     Ok(())
 }
 

@@ -4,12 +4,9 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
 pub enum DatasetError {
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// A file that cannot be read or written, or a reader's bound (the error names the file).
+    #[error(transparent)]
+    World(#[from] gracht_world::WorldError),
     /// A dataset file that is missing, malformed or inconsistent.
     #[error("{path}: {message}")]
     Format { path: PathBuf, message: String },
@@ -17,27 +14,12 @@ pub enum DatasetError {
 
 impl DatasetError {
     pub fn io(path: &Path, source: std::io::Error) -> Self {
-        DatasetError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
+        DatasetError::World(gracht_world::WorldError::io(path, source))
     }
     pub fn format(path: &Path, message: impl Into<String>) -> Self {
         DatasetError::Format {
             path: path.to_path_buf(),
             message: message.into(),
-        }
-    }
-}
-
-impl From<gracht_world::WorldError> for DatasetError {
-    fn from(e: gracht_world::WorldError) -> Self {
-        match e {
-            gracht_world::WorldError::Io { path, source } => DatasetError::Io { path, source },
-            other => DatasetError::Format {
-                path: PathBuf::new(),
-                message: other.to_string(),
-            },
         }
     }
 }

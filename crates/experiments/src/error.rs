@@ -10,12 +10,6 @@ pub enum ExperimentError {
     DatasetFile(#[from] gracht_dataset::DatasetError),
     #[error(transparent)]
     Plan(#[from] gracht_mppi::PlanError),
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
     /// A dataset file that is missing, malformed or inconsistent.
     #[error("{path}: {message}")]
     Dataset { path: PathBuf, message: String },
@@ -25,10 +19,7 @@ pub enum ExperimentError {
 
 impl ExperimentError {
     pub fn io(path: &Path, source: std::io::Error) -> Self {
-        ExperimentError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
+        ExperimentError::World(gracht_world::WorldError::io(path, source))
     }
     pub fn dataset(path: &Path, message: impl Into<String>) -> Self {
         ExperimentError::Dataset {

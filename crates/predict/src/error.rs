@@ -4,12 +4,6 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
 pub enum PredictError {
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
     /// A file that exists but is not what it should be (bad JSON, wrong tensors, wrong shapes).
     #[error("{path}: {message}")]
     File { path: PathBuf, message: String },
@@ -37,10 +31,7 @@ pub enum PredictError {
 
 impl PredictError {
     pub fn io(path: &Path, source: std::io::Error) -> Self {
-        PredictError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
+        PredictError::World(gracht_world::WorldError::io(path, source))
     }
     pub fn file(path: &Path, message: impl Into<String>) -> Self {
         PredictError::File {

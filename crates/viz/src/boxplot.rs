@@ -5,10 +5,11 @@
 //! within 1.5 interquartile ranges; values beyond are drawn as points. Quartiles interpolate
 //! linearly between order statistics.
 
+use crate::chart::{draw_legend, rgb};
 use crate::error::VizError;
 use crate::font::{FAMILY, ensure_registered};
 use crate::render::save_png;
-use crate::style::{INK, MUTED, vessel_colour};
+use crate::style::{INK, vessel_colour};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -56,10 +57,6 @@ pub fn box_stats(values: &[f64]) -> Option<BoxStats> {
         whisker_high: inside.last().copied().unwrap_or(q3),
         outliers: v.into_iter().filter(|x| *x < lo || *x > hi).collect(),
     })
-}
-
-fn rgb(c: [u8; 3]) -> RGBColor {
-    RGBColor(c[0], c[1], c[2])
 }
 
 /// The y range of every finite value, padded (8 %, at least 1; never below 0).
@@ -195,14 +192,7 @@ pub fn write_box_plot(
                     .map_err(draw)?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(rgb(MUTED))
-            .label_font((FAMILY, 15).into_font().color(&rgb(INK)))
-            .draw()
-            .map_err(draw)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight).map_err(draw)?;
         root.present().map_err(draw)?;
     }
     save_png(path, &buf, w, h)

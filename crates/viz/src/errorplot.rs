@@ -1,10 +1,11 @@
 //! Displacement error per prediction step (the paper's Fig. 4): for each model, the mean error as
 //! a line and 30 % of its standard deviation as a shaded band, as PNG.
 
+use crate::chart::{draw_legend, rgb};
 use crate::error::VizError;
 use crate::font::{FAMILY, ensure_registered};
 use crate::render::save_png;
-use crate::style::{INK, MUTED, vessel_colour};
+use crate::style::{INK, vessel_colour};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -18,10 +19,6 @@ pub struct ErrorSeries {
 
 /// Fraction of the standard deviation shaded around the mean (the paper: 30 %).
 pub const BAND_FRACTION: f64 = 0.3;
-
-fn rgb(c: [u8; 3]) -> RGBColor {
-    RGBColor(c[0], c[1], c[2])
-}
 
 /// Writes the error-per-step plot of `series` (x in seconds: step k at `k·dt_s`) to `path`.
 pub fn write_error_plot(
@@ -99,14 +96,7 @@ pub fn write_error_plot(
                     PathElement::new(vec![(px, py), (px + 18, py)], colour.stroke_width(3))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(rgb(MUTED))
-            .label_font((FAMILY, 15).into_font().color(&rgb(INK)))
-            .draw()
-            .map_err(draw)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft).map_err(draw)?;
         root.present().map_err(draw)?;
     }
     // save_png writes through a temporary file and a rename.

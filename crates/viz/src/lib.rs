@@ -19,6 +19,7 @@
 
 pub mod animate;
 pub mod boxplot;
+mod chart;
 mod error;
 pub mod errorplot;
 mod font;

@@ -258,16 +258,21 @@ impl Polygon {
     }
 }
 
-/// Distance from point `p` to segment `ab`.
-pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+/// Where on segment `ab` the point nearest to `p` lies, as the fraction `t ∈ [0, 1]` of the way
+/// from `a` to `b` (0 for a segment of no length).
+pub fn segment_param(p: Vec2, a: Vec2, b: Vec2) -> f64 {
     let ab = b - a;
     let len2 = ab.norm_sq();
-    let t = if len2 > 0.0 {
+    if len2 > 0.0 {
         ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
     } else {
         0.0
-    };
-    p.distance(a + ab * t)
+    }
+}
+
+/// Distance from point `p` to segment `ab`.
+pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    p.distance(a + (b - a) * segment_param(p, a, b))
 }
 
 /// Whether the closed segments `p1p2` and `q1q2` share a point.

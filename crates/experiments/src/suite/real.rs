@@ -12,7 +12,6 @@
 use crate::EpisodeSetup;
 use crate::error::ExperimentError;
 use crate::methods::{Method, PredictorOptions, method_label, run_method};
-use crate::util::claim_folder;
 use gracht_mppi::{CostConfig, PlannerConfig};
 use gracht_world::files::write_atomic;
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder, write_csv as write_trajectory_csv};
@@ -323,24 +322,10 @@ pub fn run_real_suite(
         }
         methods.push(method);
     }
-    let text = toml::to_string_pretty(cfg)
-        .map_err(|e| ExperimentError::Invalid(format!("cannot write the suite config: {e}")))?;
-    let cfg_path = dir.join("config.toml");
-    let _lock = crate::util::lock_folder(
+    let _lock = super::rows::claim_suite_folder(
         dir,
-        crate::util::LOCK_FILE,
-        gracht_world::files::LockKind::Exclusive,
-    )?;
-    claim_folder(
-        dir,
-        &["rows", "trajectories"],
-        "config.toml",
-        &text,
-        |old| {
-            let old: RealSuiteConfig = toml::from_str(old)
-                .map_err(|e| ExperimentError::dataset(&cfg_path, e.to_string()))?;
-            Ok(old.same_episodes(cfg))
-        },
+        cfg,
+        |old: &RealSuiteConfig| old.same_episodes(cfg),
         "this folder holds a real-traffic suite run with other simulator, planner, cost or predictor settings; resume it with the same settings or use a new folder",
     )?;
     let todo: Vec<(&RealScenario, &Method)> = scenarios

@@ -152,6 +152,22 @@ pub(super) fn claim(
     dir: &Path,
     cfg: &SuiteConfig,
 ) -> Result<gracht_world::files::FileLock, ExperimentError> {
+    claim_suite_folder(
+        dir,
+        cfg,
+        |old: &SuiteConfig| old.same_experiments(cfg),
+        "this folder holds a suite run with a different seed, regions, vessel, simulator, planner or cost configuration; resume it with the same settings or use a new folder",
+    )
+}
+
+/// Locks a suite folder (of any suite's configuration type `C`), then writes `cfg` as its
+/// `config.toml` or, resuming, checks the one there with `same` (refusing with `refusal`).
+pub(super) fn claim_suite_folder<C: Serialize + serde::de::DeserializeOwned>(
+    dir: &Path,
+    cfg: &C,
+    same: impl FnOnce(&C) -> bool,
+    refusal: &str,
+) -> Result<gracht_world::files::FileLock, ExperimentError> {
     let lock = crate::util::lock_folder(
         dir,
         crate::util::LOCK_FILE,
@@ -166,11 +182,11 @@ pub(super) fn claim(
         "config.toml",
         &text,
         |old| {
-            let old: SuiteConfig =
+            let old: C =
                 toml::from_str(old).map_err(|e| ExperimentError::dataset(&path, e.to_string()))?;
-            Ok(old.same_experiments(cfg))
+            Ok(same(&old))
         },
-        "this folder holds a suite run with a different seed, regions, vessel, simulator, planner or cost configuration; resume it with the same settings or use a new folder",
+        refusal,
     )?;
     Ok(lock)
 }

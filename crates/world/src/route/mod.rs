@@ -10,7 +10,7 @@ mod planner;
 
 pub use planner::{RouteConfig, RoutePlanner};
 
-use crate::geometry::{Vec2, point_segment_distance};
+use crate::geometry::{Vec2, segment_param};
 use crate::map::Map;
 
 /// A polyline from start to goal with its cumulative arc length.
@@ -72,16 +72,10 @@ impl Route {
                 continue;
             }
             let (a, b) = (self.points[i - 1], self.points[i]);
-            let ab = b - a;
-            let len2 = ab.norm_sq();
-            let t = if len2 > 0.0 {
-                ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let d = point_segment_distance(p, a, b);
+            let t = segment_param(p, a, b);
+            let d = p.distance(a + (b - a) * t);
             if d < best.0 {
-                best = (d, self.cumulative[i - 1] + t * len2.sqrt());
+                best = (d, self.cumulative[i - 1] + t * (b - a).norm_sq().sqrt());
             }
         }
         best.1
