@@ -223,30 +223,28 @@ pub fn run(a: SuiteArgs) -> Result<()> {
     };
     let report = pool.install(|| suite::run_suite_shard(&a.out, &cfg, a.shard, &progress))?;
     bar.finish_and_clear();
-    let wall = t0.elapsed().as_secs_f64();
+    let counts = format!(
+        "{} episodes, {} already done, ran {} in {:.1} s",
+        report.planned,
+        report.skipped,
+        report.ran,
+        t0.elapsed().as_secs_f64()
+    );
     if !a.shard.is_all() {
         crate::say!(
-            "suite {} shard {} in {}: {} episodes, {} already done, ran {} in {:.1} s; wrote runs.csv, shard.json, config.toml; join the shards with `gracht suite merge --out DIR SHARD…`",
+            "suite {} shard {} in {}: {counts}; wrote runs.csv, shard.json, config.toml; join the shards with `gracht suite merge --out DIR SHARD…`",
             cfg.suite,
             a.shard,
             a.out.display(),
-            report.planned,
-            report.skipped,
-            report.ran,
-            wall
         )?;
         return Ok(());
     }
     write_plots(&a.out, &cfg, &report.rows)?;
     print_table(&a.out)?;
     crate::say!(
-        "suite {} in {}: {} episodes, {} already done, ran {} in {:.1} s; wrote runs.csv, table.md, distance.png, time.png, config.toml",
+        "suite {} in {}: {counts}; wrote runs.csv, table.md, distance.png, time.png, config.toml",
         cfg.suite,
         a.out.display(),
-        report.planned,
-        report.skipped,
-        report.ran,
-        wall
     )?;
     Ok(())
 }
