@@ -1,6 +1,6 @@
 //! How much one `Autopilot::step` allocates once warmed up, counted by a global allocator that
 //! counts (this test binary only). The bar of a step that allocates nothing is not met yet: the
-//! count is printed and held to what it is, so that it can only go down.
+//! count is printed and held to its last value, so that it can only go down.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![allow(unsafe_code)]
 
@@ -84,10 +84,12 @@ fn allocations_per_step_after_warm_up() {
         "after {warm} steps of warm-up: {per_step} allocations, {bytes_per_step} bytes per step"
     );
     // A step allocated 77 times (46 kB) when this was written (K = 256, T = 40, one neighbour,
-    // one thread): the plan's trajectories and the command's copies of them, the scene and the
-    // histories the predictor reads, the planner's per-call lists. The bar is zero.
+    // one thread), 60 (40 kB) once the planner kept its update's sample list and noise scales
+    // between calls. What is left: the plan's trajectories and the command's copies of them, the
+    // scene and the histories the predictor reads, the planner's per-call system (agents, pairs,
+    // encounters) and priors. The bar is zero.
     assert!(
-        per_step <= 100,
-        "{per_step} allocations per step (77 when written)"
+        per_step <= 60,
+        "{per_step} allocations per step (60 at the last count)"
     );
 }

@@ -57,9 +57,16 @@ pub fn fill_lanes_xoshiro(
 /// caller reads either of them, value v being read where `read(v)` — the `needed` of
 /// [`fill_some_lanes_xoshiro`].
 pub fn pairs_needed(n: usize, read: impl Fn(usize) -> bool) -> Vec<bool> {
+    let mut out = Vec::new();
+    pairs_needed_into(n, read, &mut out);
+    out
+}
+
+/// [`pairs_needed`] appended to `out` (a buffer kept between calls).
+pub fn pairs_needed_into(n: usize, read: impl Fn(usize) -> bool, out: &mut Vec<bool>) {
     let half = n.div_ceil(2);
     let reads = |v: usize| v < n && read(v);
-    (0..half).map(|i| reads(i) || reads(i + half)).collect()
+    out.extend((0..half).map(|i| reads(i) || reads(i + half)));
 }
 
 /// [`fill_lanes_xoshiro`] for a caller that reads only some of the values: pair i (values i and

@@ -17,7 +17,7 @@ use crate::dynamics::{
     InputLanes, KnotInputs, sampled_input, step_first_lanes, step_first_lanes_sampled,
 };
 use crate::error::PlanError;
-use crate::noise::{NoiseScratch, NoiseSource, pairs_needed};
+use crate::noise::{NoiseScratch, NoiseSource, pairs_needed_into};
 use crate::plan::{AgentPlan, MovingObstacle, Plan, PlanTimings, TermCost};
 use crate::rules::{find_crossings, find_head_on};
 use crate::system::{
@@ -86,6 +86,13 @@ pub struct Planner {
     n_agents: usize,
     costs: Vec<f32>,
     weights: Vec<f64>,
+    /// The samples whose weight counts in the update (index order).
+    weighted: Vec<usize>,
+    /// σ per noise value and the Box–Muller pairs the rollouts read (`noise_scales`).
+    sigma: Vec<f32>,
+    needed: Vec<bool>,
+    /// One sample's noise values in the update.
+    sample_noise: Vec<f32>,
     partial: Vec<f64>,
     prior_flat: Vec<f32>,
     /// Two scratches per worker thread, behind uncontended locks (blocks reset them): `2i` for
@@ -136,6 +143,10 @@ impl Planner {
             n_agents: 0,
             costs: Vec::new(),
             weights: Vec::new(),
+            weighted: Vec::new(),
+            sigma: Vec::new(),
+            needed: Vec::new(),
+            sample_noise: Vec::new(),
             partial: Vec::new(),
             prior_flat: Vec::new(),
             scratch: Vec::new(),
@@ -420,7 +431,12 @@ impl Planner {
     ) -> Result<(PlanTimings, f64, f64), PlanError> {
         let mut timings = PlanTimings::default();
         // 1–2. Per block: its noise on knots, then the rollouts and costs.
-        let (sigma, needed) = noise_scales(&self.config, system);
+        // The scales are kept between calls (taken out while the blocks borrow them).
+        let (mut sigma, mut needed) = (
+            std::mem::take(&mut self.sigma),
+            std::mem::take(&mut self.needed),
+        );
+        noise_scales(&self.config, system, &mut sigma, &mut needed);
         let noise_for = NoiseSource {
             iter_seed: splitmix(self.config.seed ^ splitmix(self.iteration)),
             sigma: &sigma,
@@ -436,6 +452,7 @@ impl Planner {
         // 4. U* = Σ w_k Ũ_k / η.
         self.weighted_average(system, &noise_for, inv_eta);
         timings.update_ms = ms(t_upd);
+        (self.sigma, self.needed) = (sigma, needed);
         Ok((timings, s_min, ess))
     }
 
@@ -560,11 +577,15 @@ impl Planner {
         let max_u = self.model.max_thrust;
         let sum = &mut self.partial[..n_steps * nc];
         sum.fill(0.0);
-        let weighted: Vec<usize> = (0..self.weights.len())
-            .filter(|&k| self.weights[k] >= 1e-10)
-            .collect();
+        // Buffers kept between calls, so that the update allocates nothing once warm.
+        let weights = &self.weights;
+        let weighted = &mut self.weighted;
+        weighted.clear();
+        weighted.extend((0..weights.len()).filter(|&k| weights[k] >= 1e-10));
         let per_sample = noise_for.sigma.len();
-        let mut nz = vec![0f32; per_sample];
+        let nz = &mut self.sample_noise;
+        nz.clear();
+        nz.resize(per_sample, 0.0);
         // Their noise again, from their own streams (the same values their rollouts used), 16
         // samples at a time; then each sample's sum in index order.
         for group in weighted.chunks(crate::noise::MAX_LANES) {
@@ -785,23 +806,25 @@ fn ms(t: Instant) -> f64 {
 /// fixed, which Box–Muller pairs are needed: decoupled planning samples only the first `n_free`
 /// vessels, and the pairs whose two values both belong to fixed ones are not transformed in the
 /// blocks (the weighted update draws every value again, `NoiseSource::samples`).
-fn noise_scales(cfg: &PlannerConfig, system: &SystemInfo) -> (Vec<f32>, Vec<bool>) {
+fn noise_scales(
+    cfg: &PlannerConfig,
+    system: &SystemInfo,
+    sigma: &mut Vec<f32>,
+    needed: &mut Vec<bool>,
+) {
     let nc = 4 * system.n_agents();
     let std_scale = cfg.nu.sqrt();
     let per_sample = cfg.n_knots() * nc;
-    let sigma: Vec<f32> = (0..per_sample)
-        .map(|i| {
-            if (i % nc) / 4 < system.n_free {
-                (cfg.sigma_n[(i % nc) % 4] * std_scale) as f32
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    let needed: Vec<bool> = if system.n_free < system.n_agents() {
-        pairs_needed(per_sample, |v| (v % nc) / 4 < system.n_free)
-    } else {
-        Vec::new()
-    };
-    (sigma, needed)
+    sigma.clear();
+    sigma.extend((0..per_sample).map(|i| {
+        if (i % nc) / 4 < system.n_free {
+            (cfg.sigma_n[(i % nc) % 4] * std_scale) as f32
+        } else {
+            0.0
+        }
+    }));
+    needed.clear();
+    if system.n_free < system.n_agents() {
+        pairs_needed_into(per_sample, |v| (v % nc) / 4 < system.n_free, needed);
+    }
 }
