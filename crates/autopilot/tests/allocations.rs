@@ -84,12 +84,12 @@ fn allocations_per_step_after_warm_up() {
         "after {warm} steps of warm-up: {per_step} allocations, {bytes_per_step} bytes per step"
     );
     // A step allocated 77 times (46 kB) when this was written (K = 256, T = 40, one neighbour,
-    // one thread), 60 (40 kB) once the planner kept its update's sample list and noise scales
-    // between calls. What is left: the plan's trajectories and the command's copies of them, the
-    // scene and the histories the predictor reads, the planner's per-call system (agents, pairs,
-    // encounters) and priors. The bar is zero.
+    // one thread), 54 (37 kB) once the planner kept its update's sample list, noise scales,
+    // start states and warm-start sequences between calls. What is left: the plan's trajectories
+    // and the command's copies of them, the scene and the histories the predictor reads, the
+    // planner's per-call system (agents, pairs, encounters). The bar is zero.
     assert!(
-        per_step <= 60,
-        "{per_step} allocations per step (60 at the last count)"
+        per_step <= 54,
+        "{per_step} allocations per step (54 at the last count)"
     );
 }

@@ -88,6 +88,8 @@ pub struct Planner {
     weights: Vec<f64>,
     /// The samples whose weight counts in the update (index order).
     weighted: Vec<usize>,
+    /// The planned vessels' current states (`try_plan`).
+    starts: Vec<VesselState>,
     /// σ per noise value and the Box–Muller pairs the rollouts read (`noise_scales`).
     sigma: Vec<f32>,
     needed: Vec<bool>,
@@ -144,6 +146,7 @@ impl Planner {
             costs: Vec::new(),
             weights: Vec::new(),
             weighted: Vec::new(),
+            starts: Vec::new(),
             sigma: Vec::new(),
             needed: Vec::new(),
             sample_noise: Vec::new(),
@@ -317,7 +320,10 @@ impl Planner {
             .iter()
             .map(|track| track.iter().map(LaneState::of).collect())
             .collect();
-        let starts: Vec<VesselState> = agents.iter().map(|a| a.state).collect();
+        // Kept between calls (taken out while `iterate` borrows the planner).
+        let mut starts = std::mem::take(&mut self.starts);
+        starts.clear();
+        starts.extend(agents.iter().map(|a| a.state));
         self.load_prior(agents);
         self.iteration += 1;
 
@@ -331,18 +337,21 @@ impl Planner {
 
         // Warm start for the next call: U* shifted by one step, the last input repeated.
         let (t_steps, nc) = (self.config.n_steps, 4 * n);
-        self.priors.clear();
-        for (a, ag) in agents.iter().enumerate() {
-            let seq: Vec<[f32; 4]> = (0..t_steps)
-                .map(|t| {
-                    let ts = (t + 1).min(t_steps - 1);
-                    std::array::from_fn(|c| self.prior_flat[ts * nc + a * 4 + c])
-                })
-                .collect();
-            self.priors.push((ag.id, seq));
+        // (Each vessel's sequence rewritten in place: the buffers are reused call after call.)
+        self.priors.truncate(n);
+        self.priors.resize_with(n, || (0, Vec::new()));
+        let prior_flat = &self.prior_flat;
+        for (a, (ag, (id, seq))) in agents.iter().zip(self.priors.iter_mut()).enumerate() {
+            *id = ag.id;
+            seq.clear();
+            seq.extend((0..t_steps).map(|t| {
+                let ts = (t + 1).min(t_steps - 1);
+                std::array::from_fn(|c| prior_flat[ts * nc + a * 4 + c])
+            }));
         }
         let t_opt = Instant::now();
         let (agent_plans, costs) = self.optimal_rollout(&system, &starts, agents);
+        self.starts = starts;
         let total_cost = costs.iter().map(|c| c.value).sum();
         let mut timings = timings;
         timings.update_ms += ms(t_opt);
