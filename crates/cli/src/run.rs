@@ -8,6 +8,7 @@ use clap::Args;
 use gracht_experiments::{Method, RunInfo, record_run};
 use gracht_viz::{RenderOptions, Replay, render_map, write_replay_html};
 use gracht_world::files::write_atomic;
+use gracht_world::files::{FileLock, LockKind};
 use gracht_world::run_folder::files;
 use gracht_world::{
     RegionTag, RouteConfig, RoutePlanner, ScenarioFile, ScenarioRequest, VesselParams, resolve_map,
@@ -390,7 +391,7 @@ struct OutputFolder {
     target: PathBuf,
     staging: PathBuf,
     /// The lock file, locked while this value lives (removed on drop).
-    lock: Option<(PathBuf, std::fs::File)>,
+    lock: Option<FileLock>,
 }
 
 /// A gracht run folder: what `--force` may replace (every run writes `summary.json`).
@@ -550,33 +551,18 @@ impl OutputFolder {
 /// Takes the advisory lock `.NAME.lock` in `parent` (refusing when another process holds it).
 /// The lock file is removed while still locked when done, so a process that opened the old file
 /// checks, after locking, that the path is still the file it locked.
-fn lock_beside(parent: &Path, name: &str, given: &Path) -> Result<(PathBuf, std::fs::File)> {
-    use std::os::unix::fs::MetadataExt;
+fn lock_beside(parent: &Path, name: &str, given: &Path) -> Result<FileLock> {
     let path = parent.join(format!(".{name}.lock"));
     for _ in 0..3 {
-        let f = std::fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .write(true)
-            .open(&path)
-            .with_context(|| format!("cannot create the lock file {}", path.display()))?;
-        match f.try_lock() {
-            Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => bail!(
+        let Some(lock) = FileLock::try_acquire(&path, LockKind::Exclusive)? else {
+            bail!(
                 "--out {}: another gracht process is writing it (it holds {}); wait for it or name another folder",
                 given.display(),
                 path.display()
-            ),
-            Err(std::fs::TryLockError::Error(e)) => {
-                return Err(e).with_context(|| format!("cannot lock {}", path.display()));
-            }
-        }
-        let same = match (std::fs::metadata(&path), f.metadata()) {
-            (Ok(a), Ok(b)) => a.ino() == b.ino() && a.dev() == b.dev(),
-            _ => false,
+            );
         };
-        if same {
-            return Ok((path, f));
+        if lock.holds_path() {
+            return Ok(lock);
         }
     }
     bail!(
@@ -594,9 +580,9 @@ impl Drop for OutputFolder {
             let _ = std::fs::remove_dir_all(&self.staging);
         }
         // Removed while still locked; the lock goes with the file handle.
-        if let Some((path, file)) = self.lock.take() {
-            let _ = std::fs::remove_file(&path);
-            drop(file);
+        if let Some(lock) = self.lock.take() {
+            let _ = std::fs::remove_file(lock.path());
+            drop(lock);
         }
     }
 }

@@ -207,6 +207,17 @@ impl FileLock {
     pub fn path(&self) -> &Path {
         &self.path
     }
+
+    /// Whether the lock file's path still names the file this lock holds (for a caller that
+    /// removes its lock file when done: a process that opened the old file before it was
+    /// removed holds a lock on a file no longer there).
+    pub fn holds_path(&self) -> bool {
+        use std::os::unix::fs::MetadataExt;
+        match (std::fs::metadata(&self.path), self._file.metadata()) {
+            (Ok(a), Ok(b)) => a.ino() == b.ino() && a.dev() == b.dev(),
+            _ => false,
+        }
+    }
 }
 
 #[cfg(test)]
