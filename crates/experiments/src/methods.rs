@@ -279,6 +279,18 @@ fn active_states(world: &World) -> Vec<(AgentId, VesselState)> {
         .collect()
 }
 
+/// A suite's episode: [`run_method`] recording the trajectory only as the episode does and with
+/// nothing watching its steps; also the wall time it took, s.
+pub fn sail(
+    setup: &EpisodeSetup<'_>,
+    method: &Method,
+) -> Result<(EpisodeResult, EpisodeMetrics, f64), ExperimentError> {
+    let wall = std::time::Instant::now();
+    let (result, metrics) =
+        run_method(setup, method, TrajectoryRecorder::new(0, 0.0, 0), |_, _| {})?;
+    Ok((result, metrics, wall.elapsed().as_secs_f64()))
+}
+
 /// Runs one episode with `method`, measuring it; `on_step` sees the world after each step and
 /// what the method planned (for progress bars and replays).
 pub fn run_method(

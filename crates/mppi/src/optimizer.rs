@@ -504,13 +504,7 @@ impl Planner {
         }
         let prior = &self.prior_flat;
         let terms = &self.terms;
-        let shared = Shared {
-            model: &self.model,
-            system,
-            field: &self.field,
-            config: &self.cost_config,
-            dt,
-        };
+        let shared = Shared::of(&self.model, system, &self.field, &self.cost_config, dt);
         let scratch = &self.scratch;
         let block = |(blk, cost): (usize, &mut [f32])| {
             // Two scratches per worker thread, one for each block size; the locks are never
@@ -636,13 +630,7 @@ impl Planner {
         let nc = 4 * n;
         let dt = self.config.dt_s as f32;
         let n_steps = self.config.n_steps;
-        let shared = Shared {
-            model: &self.model,
-            system,
-            field: &self.field,
-            config: &self.cost_config,
-            dt,
-        };
+        let shared = Shared::of(&self.model, system, &self.field, &self.cost_config, dt);
         let terms = &self.terms;
         let sc = &mut self.single;
         sc.lanes.reset(starts);
@@ -708,7 +696,23 @@ struct Shared<'a> {
     dt: f32,
 }
 
-impl Shared<'_> {
+impl<'a> Shared<'a> {
+    fn of(
+        model: &'a ModelF32,
+        system: &'a SystemInfo,
+        field: &'a PlannerField,
+        config: &'a CostConfig,
+        dt: f32,
+    ) -> Self {
+        Self {
+            model,
+            system,
+            field,
+            config,
+            dt,
+        }
+    }
+
     /// Steps a block whose inputs for step `t` are set, fills the pair intermediates, and hands the
     /// step's context to `score`.
     fn advance(&self, sc: &mut BlockScratch, t: usize, score: impl FnOnce(&StepContext<'_>)) {

@@ -230,20 +230,6 @@ pub fn train_autoencoder(
     Ok((ae.encoder, last))
 }
 
-/// Validation: deterministic forecasts (z = μ_q) of the windows' last steps. Returns
-/// `(NLL, ADE m, FDE m)` (see [`validate_maps`] for the per-map comparison with CVM).
-pub fn validate(
-    model: &Lbm,
-    tracks: &Tracks,
-    windows: &[WindowRef],
-    cfg: &TrainingConfig,
-    norm: &Normalisation,
-    device: &Device,
-) -> Result<(f64, f64, f64), PredictError> {
-    let v = validate_maps(model, tracks, windows, cfg, norm, device)?;
-    Ok((v.nll, v.ade_m, v.fde_m))
-}
-
 /// Validation metrics of a model: over all windows, and per map against the constant-velocity
 /// forecast (the observed velocity of the last step held).
 #[derive(Clone, Debug, PartialEq)]
@@ -257,7 +243,8 @@ pub struct ValidationReport {
     pub worst_fde_ratio: f64,
 }
 
-/// [`validate`] with the per-map FDE of the model and of the constant-velocity forecast.
+/// Validation: deterministic forecasts (z = μ_q) of the windows' last steps — NLL, ADE and FDE
+/// over all windows, and the per-map FDE of the model and of the constant-velocity forecast.
 pub fn validate_maps(
     model: &Lbm,
     tracks: &Tracks,

@@ -51,18 +51,17 @@ pub use table::{
 use rows::{claim, claim_shard, is_defended, refuse_other_weights, row_path, write_csv};
 
 use crate::error::ExperimentError;
-use crate::methods::{Method, run_method};
+use crate::methods::{Method, sail};
 use crate::shard::Shard;
 use crate::util::SeededExperiment;
 use gracht_world::Map;
 use gracht_world::files::write_atomic;
-use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder, write_csv as write_trajectory_csv};
+use gracht_world::log::{TrajectoryRecord, write_csv as write_trajectory_csv};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
 
 /// Runs experiment `e` with `method` and returns its row and its trajectory records.
 pub fn run_one(
@@ -84,13 +83,7 @@ pub fn run_one(
         traffic::make_mixed(&mut x, t.autonomous, kind, &cfg.sim, &cfg.cost)?;
     }
     let setup = x.setup(&cfg.sim, &cfg.cost);
-    let wall = Instant::now();
-    let (result, metrics) = run_method(
-        &setup,
-        method,
-        TrajectoryRecorder::new(0, 0.0, 0),
-        |_, _| {},
-    )?;
+    let (result, metrics, wall_s) = sail(&setup, method)?;
     // Mixed traffic: distance and time of the autonomous vessels only; their closest approach
     // to the traffic.
     let keep: Vec<bool> = metrics
@@ -135,7 +128,7 @@ pub fn run_one(
         time_s: only(&metrics.time_s),
         planner_failures: result.failures,
         planner_ms: result.planner_ms.iter().sum::<f64>() / result.planner_ms.len().max(1) as f64,
-        wall_s: wall.elapsed().as_secs_f64(),
+        wall_s,
         config_hash: Some(cfg.experiments_hash()),
         defence: result.defence.map(|d| (d.fired, d.acted)),
     };

@@ -11,10 +11,10 @@
 
 use crate::EpisodeSetup;
 use crate::error::ExperimentError;
-use crate::methods::{Method, PredictorOptions, method_label, run_method};
+use crate::methods::{Method, PredictorOptions, method_label, sail};
 use gracht_mppi::{CostConfig, PlannerConfig};
 use gracht_world::files::write_atomic;
-use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder, write_csv as write_trajectory_csv};
+use gracht_world::log::{TrajectoryRecord, write_csv as write_trajectory_csv};
 use gracht_world::{
     AgentId, Map, OutcomeKind, RouteConfig, RoutePlanner, Scenario, ScenarioFile, SimConfig,
     VesselParams, VesselState, VesselStatus,
@@ -24,7 +24,6 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
 
 /// Hulls closer than this make an encounter, m.
 pub const ENCOUNTER_GAP_M: f64 = 20.0;
@@ -262,13 +261,7 @@ pub fn run_real_one(
         cost: &cfg.cost,
         scenario: &s.scenario,
     };
-    let wall = Instant::now();
-    let (result, metrics) = run_method(
-        &setup,
-        method,
-        TrajectoryRecorder::new(0, 0.0, 0),
-        |_, _| {},
-    )?;
+    let (result, metrics, wall_s) = sail(&setup, method)?;
     let autonomous: Vec<&gracht_world::SimVessel> = result
         .world
         .vessels
@@ -294,7 +287,7 @@ pub fn run_real_one(
         encounters: encounters(&result.records, &s.scenario, &s.params, cfg.sim.dt_s),
         defence: result.defence.map(|d| (d.fired, d.acted)),
         planner_ms: result.planner_ms.iter().sum::<f64>() / result.planner_ms.len().max(1) as f64,
-        wall_s: wall.elapsed().as_secs_f64(),
+        wall_s,
     };
     Ok((row, result.records))
 }

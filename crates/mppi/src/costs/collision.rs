@@ -2,17 +2,10 @@
 //! are closer than `collision_margin_m` (hull shape, not centre distance), plus a graded
 //! `proximity · (1 − gap/proximity_m)²` when closer than `proximity_m`, which keeps a safe berth.
 
-use super::StepContext;
 use crate::fastmath::{at_least, exact_reciprocal};
 
 super::cost_term! {
-    CollisionCost, "collision", add_lanes
-}
-
-crate::simd::simd_fn! {
-    /// The term's cost at one step for every lane (see the module's documentation), compiled
-    /// for AVX2 and AVX-512 (`crate::simd`).
-    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
+    CollisionCost, "collision", simd |ctx, cost| {
         let margin = ctx.config.collision_margin_m as f32;
         let hit = ctx.config.collision as f32;
         let w = ctx.config.proximity as f32;

@@ -13,16 +13,8 @@
 //! crossing it, and nothing for crossing 15 m or more ahead; at speed, crossing ahead was then
 //! the cheaper way.
 
-use super::StepContext;
-
 super::cost_term! {
-    CrossingCost, "crossing", add_lanes
-}
-
-crate::simd::simd_fn! {
-    /// The term's cost at one step for every lane (see the module's documentation), compiled
-    /// for AVX2 and AVX-512 (`crate::simd`).
-    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
+    CrossingCost, "crossing", simd |ctx, cost| {
         let w = ctx.config.crossing as f32;
         let ahead_m = ctx.config.crossing_ahead_m as f32;
         let inv_ahead = 1.0 / ahead_m;

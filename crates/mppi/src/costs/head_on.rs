@@ -8,16 +8,8 @@
 //! violation metric judges it when j comes abeam however the vessels turned or slowed meanwhile.
 //! Vector algebra only: no angles, nothing to wrap.
 
-use super::StepContext;
-
 super::cost_term! {
-    HeadOnCost, "head_on", add_lanes
-}
-
-crate::simd::simd_fn! {
-    /// The term's cost at one step for every lane (see the module's documentation), compiled
-    /// for AVX2 and AVX-512 (`crate::simd`).
-    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
+    HeadOnCost, "head_on", simd |ctx, cost| {
         let w = ctx.config.head_on as f32;
         let radius = ctx.config.head_on_radius_m as f32;
         let inv_radius = 1.0 / radius;

@@ -1,17 +1,10 @@
 //! Heading towards the goal: `w · (1 − ĥ · (p_g − p)/‖p_g − p‖)`, zero when aligned, 2w when facing
 //! away; only farther than `heading_min_distance_m` from the goal (where the direction is defined).
 
-use super::StepContext;
 use crate::fastmath::at_least;
 
 super::cost_term! {
-    HeadingCost, "heading", add_lanes
-}
-
-crate::simd::simd_fn! {
-    /// The term's cost at one step for every lane (see the module's documentation), compiled
-    /// for AVX2 and AVX-512 (`crate::simd`).
-    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
+    HeadingCost, "heading", simd |ctx, cost| {
         let w = ctx.config.heading as f32;
         let dmin = ctx.config.heading_min_distance_m as f32;
         for a in 0..ctx.system.n_free {

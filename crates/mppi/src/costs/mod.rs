@@ -63,8 +63,20 @@ impl StepContext<'_> {
 }
 
 /// A stateless cost term: the unit struct `$name`, reported as `$label`, whose
-/// [`CostTerm::add`] is `$add` (a `fn(&StepContext, &mut [f32])`, or a closure calling one).
+/// [`CostTerm::add`] is `$add` (a `fn(&StepContext, &mut [f32])`, or a closure calling one) or,
+/// with `simd |ctx, cost| { … }`, that loop over the lanes itself.
 macro_rules! cost_term {
+    // The term's lane loop written in place, compiled for AVX2 and AVX-512 (`crate::simd`).
+    ($(#[$meta:meta])* $name:ident, $label:literal, simd |$ctx:ident, $cost:ident| $body:block) => {
+        $crate::costs::cost_term! {
+            $(#[$meta])* $name, $label, {
+                $crate::simd::simd_fn! {
+                    fn lanes($ctx: &$crate::costs::StepContext<'_>, $cost: &mut [f32]) $body
+                }
+                lanes
+            }
+        }
+    };
     ($(#[$meta:meta])* $name:ident, $label:literal, $add:expr) => {
         $(#[$meta])*
         #[derive(Debug, Clone, Copy, Default)]

@@ -1,17 +1,10 @@
 //! Speed above the cruise speed: `w · max(0, |v| − v_ref − margin)²`. One-sided: a limit, not a
 //! target (the reference's two-sided version also punishes slowing down for others).
 
-use super::StepContext;
 use crate::fastmath::at_least;
 
 super::cost_term! {
-    SpeedCost, "speed", add_lanes
-}
-
-crate::simd::simd_fn! {
-    /// The term's cost at one step for every lane (see the module's documentation), compiled
-    /// for AVX2 and AVX-512 (`crate::simd`).
-    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
+    SpeedCost, "speed", simd |ctx, cost| {
         let w = ctx.config.speed as f32;
         let limit = ctx.system.v_ref + ctx.config.speed_margin_mps as f32;
         for a in 0..ctx.system.n_free {

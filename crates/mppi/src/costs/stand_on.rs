@@ -2,16 +2,8 @@
 //! change from the start of the horizon costs `stand_on · 2·(1 − ĥ(τ)·ĥ(0))` (≈ Δψ² for small
 //! changes, computed without angles).
 
-use super::StepContext;
-
 super::cost_term! {
-    StandOnCost, "stand_on", add_lanes
-}
-
-crate::simd::simd_fn! {
-    /// The term's cost at one step for every lane (see the module's documentation), compiled
-    /// for AVX2 and AVX-512 (`crate::simd`).
-    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
+    StandOnCost, "stand_on", simd |ctx, cost| {
         let w = 2.0 * ctx.config.stand_on as f32;
         // A vessel standing on in several crossings keeps its course once.
         let mut seen = [usize::MAX; 16];

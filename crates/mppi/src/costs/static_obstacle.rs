@@ -2,17 +2,10 @@
 //! obstacle costs `static_collision` per step; within `static_margin_m` of one,
 //! `static_graded · (1 − gap/margin)²`.
 
-use super::StepContext;
 use crate::fastmath::{at_least, at_most};
 
 super::cost_term! {
-    StaticObstacleCost, "static_obstacle", add_lanes
-}
-
-crate::simd::simd_fn! {
-    /// The term's cost at one step for every lane (see the module's documentation), compiled
-    /// for AVX2 and AVX-512 (`crate::simd`).
-    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
+    StaticObstacleCost, "static_obstacle", simd |ctx, cost| {
         let fp = ctx.system.footprint;
         let margin = ctx.config.static_margin_m as f32;
         let hit = ctx.config.static_collision as f32;

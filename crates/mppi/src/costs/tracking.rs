@@ -10,16 +10,8 @@
 //! floor it succeeded in 5 of 6. An estimated goal on a moving vessel's forecast lies about r_pg
 //! away, so there the floor changes little; own and communicated goals keep eq. 5 as written.
 
-use super::StepContext;
-
 super::cost_term! {
-    TrackingCost, "tracking", add_lanes
-}
-
-crate::simd::simd_fn! {
-    /// The term's cost at one step for every lane (see the module's documentation), compiled
-    /// for AVX2 and AVX-512 (`crate::simd`).
-    fn add_lanes(ctx: &StepContext<'_>, cost: &mut [f32]) {
+    TrackingCost, "tracking", simd |ctx, cost| {
         let k = ctx.config.tracking as f32;
         for (a, info) in ctx.system.agents[..ctx.system.n_free].iter().enumerate() {
             let r = ctx.agent(a);

@@ -37,6 +37,16 @@ pub(super) struct BarParts {
     pub(super) text_h: i32,
 }
 
+impl BarParts {
+    /// The box around the bar and its label (of width `text_w`), px.
+    fn box_size(&self, text_w: i32) -> (i32, i32) {
+        (
+            self.bar_w.max(text_w) + 2 * self.pad,
+            self.text_h + self.bar_h + 3 * self.pad,
+        )
+    }
+}
+
 impl Picture<'_> {
     /// The parts of a scale bar `length_m` long, for placing and for drawing it.
     pub(super) fn bar_parts(&self, length_m: f64) -> BarParts {
@@ -125,15 +135,9 @@ impl Picture<'_> {
         if length_m * l.px_per_m < l.sz(40.0) {
             length_m *= 2.0;
         }
-        let BarParts {
-            label,
-            bar_w,
-            bar_h,
-            pad,
-            text_h: th,
-        } = self.bar_parts(length_m);
-        let text_w = crate::layout::text_width(&label, l.fonts.tick)?;
-        let (w, h) = (bar_w.max(text_w) + 2 * pad, th + bar_h + 3 * pad);
+        let parts = self.bar_parts(length_m);
+        let text_w = crate::layout::text_width(&parts.label, l.fonts.tick)?;
+        let (w, h) = parts.box_size(text_w);
         let inset = l.sz(10.0).round() as i32;
         let p = l.plot;
         let (x0, x1) = (p.x + inset, (p.x + p.w - inset - w).max(p.x + inset));
@@ -173,7 +177,7 @@ impl Picture<'_> {
             // right) under the plot's bottom-right corner, level with the x-axis title, if that
             // leaves the title free.
             let gap = l.sz(6.0).round() as i32;
-            let (cw, ch) = (bar_w + gap + text_w, th.max(bar_h));
+            let (cw, ch) = (parts.bar_w + gap + text_w, parts.text_h.max(parts.bar_h));
             let (desc_top, _) = self.x_desc_position();
             let cy = desc_top + (l.fonts.axis * 0.55) as i32;
             let cx = p.x + p.w - cw;

@@ -16,34 +16,25 @@ pub struct ShippedMap {
     pub text: &'static str,
 }
 
+/// A map of `maps/` compiled in: its name, code and text.
+macro_rules! shipped {
+    ($name:literal, $code:literal) => {
+        ShippedMap {
+            name: $name,
+            code: $code,
+            text: include_str!(concat!("../../../../maps/", $name, ".toml")),
+        }
+    };
+}
+
 /// Every shipped map, in the paper's order (HG, PG, BG, OC, AM): the one place that order is
 /// written down.
 pub const SHIPPED_MAPS: [ShippedMap; 5] = [
-    ShippedMap {
-        name: "herengracht",
-        code: "HG",
-        text: include_str!("../../../../maps/herengracht.toml"),
-    },
-    ShippedMap {
-        name: "prinsengracht",
-        code: "PG",
-        text: include_str!("../../../../maps/prinsengracht.toml"),
-    },
-    ShippedMap {
-        name: "bloemgracht",
-        code: "BG",
-        text: include_str!("../../../../maps/bloemgracht.toml"),
-    },
-    ShippedMap {
-        name: "open-crossing",
-        code: "OC",
-        text: include_str!("../../../../maps/open-crossing.toml"),
-    },
-    ShippedMap {
-        name: "amstel",
-        code: "AM",
-        text: include_str!("../../../../maps/amstel.toml"),
-    },
+    shipped!("herengracht", "HG"),
+    shipped!("prinsengracht", "PG"),
+    shipped!("bloemgracht", "BG"),
+    shipped!("open-crossing", "OC"),
+    shipped!("amstel", "AM"),
 ];
 
 /// Names of the shipped maps (file stems), in the paper's order.
