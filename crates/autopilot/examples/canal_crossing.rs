@@ -7,7 +7,7 @@
 //! cargo run --release -p gracht-autopilot --example canal_crossing -- 512     # a smaller K
 //! ```
 
-use gracht_autopilot::{Autopilot, AutopilotConfig, Neighbour, Observation};
+use gracht_autopilot::{Autopilot, AutopilotConfig, Command, Neighbour, Observation};
 use gracht_world::{Vec2, VesselState, load_shipped};
 
 /// How the crossing went.
@@ -52,19 +52,22 @@ pub fn sail(samples: usize, max_s: f64) -> Result<Crossing, Box<dyn std::error::
     };
     let mut times = Vec::new();
     let mut t = 0.0;
+    // One observation and one command, kept: once warmed up, a step allocates nothing.
+    let mut obs = Observation {
+        time_s: t,
+        own,
+        neighbours: Vec::with_capacity(1),
+    };
+    let mut cmd = Command::empty();
     while t <= max_s {
+        obs.time_s = t;
+        obs.own = own;
         // The tracker sees the other boat while it is on the map.
-        let neighbours = if other.y > 0.0 {
-            vec![Neighbour::seen(1, other)]
-        } else {
-            Vec::new()
-        };
-        let obs = Observation {
-            time_s: t,
-            own,
-            neighbours,
-        };
-        let cmd = pilot.step(&obs)?;
+        obs.neighbours.clear();
+        if other.y > 0.0 {
+            obs.neighbours.push(Neighbour::seen(1, other));
+        }
+        pilot.step_into(&obs, &mut cmd)?;
         if let Some(f) = &cmd.failure {
             return Err(format!("planner failed at {t:.1} s: {f}").into());
         }

@@ -40,6 +40,10 @@
 //!    [`Observation`]; apply [`Command::thrust`] (N per thruster: port surge, starboard surge,
 //!    bow sway, stern sway). Observations need not come at exactly `dt_s`; the predictor reads
 //!    the neighbours' tracks by their time stamps.
+//! 4. In a real-time loop, keep one [`Command`] (and one [`Observation`]) and call
+//!    [`Autopilot::step_into`]: once warmed up (a few steps, as the scene's size settles) a step
+//!    allocates nothing, with the planner on the calling thread — with the learned predictor
+//!    only when its embedding cache grows as the boats enter new map cells.
 //!
 //! ## Methods
 //!
@@ -63,7 +67,7 @@ use gracht_experiments::episode::{HISTORY_S, NavigatorSpec, navigator_for};
 use gracht_experiments::methods::{Method, PredictorOptions};
 use gracht_mppi::defence::DefenceReport;
 use gracht_mppi::goals::follower_goal;
-use gracht_mppi::navigator::{NavScene, Navigator, SeenVessel};
+use gracht_mppi::navigator::{NavScene, NavStep, Navigator, SeenVessel};
 use gracht_mppi::{CostConfig, PlanError, PlannerConfig};
 use gracht_world::predict::AgentHistory;
 use gracht_world::{
@@ -195,6 +199,57 @@ pub struct Command {
     pub failure: Option<String>,
 }
 
+impl Command {
+    /// A command with nothing in it, for [`Autopilot::step_into`] to fill.
+    pub fn empty() -> Self {
+        Self {
+            thrust: [0.0; 4],
+            local_goal: Vec2::new(0.0, 0.0),
+            planned: Vec::new(),
+            neighbours: Vec::new(),
+            defence: None,
+            arrived: false,
+            step_ms: 0.0,
+            failure: None,
+        }
+    }
+}
+
+/// The navigator's step as a command, into `command` (its buffers reused).
+fn fill_command(step: &NavStep, command: &mut Command) {
+    command.thrust = step.command;
+    command.local_goal = step.goal;
+    command.planned.clear();
+    if let Some(a) = step.plan.agents.first() {
+        command.planned.extend_from_slice(&a.trajectory);
+    }
+    command.neighbours.truncate(step.estimated.len());
+    for (i, (id, goal)) in step.estimated.iter().enumerate() {
+        if command.neighbours.len() <= i {
+            command.neighbours.push(NeighbourPlan {
+                id: *id,
+                estimated_goal: *goal,
+                planned: Vec::new(),
+                cooperation: None,
+            });
+        }
+        let n = &mut command.neighbours[i];
+        n.id = *id;
+        n.estimated_goal = *goal;
+        n.planned.clear();
+        if let Some(a) = step.plan.agents.iter().find(|a| a.id == *id) {
+            n.planned.extend_from_slice(&a.trajectory);
+        }
+        n.cooperation = step
+            .cooperation
+            .iter()
+            .find(|(c, _, _)| c == id)
+            .map(|(_, p, joint)| (*p, *joint));
+    }
+    command.defence = step.defence;
+    command.failure = step.plan.failure.as_ref().map(|e| e.to_string());
+}
+
 /// The planner of one boat; see the [crate documentation](crate).
 #[derive(Debug)]
 pub struct Autopilot {
@@ -207,6 +262,27 @@ pub struct Autopilot {
     /// Recent states by id, the ego's included, oldest first.
     tracks: BTreeMap<AgentId, Vec<(f64, VesselState)>>,
     last_time_s: Option<f64>,
+    /// What a step reuses from the last (`step_into`).
+    scratch: Scratch,
+}
+
+/// The buffers of [`Autopilot::step_into`].
+#[derive(Debug, Default)]
+struct Scratch {
+    params: Vec<VesselParams>,
+    histories: Vec<AgentHistory>,
+    /// The scene's vessels; empty between steps (only its buffer is kept).
+    seen: Vec<SeenVessel<'static>>,
+    nav: Option<NavStep>,
+}
+
+/// An empty vector with `v`'s buffer, for borrows of another lifetime: the standard library
+/// collects a vector's iterator into the same allocation when the element layouts match.
+// (`filter` would keep the element type; it is the lifetime that must change.)
+#[allow(clippy::unnecessary_filter_map)]
+fn recycle<'a, 'b>(mut v: Vec<SeenVessel<'a>>) -> Vec<SeenVessel<'b>> {
+    v.clear();
+    v.into_iter().filter_map(|_| None).collect()
 }
 
 impl Autopilot {
@@ -260,6 +336,7 @@ impl Autopilot {
             follower: None,
             tracks: BTreeMap::new(),
             last_time_s: None,
+            scratch: Scratch::default(),
         })
     }
 
@@ -310,6 +387,19 @@ impl Autopilot {
     /// One control step: the thrusts to apply now. An observation is refused (nothing changes)
     /// when its time goes back, a number is not finite, or an id repeats or is the ego's.
     pub fn step(&mut self, obs: &Observation) -> Result<Command, AutopilotError> {
+        let mut command = Command::empty();
+        self.step_into(obs, &mut command)?;
+        Ok(command)
+    }
+
+    /// [`Autopilot::step`] into `command`, whose buffers it reuses: kept from step to step, once
+    /// warmed up a step allocates nothing (the learned predictor only when its embedding cache
+    /// grows; the last line of defence when it acts). On an error `command` is left as it was.
+    pub fn step_into(
+        &mut self,
+        obs: &Observation,
+        command: &mut Command,
+    ) -> Result<(), AutopilotError> {
         let t0 = Instant::now();
         self.check(obs)?;
         let Some(follower) = self.follower.as_mut() else {
@@ -339,16 +429,15 @@ impl Autopilot {
         });
         self.last_time_s = Some(now);
         // The scene: the ego first, then the neighbours in the observation's order.
-        let params: Vec<VesselParams> = obs
-            .neighbours
-            .iter()
-            .map(|n| VesselParams {
+        let sc = &mut self.scratch;
+        sc.params.clear();
+        sc.params
+            .extend(obs.neighbours.iter().map(|n| VesselParams {
                 length_m: n.length_m.unwrap_or(self.params.length_m),
                 beam_m: n.beam_m.unwrap_or(self.params.beam_m),
                 ..self.params.clone()
-            })
-            .collect();
-        let mut seen = Vec::with_capacity(obs.neighbours.len() + 1);
+            }));
+        let mut seen = recycle(std::mem::take(&mut sc.seen));
         seen.push(SeenVessel {
             id: own_id,
             state: obs.own,
@@ -357,7 +446,7 @@ impl Autopilot {
             autonomous: true,
             local_goal: Some(own_goal),
         });
-        for (n, p) in obs.neighbours.iter().zip(&params) {
+        for (n, p) in obs.neighbours.iter().zip(&sc.params) {
             seen.push(SeenVessel {
                 id: n.id,
                 state: n.state,
@@ -367,62 +456,39 @@ impl Autopilot {
                 local_goal: n.local_goal,
             });
         }
-        let histories: Vec<AgentHistory> = seen
-            .iter()
-            .map(|v| AgentHistory {
-                id: v.id,
-                states: self.tracks.get(&v.id).cloned().unwrap_or_default(),
-            })
-            .collect();
+        sc.histories.truncate(seen.len());
+        for (i, v) in seen.iter().enumerate() {
+            if sc.histories.len() <= i {
+                sc.histories.push(AgentHistory {
+                    id: v.id,
+                    states: Vec::new(),
+                });
+            }
+            let h = &mut sc.histories[i];
+            h.id = v.id;
+            h.states.clear();
+            if let Some(t) = self.tracks.get(&v.id) {
+                h.states.extend_from_slice(t);
+            }
+        }
         let scene = NavScene {
             map: &self.map,
             time_s: now,
             vessels: &seen,
-            histories: &histories,
+            histories: &sc.histories,
         };
-        let step = self.navigator.step_scene(&scene, None)?;
-        let Some(step) = step else {
+        let step = sc.nav.get_or_insert_with(|| NavStep::empty(own_id));
+        let planned = self.navigator.step_scene_into(&scene, None, step);
+        sc.seen = recycle(seen);
+        if !planned? {
             return Err(AutopilotError::Config(
                 "the ego is not in its own scene".into(),
             ));
-        };
-        let cooperation: BTreeMap<AgentId, (f64, bool)> = step
-            .cooperation
-            .iter()
-            .map(|(id, p, joint)| (*id, (*p, *joint)))
-            .collect();
-        let neighbours = step
-            .estimated
-            .iter()
-            .map(|(id, goal)| NeighbourPlan {
-                id: *id,
-                estimated_goal: *goal,
-                planned: step
-                    .plan
-                    .agents
-                    .iter()
-                    .find(|a| a.id == *id)
-                    .map(|a| a.trajectory.clone())
-                    .unwrap_or_default(),
-                cooperation: cooperation.get(id).copied(),
-            })
-            .collect();
-        let planned = step
-            .plan
-            .agents
-            .first()
-            .map(|a| a.trajectory.clone())
-            .unwrap_or_default();
-        Ok(Command {
-            thrust: step.command,
-            local_goal: step.goal,
-            planned,
-            neighbours,
-            defence: step.defence,
-            arrived,
-            step_ms: t0.elapsed().as_secs_f64() * 1e3,
-            failure: step.plan.failure.as_ref().map(|e| e.to_string()),
-        })
+        }
+        fill_command(step, command);
+        command.arrived = arrived;
+        command.step_ms = t0.elapsed().as_secs_f64() * 1e3;
+        Ok(())
     }
 
     fn record(&mut self, id: AgentId, t: f64, state: VesselState) {
@@ -449,7 +515,6 @@ impl Autopilot {
         if !obs.own.is_finite() {
             return Err(bad(format!("own state is not finite: {:?}", obs.own)));
         }
-        let mut ids = std::collections::BTreeSet::new();
         for (i, n) in obs.neighbours.iter().enumerate() {
             if n.id == self.config.own_id {
                 return Err(bad(format!(
@@ -457,7 +522,8 @@ impl Autopilot {
                     n.id
                 )));
             }
-            if !ids.insert(n.id) {
+            // Quadratic, and no allocation: a tracker sees tens of vessels, not thousands.
+            if obs.neighbours[..i].iter().any(|m| m.id == n.id) {
                 return Err(bad(format!("neighbours[{i}]: id {} repeats", n.id)));
             }
             if !n.state.is_finite() {

@@ -275,6 +275,7 @@ pub fn navigator_for(
         cooperation,
         probe,
         defence: spec.defence.cloned(),
+        scratch: Default::default(),
     })
 }
 

@@ -356,6 +356,7 @@ fn the_last_line_of_defence_fires_when_the_plan_counts_on_a_vessel_that_holds_it
         cooperation: None,
         probe: None,
         defence: Some(DefenceConfig::default()),
+        scratch: Default::default(),
     };
     let at = |gap_x: f64| {
         let mut world = World::new(

@@ -98,17 +98,28 @@ pub struct DefenceReport {
 /// A neighbour's track if it holds its velocity and heading: the current state, then `n_steps`
 /// states `dt_s` apart.
 pub fn constant_velocity_track(state: &VesselState, dt_s: f64, n_steps: usize) -> Vec<VesselState> {
-    (0..=n_steps)
-        .map(|k| {
-            let t = k as f64 * dt_s;
-            VesselState {
-                x: state.x + state.vx * t,
-                y: state.y + state.vy * t,
-                yaw_rate: 0.0,
-                ..*state
-            }
-        })
-        .collect()
+    let mut out = Vec::with_capacity(n_steps + 1);
+    constant_velocity_track_into(state, dt_s, n_steps, &mut out);
+    out
+}
+
+/// [`constant_velocity_track`] into `out` (its buffer reused).
+pub fn constant_velocity_track_into(
+    state: &VesselState,
+    dt_s: f64,
+    n_steps: usize,
+    out: &mut Vec<VesselState>,
+) {
+    out.clear();
+    out.extend((0..=n_steps).map(|k| {
+        let t = k as f64 * dt_s;
+        VesselState {
+            x: state.x + state.vx * t,
+            y: state.y + state.vy * t,
+            yaw_rate: 0.0,
+            ..*state
+        }
+    }));
 }
 
 /// A neighbour's track if it keeps turning as it turns now: its speed held, its velocity and
@@ -121,8 +132,21 @@ pub fn constant_turn_track(
     n_steps: usize,
     max_yaw_rate: f64,
 ) -> Vec<VesselState> {
-    let w = state.yaw_rate.clamp(-max_yaw_rate, max_yaw_rate);
     let mut out = Vec::with_capacity(n_steps + 1);
+    constant_turn_track_into(state, dt_s, n_steps, max_yaw_rate, &mut out);
+    out
+}
+
+/// [`constant_turn_track`] into `out` (its buffer reused).
+pub fn constant_turn_track_into(
+    state: &VesselState,
+    dt_s: f64,
+    n_steps: usize,
+    max_yaw_rate: f64,
+    out: &mut Vec<VesselState>,
+) {
+    let w = state.yaw_rate.clamp(-max_yaw_rate, max_yaw_rate);
+    out.clear();
     let mut q = VesselState {
         yaw_rate: w,
         ..*state
@@ -139,7 +163,6 @@ pub fn constant_turn_track(
         q.heading += w * dt_s;
         out.push(q);
     }
-    out
 }
 
 /// The closest approach of the ego's `trajectory` (states `dt_s` apart from now) to the
@@ -152,11 +175,23 @@ pub fn closest_approach(
     dt_s: f64,
     horizon_s: f64,
 ) -> Option<Threat> {
+    closest_approach_among(trajectory, ego, tracks.iter().copied(), dt_s, horizon_s)
+}
+
+/// [`closest_approach`] to the tracks an iterator gives (walked once per step of the ego's
+/// trajectory): a caller with its tracks in any shape needs no list of them.
+pub fn closest_approach_among<'p, 's>(
+    trajectory: &[VesselState],
+    ego: &VesselParams,
+    tracks: impl Iterator<Item = (AgentId, &'p VesselParams, &'s [VesselState])> + Clone,
+    dt_s: f64,
+    horizon_s: f64,
+) -> Option<Threat> {
     let steps = (horizon_s / dt_s).round() as usize;
     let mut best: Option<Threat> = None;
     for (k, q) in trajectory.iter().enumerate().take(steps + 1) {
         let hull = ego.hull(q.position(), q.heading);
-        for (id, params, track) in tracks {
+        for (id, params, track) in tracks.clone() {
             let Some(o) = track.get(k).or(track.last()) else {
                 continue;
             };
@@ -170,7 +205,7 @@ pub fn closest_approach(
             let gap = hull.gap(&params.hull(o.position(), o.heading));
             if best.is_none_or(|b| gap < b.gap_m) {
                 best = Some(Threat {
-                    other: *id,
+                    other: id,
                     gap_m: gap,
                     in_s: k as f64 * dt_s,
                 });

@@ -110,6 +110,20 @@ pub fn forecast_states(
     n_steps: usize,
 ) -> Vec<VesselState> {
     let mut out = Vec::with_capacity(n_steps + 1);
+    forecast_states_into(current, forecast, forecast_dt_s, dt_s, n_steps, &mut out);
+    out
+}
+
+/// [`forecast_states`] into `out` (its buffer reused).
+pub fn forecast_states_into(
+    current: &VesselState,
+    forecast: &[Vec2],
+    forecast_dt_s: f64,
+    dt_s: f64,
+    n_steps: usize,
+    out: &mut Vec<VesselState>,
+) {
+    out.clear();
     out.push(*current);
     let at = |k: usize| {
         if k == 0 {
@@ -146,7 +160,6 @@ pub fn forecast_states(
             yaw_rate: 0.0,
         });
     }
-    out
 }
 
 #[cfg(test)]

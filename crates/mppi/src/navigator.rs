@@ -6,12 +6,12 @@
 
 use crate::cooperation::CooperationEstimator;
 use crate::defence::{
-    DefenceConfig, DefenceReport, MANOEUVRES, closest_approach, constant_turn_track,
-    constant_velocity_track, manoeuvre_track, safer,
+    DefenceConfig, DefenceReport, MANOEUVRES, closest_approach_among, constant_turn_track_into,
+    constant_velocity_track_into, manoeuvre_track, safer,
 };
 use crate::error::PlanError;
-use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states, route_goal};
-use crate::optimizer::{Planner, select_system};
+use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states_into, route_goal};
+use crate::optimizer::{Planner, select_system_into};
 use crate::plan::{MovingObstacle, Plan};
 use crate::system::PlanAgent;
 use gracht_world::predict::{AgentHistory, Forecast, PredictionScene, Predictor};
@@ -19,6 +19,9 @@ use gracht_world::{
     AgentId, ConstantVelocity, Map, Thrust, Vec2, VesselParams, VesselState, World,
 };
 use std::sync::Arc;
+
+/// The forecast of a neighbour that does not communicate its goal, with `ia-mppi-comm`.
+static CONSTANT_VELOCITY: ConstantVelocity = ConstantVelocity { dt_s: 0.4 };
 
 /// How a vessel learns the others' local goals.
 #[derive(Clone, Debug)]
@@ -59,6 +62,22 @@ pub struct NavStep {
     /// plan's closest approach to a neighbour holding its velocity, and whether the evasive plan
     /// was taken instead (then `plan` is the evasive one).
     pub defence: Option<DefenceReport>,
+}
+
+impl NavStep {
+    /// A step with nothing in it, for [`Navigator::step_scene_into`] to fill.
+    pub fn empty(id: AgentId) -> Self {
+        Self {
+            id,
+            command: [0.0; 4],
+            goal: Vec2::new(0.0, 0.0),
+            estimated: Vec::new(),
+            truth: Vec::new(),
+            plan: Plan::empty(),
+            cooperation: Vec::new(),
+            defence: None,
+        }
+    }
 }
 
 /// How a navigator plans with its neighbours.
@@ -171,11 +190,39 @@ impl StepForecasts {
     }
 }
 
-/// A neighbour's track if it holds its course (or its turn), with its hull.
-type HoldingTrack<'a> = (AgentId, &'a VesselParams, Vec<VesselState>);
+/// A neighbour's track if it holds its course (or its turn): its id, its index among the
+/// scene's vessels (for its hull) and the track.
+type HoldingTrack = (AgentId, usize, Vec<VesselState>);
 
 /// A neighbour's forecast resampled to the planner's steps.
 type ForecastTrack = (AgentId, Vec<VesselState>);
+
+/// What a navigator's steps reuse from one to the next ([`Navigator::step_scene_into`]): once they
+/// have grown to the scene's size, a step that the last line of defence does not act in
+/// allocates nothing (with a predictor that forecasts in place, [`Predictor::predict_into`]).
+#[derive(Debug, Default)]
+pub struct NavScratch {
+    others: Vec<PlanAgent>,
+    tracks: Vec<ForecastTrack>,
+    forecast: Forecast,
+    near: Vec<(f64, PlanAgent)>,
+    system: Vec<PlanAgent>,
+    alive: Vec<AgentId>,
+    free: Vec<PlanAgent>,
+    obstacles: Vec<MovingObstacle>,
+    probe: Plan,
+    holding: Vec<HoldingTrack>,
+    goals: Vec<Vec2>,
+}
+
+/// Slot `n` of `v`, grown with `make` when it is shorter; the slots past the last one used are
+/// dropped by the caller's `truncate`.
+fn slot<T>(v: &mut Vec<T>, n: usize, make: impl FnOnce() -> T) -> &mut T {
+    if v.len() <= n {
+        v.push(make());
+    }
+    &mut v[n]
+}
 
 /// A vessel's navigator: its planner, its goal estimator and how it couples to the others.
 #[derive(Debug)]
@@ -191,6 +238,8 @@ pub struct Navigator {
     /// The last line of defence ([`crate::defence`]): every plan checked against the
     /// neighbours' constant-velocity tracks, an evasive plan when it would come too close.
     pub defence: Option<DefenceConfig>,
+    /// The buffers its steps reuse.
+    pub scratch: NavScratch,
 }
 
 impl Navigator {
@@ -232,9 +281,23 @@ impl Navigator {
         scene: &NavScene<'_>,
         shared: Option<&StepForecasts>,
     ) -> Result<Option<NavStep>, PlanError> {
+        let mut out = NavStep::empty(self.id);
+        Ok(self
+            .step_scene_into(scene, shared, &mut out)?
+            .then_some(out))
+    }
+
+    /// [`Navigator::step_scene`] into `out`, whose buffers it reuses (see [`NavScratch`]):
+    /// `false` when the ego is not among the scene's sailing vessels (then `out` is unchanged).
+    pub fn step_scene_into(
+        &mut self,
+        scene: &NavScene<'_>,
+        shared: Option<&StepForecasts>,
+        out: &mut NavStep,
+    ) -> Result<bool, PlanError> {
         let vessels = scene.vessels;
         let Some(k) = vessels.iter().position(|v| v.id == self.id && v.active) else {
-            return Ok(None);
+            return Ok(false);
         };
         let ego_v = &vessels[k];
         let Some(ego_goal) = ego_v.local_goal else {
@@ -249,66 +312,81 @@ impl Navigator {
             goal: ego_goal,
             goal_estimated: false,
         };
-        let (others, tracks) = self.estimate_others(scene, k, shared)?;
-        let system = select_system(&ego, &others, self.planner.config().sensing_radius_m);
-        let truth = system[1..]
-            .iter()
-            .filter_map(|a| {
-                vessels
-                    .iter()
-                    .find(|v| v.id == a.id)
-                    .and_then(|v| v.local_goal)
-                    .map(|g| (a.id, g))
-            })
-            .collect();
-        let mut cooperation = Vec::new();
-        let plan = match self.coupling {
-            Coupling::Interactive => self.planner.plan(&system),
-            Coupling::Adaptive => self.plan_adaptive(scene, &system, &tracks, &mut cooperation)?,
+        let mut sc = std::mem::take(&mut self.scratch);
+        let result = self.plan_step(scene, k, &ego, shared, &mut sc, out);
+        self.scratch = sc;
+        result.map(|()| true)
+    }
+
+    fn plan_step(
+        &mut self,
+        scene: &NavScene<'_>,
+        k: usize,
+        ego: &PlanAgent,
+        shared: Option<&StepForecasts>,
+        sc: &mut NavScratch,
+        out: &mut NavStep,
+    ) -> Result<(), PlanError> {
+        let vessels = scene.vessels;
+        self.estimate_others(scene, k, shared, sc)?;
+        select_system_into(
+            ego,
+            &sc.others,
+            self.planner.config().sensing_radius_m,
+            &mut sc.near,
+            &mut sc.system,
+        );
+        let system = &sc.system;
+        out.truth.clear();
+        out.truth.extend(system[1..].iter().filter_map(|a| {
+            vessels
+                .iter()
+                .find(|v| v.id == a.id)
+                .and_then(|v| v.local_goal)
+                .map(|g| (a.id, g))
+        }));
+        out.cooperation.clear();
+        match self.coupling {
+            Coupling::Interactive => self.planner.plan_into(system, &mut out.plan),
+            Coupling::Adaptive => {
+                self.plan_adaptive(scene, sc, &mut out.cooperation, &mut out.plan)?
+            }
             Coupling::Decoupled => {
-                let obstacles: Vec<MovingObstacle> = system[1..]
-                    .iter()
-                    .filter_map(|a| {
-                        tracks
-                            .iter()
-                            .find(|(id, _)| *id == a.id)
-                            .map(|(_, states)| MovingObstacle {
-                                id: a.id,
-                                goal: a.goal,
-                                states: states.clone(),
-                            })
-                    })
-                    .collect();
-                self.planner.plan_among(&ego, &obstacles)
+                fill_obstacles(&mut sc.obstacles, &system[1..], &sc.tracks, |_| true);
+                self.planner
+                    .plan_mixed_into(&system[..1], &sc.obstacles, &mut out.plan);
             }
-        };
-        let (plan, defence) = match &self.defence {
-            Some(d) if system.len() > 1 && plan.failure.is_none() => {
-                self.defend(scene, &ego, &system[1..], plan, &d.clone())
+        }
+        let system = &sc.system;
+        out.defence = match &self.defence {
+            Some(d) if system.len() > 1 && out.plan.failure.is_none() => {
+                let d = d.clone();
+                let others = std::mem::take(&mut sc.system);
+                let report = self.defend(scene, ego, &others[1..], &mut out.plan, &d, sc);
+                sc.system = others;
+                report
             }
-            _ => (plan, None),
+            _ => None,
         };
-        Ok(Some(NavStep {
-            id: self.id,
-            command: plan.command,
-            goal: ego.goal,
-            estimated: system[1..].iter().map(|a| (a.id, a.goal)).collect(),
-            truth,
-            plan,
-            cooperation,
-            defence,
-        }))
+        out.id = self.id;
+        out.command = out.plan.command;
+        out.goal = ego.goal;
+        out.estimated.clear();
+        out.estimated
+            .extend(sc.system[1..].iter().map(|a| (a.id, a.goal)));
+        Ok(())
     }
 
     /// Every other sailing vessel of `scene` (the ego is `vessels[k]`) with its estimated local
-    /// goal, and — for the couplings that fix neighbours on their forecasts — its forecast
-    /// resampled to the planner's steps.
+    /// goal, into `sc.others`, and — for the couplings that fix neighbours on their forecasts —
+    /// its forecast resampled to the planner's steps, into `sc.tracks`.
     fn estimate_others(
         &self,
         scene: &NavScene<'_>,
         k: usize,
         shared: Option<&StepForecasts>,
-    ) -> Result<(Vec<PlanAgent>, Vec<ForecastTrack>), PlanError> {
+        sc: &mut NavScratch,
+    ) -> Result<(), PlanError> {
         let ego_v = &scene.vessels[k];
         let r_pg = ego_v.params.local_goal_radius_m;
         let horizon_s = self.planner.config().n_steps as f64 * self.planner.config().dt_s;
@@ -318,111 +396,101 @@ impl Navigator {
             agents: scene.histories,
         };
         let (dt, n_steps) = (self.planner.config().dt_s, self.planner.config().n_steps);
-        // Every other vessel: its estimated goal and, for decoupled planning, its forecast states.
-        let mut tracks: Vec<ForecastTrack> = Vec::new();
-        let fallback = GoalEstimator::Forecast(Arc::new(ConstantVelocity::default()));
-        let mut failed: Option<PlanError> = None;
-        let others: Vec<PlanAgent> = scene
-            .vessels
-            .iter()
-            .enumerate()
-            .filter(|(i, v)| *i != k && v.active)
-            .filter_map(|(i, v)| {
-                // A vessel that does not communicate (not autonomous, or no goal sent): even with
-                // communication, its goal comes from a forecast (constant velocity).
-                let estimator = match (&self.estimator, v.local_goal) {
-                    (GoalEstimator::Communication, Some(_)) if v.autonomous => &self.estimator,
-                    (GoalEstimator::Communication, _) => &fallback,
-                    (e, _) => e,
-                };
-                let goal = match estimator {
-                    GoalEstimator::Communication => v.local_goal.unwrap_or(v.state.position()),
-                    GoalEstimator::Forecast(p) => {
-                        let made = match shared.and_then(|s| s.get(p.name(), horizon_s, i)) {
-                            Some(f) => f.clone(),
-                            None => p
-                                .predict(&prediction, i, horizon_s)
-                                .map_err(|e| e.to_string()),
-                        };
-                        let f = match made {
-                            Ok(f) => f,
-                            Err(message) => {
-                                failed.get_or_insert(PlanError::Forecast {
-                                    agent: self.id,
-                                    other: v.id,
-                                    predictor: p.name().to_string(),
-                                    message,
-                                });
-                                return None;
-                            }
-                        };
-                        if self.coupling != Coupling::Interactive {
-                            tracks.push((
-                                v.id,
-                                forecast_states(&v.state, &f.positions, f.dt_s, dt, n_steps),
-                            ));
+        sc.others.clear();
+        let mut n_tracks = 0;
+        for (i, v) in scene.vessels.iter().enumerate() {
+            if i == k || !v.active {
+                continue;
+            }
+            // A vessel that does not communicate (not autonomous, or no goal sent): even with
+            // communication, its goal comes from a forecast (constant velocity).
+            let predictor: Option<&dyn Predictor> = match (&self.estimator, v.local_goal) {
+                (GoalEstimator::Communication, Some(_)) if v.autonomous => None,
+                (GoalEstimator::Communication, _) => Some(&CONSTANT_VELOCITY),
+                (GoalEstimator::Forecast(p), _) => Some(p.as_ref()),
+            };
+            let goal = match predictor {
+                None => v.local_goal.unwrap_or(v.state.position()),
+                Some(p) => {
+                    let made = match shared.and_then(|s| s.get(p.name(), horizon_s, i)) {
+                        Some(Ok(f)) => {
+                            sc.forecast.dt_s = f.dt_s;
+                            sc.forecast.positions.clear();
+                            sc.forecast.positions.extend_from_slice(&f.positions);
+                            Ok(())
                         }
-                        extract_local_goal(scene.map, v.state.position(), &f.positions, &extraction)
+                        Some(Err(e)) => Err(e.clone()),
+                        None => p
+                            .predict_into(&prediction, i, horizon_s, &mut sc.forecast)
+                            .map_err(|e| e.to_string()),
+                    };
+                    if let Err(message) = made {
+                        sc.tracks.truncate(n_tracks);
+                        return Err(PlanError::Forecast {
+                            agent: self.id,
+                            other: v.id,
+                            predictor: p.name().to_string(),
+                            message,
+                        });
                     }
-                };
-                Some(PlanAgent {
-                    id: v.id,
-                    state: v.state,
-                    goal,
-                    goal_estimated: matches!(estimator, GoalEstimator::Forecast(_)),
-                })
-            })
-            .collect();
-        match failed {
-            Some(e) => Err(e),
-            None => Ok((others, tracks)),
+                    let f = &sc.forecast;
+                    if self.coupling != Coupling::Interactive {
+                        let (id, states) = slot(&mut sc.tracks, n_tracks, || (v.id, Vec::new()));
+                        *id = v.id;
+                        forecast_states_into(&v.state, &f.positions, f.dt_s, dt, n_steps, states);
+                        n_tracks += 1;
+                    }
+                    extract_local_goal(scene.map, v.state.position(), &f.positions, &extraction)
+                }
+            };
+            sc.others.push(PlanAgent {
+                id: v.id,
+                state: v.state,
+                goal,
+                goal_estimated: predictor.is_some(),
+            });
         }
+        sc.tracks.truncate(n_tracks);
+        Ok(())
     }
 
     /// The last line of defence: checks `plan` against every neighbour of `others` holding its
     /// velocity; when it would come within the margin, plans once more with all of them fixed on
     /// those tracks and takes the evasive plan if it keeps a wider gap (see [`crate::defence`]).
+    /// Only a check that fires allocates.
     fn defend(
         &mut self,
         scene: &NavScene<'_>,
         ego: &PlanAgent,
         others: &[PlanAgent],
-        plan: Plan,
+        plan: &mut Plan,
         config: &DefenceConfig,
-    ) -> (Plan, Option<DefenceReport>) {
+        sc: &mut NavScratch,
+    ) -> Option<DefenceReport> {
         let (dt, n_steps) = (self.planner.config().dt_s, self.planner.config().n_steps);
-        let Some(ego_params) = scene
-            .vessels
-            .iter()
-            .find(|v| v.id == ego.id)
-            .map(|v| v.params)
-        else {
-            return (plan, None);
+        let ego_params = scene.vessels.iter().find(|v| v.id == ego.id)?.params;
+        holding_tracks(scene, others, config, dt, n_steps, sc);
+        let view = || {
+            sc.holding
+                .iter()
+                .map(|(id, i, t)| (*id, scene.vessels[*i].params, t.as_slice()))
         };
-        let (tracks, goals) = holding_tracks(scene, others, config, dt, n_steps);
-        let view: Vec<(AgentId, &VesselParams, &[VesselState])> = tracks
-            .iter()
-            .map(|(id, p, t)| (*id, *p, t.as_slice()))
-            .collect();
-        let Some(ego_plan) = plan.agents.first() else {
-            return (plan, None);
-        };
-        let Some(threat) = closest_approach(
+        let ego_plan = plan.agents.first()?;
+        let threat = closest_approach_among(
             &ego_plan.trajectory,
             ego_params,
-            &view,
+            view(),
             dt,
             config.horizon_s,
-        ) else {
-            return (plan, None);
-        };
+        )?;
         if threat.gap_m >= config.margin_m {
-            return (plan, None);
+            return None;
         }
         let saved = self.planner.warm_start();
-        let obstacles: Vec<MovingObstacle> = tracks
+        let obstacles: Vec<MovingObstacle> = sc
+            .holding
             .iter()
-            .zip(&goals)
+            .zip(&sc.goals)
             .map(|((id, _, states), goal)| MovingObstacle {
                 id: *id,
                 goal: *goal,
@@ -432,7 +500,7 @@ impl Navigator {
         let mut evasive = self.planner.plan_among(ego, &obstacles);
         let evasive_threat = match (&evasive.failure, evasive.agents.first()) {
             (None, Some(e)) => {
-                closest_approach(&e.trajectory, ego_params, &view, dt, config.horizon_s)
+                closest_approach_among(&e.trajectory, ego_params, view(), dt, config.horizon_s)
             }
             _ => None,
         };
@@ -445,7 +513,7 @@ impl Navigator {
         // Neither keeps the margin: the emergency manoeuvres, each held over the horizon.
         let manoeuvre = if best.gap_m < config.margin_m {
             safest_manoeuvre(
-                scene.map, ego_params, &ego.state, &view, &mut best, config, dt,
+                scene.map, ego_params, &ego.state, view, &mut best, config, dt,
             )
         } else {
             None
@@ -459,29 +527,26 @@ impl Navigator {
         if let Some((_, u, track)) = manoeuvre {
             // The manoeuvre is the command; the evasive plan (everyone fixed) warm-starts the
             // next step.
-            let mut plan = if evasive.failure.is_none() {
+            if evasive.failure.is_none() {
                 evasive.timings.total_ms += plan.timings.total_ms;
-                evasive
-            } else {
-                plan
-            };
+                *plan = evasive;
+            }
             plan.command = u;
             if let Some(a) = plan.agents.first_mut() {
                 a.inputs = vec![u; track.len() - 1];
                 a.trajectory = track;
             }
-            return (plan, Some(report));
+            return Some(report);
         }
         if acted {
             // The step's planning time includes the plan it replaced.
             evasive.timings.total_ms += plan.timings.total_ms;
-            (evasive, Some(report))
+            *plan = evasive;
         } else {
             self.planner.restore(saved);
-            let mut plan = plan;
             plan.timings.total_ms += evasive.timings.total_ms;
-            (plan, Some(report))
         }
+        Some(report)
     }
 
     /// [`Coupling::Adaptive`]: the estimator settles what it predicted of every neighbour a lag
@@ -491,10 +556,10 @@ impl Navigator {
     fn plan_adaptive(
         &mut self,
         scene: &NavScene<'_>,
-        system: &[PlanAgent],
-        tracks: &[ForecastTrack],
+        sc: &mut NavScratch,
         cooperation: &mut Vec<(AgentId, f64, bool)>,
-    ) -> Result<Plan, PlanError> {
+        plan: &mut Plan,
+    ) -> Result<(), PlanError> {
         let now = scene.time_s;
         let (Some(est), Some(probe)) = (self.cooperation.as_mut(), self.probe.as_mut()) else {
             return Err(PlanError::Config {
@@ -502,15 +567,14 @@ impl Navigator {
                 message: "adaptive needs a cooperation estimator and a probe planner".into(),
             });
         };
+        let system = &sc.system;
+        let tracks = &sc.tracks;
         let dt = self.planner.config().dt_s;
         let lag_steps = ((est.config.lag_s / dt).round() as usize).max(1);
-        let alive: Vec<AgentId> = scene
-            .vessels
-            .iter()
-            .filter(|v| v.active)
-            .map(|v| v.id)
-            .collect();
-        est.retain(&alive);
+        sc.alive.clear();
+        sc.alive
+            .extend(scene.vessels.iter().filter(|v| v.active).map(|v| v.id));
+        est.retain(&sc.alive);
         for a in &system[1..] {
             let v = scene.vessels.iter().find(|v| v.id == a.id);
             if matches!(self.estimator, GoalEstimator::Communication)
@@ -520,7 +584,8 @@ impl Navigator {
             }
             est.observe(a.id, now, a.state.position());
         }
-        let joint = probe.plan(system);
+        let joint = &mut sc.probe;
+        probe.plan_into(system, joint);
         for a in &system[1..] {
             let coop = joint
                 .agents
@@ -538,73 +603,103 @@ impl Navigator {
                 est.predict(a.id, now, coop, ignore);
             }
         }
-        let mut free = vec![system[0]];
-        let mut obstacles = Vec::new();
+        sc.free.clear();
+        sc.free.push(system[0]);
         for a in &system[1..] {
             let reacts = est.reacts(a.id);
             cooperation.push((a.id, est.cooperation(a.id), reacts));
-            let track = tracks.iter().find(|(id, _)| *id == a.id);
-            match track {
-                Some((_, states)) if !reacts => obstacles.push(MovingObstacle {
-                    id: a.id,
-                    goal: a.goal,
-                    states: states.clone(),
-                }),
-                // Reacting, or no forecast to fix it on (a trusted vessel that communicates).
-                _ => free.push(*a),
+            // Reacting, or no forecast to fix it on (a trusted vessel that communicates).
+            if reacts || !tracks.iter().any(|(id, _)| *id == a.id) {
+                sc.free.push(*a);
             }
         }
-        let mut plan = self.planner.plan_mixed(&free, &obstacles);
+        fill_obstacles(&mut sc.obstacles, &system[1..], tracks, |id| {
+            !est.reacts(id)
+        });
+        self.planner.plan_mixed_into(&sc.free, &sc.obstacles, plan);
         // The step's planning time includes the probe's.
         plan.timings.total_ms += joint.timings.total_ms;
-        Ok(plan)
+        Ok(())
     }
 }
 
+/// The neighbours of `others` for which `fixed` holds and that have a forecast track, as moving
+/// obstacles on it, into `obstacles` (its buffers reused), in the order of `others`.
+fn fill_obstacles(
+    obstacles: &mut Vec<MovingObstacle>,
+    others: &[PlanAgent],
+    tracks: &[ForecastTrack],
+    fixed: impl Fn(AgentId) -> bool,
+) {
+    let mut n = 0;
+    for a in others {
+        let Some((_, states)) = tracks.iter().find(|(id, _)| *id == a.id) else {
+            continue;
+        };
+        if !fixed(a.id) {
+            continue;
+        }
+        let o = slot(obstacles, n, || MovingObstacle {
+            id: a.id,
+            goal: a.goal,
+            states: Vec::new(),
+        });
+        o.id = a.id;
+        o.goal = a.goal;
+        o.states.clear();
+        o.states.extend_from_slice(states);
+        n += 1;
+    }
+    obstacles.truncate(n);
+}
+
 /// Each neighbour of `others` holding its course, and — when it is turning — also holding its
-/// turn: the tracks the last line of defence checks against, with each one's goal.
-fn holding_tracks<'a>(
-    scene: &NavScene<'a>,
+/// turn: the tracks the last line of defence checks against, into `sc.holding`, with each one's
+/// goal in `sc.goals`.
+fn holding_tracks(
+    scene: &NavScene<'_>,
     others: &[PlanAgent],
     config: &DefenceConfig,
     dt: f64,
     n_steps: usize,
-) -> (Vec<HoldingTrack<'a>>, Vec<Vec2>) {
-    let mut tracks: Vec<HoldingTrack<'a>> = Vec::new();
-    let mut goals = Vec::new();
+    sc: &mut NavScratch,
+) {
+    sc.goals.clear();
+    let mut n = 0;
     for a in others {
-        let Some(v) = scene.vessels.iter().find(|v| v.id == a.id) else {
+        let Some(i) = scene.vessels.iter().position(|v| v.id == a.id) else {
             continue;
         };
-        tracks.push((
-            a.id,
-            v.params,
-            constant_velocity_track(&a.state, dt, n_steps),
-        ));
-        goals.push(a.goal);
+        let (id, at, track) = slot(&mut sc.holding, n, || (a.id, i, Vec::new()));
+        (*id, *at) = (a.id, i);
+        constant_velocity_track_into(&a.state, dt, n_steps, track);
+        sc.goals.push(a.goal);
+        n += 1;
         if a.state.yaw_rate.abs() > config.min_yaw_rate {
-            tracks.push((
-                a.id,
-                v.params,
-                constant_turn_track(&a.state, dt, n_steps, config.max_yaw_rate),
-            ));
-            goals.push(a.goal);
+            let (id, at, track) = slot(&mut sc.holding, n, || (a.id, i, Vec::new()));
+            (*id, *at) = (a.id, i);
+            constant_turn_track_into(&a.state, dt, n_steps, config.max_yaw_rate, track);
+            sc.goals.push(a.goal);
+            n += 1;
         }
     }
-    (tracks, goals)
+    sc.holding.truncate(n);
 }
 
 /// The safest of the emergency manoeuvres ([`MANOEUVRES`]) that is safer than `best` (which it
 /// then becomes): its index, thrust and track.
-fn safest_manoeuvre(
+fn safest_manoeuvre<'p, 's, I>(
     map: &Map,
     ego_params: &VesselParams,
     start: &VesselState,
-    view: &[(AgentId, &VesselParams, &[VesselState])],
+    view: impl Fn() -> I,
     best: &mut crate::defence::Threat,
     config: &DefenceConfig,
     dt: f64,
-) -> Option<(usize, Thrust, Vec<VesselState>)> {
+) -> Option<(usize, Thrust, Vec<VesselState>)>
+where
+    I: Iterator<Item = (AgentId, &'p VesselParams, &'s [VesselState])> + Clone,
+{
     let steps = (config.horizon_s / dt).round() as usize;
     let m = ego_params.max_thrust_n;
     let mut manoeuvre = None;
@@ -613,7 +708,7 @@ fn safest_manoeuvre(
         let Some(track) = manoeuvre_track(map, ego_params, start, &u, dt, steps) else {
             continue;
         };
-        if let Some(t) = closest_approach(&track, ego_params, view, dt, config.horizon_s)
+        if let Some(t) = closest_approach_among(&track, ego_params, view(), dt, config.horizon_s)
             && safer(&t, best, config.margin_m)
         {
             *best = t;

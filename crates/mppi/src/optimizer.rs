@@ -18,8 +18,8 @@ use crate::dynamics::{
 };
 use crate::error::PlanError;
 use crate::noise::{NoiseScratch, NoiseSource, pairs_needed_into};
-use crate::plan::{AgentPlan, MovingObstacle, Plan, PlanTimings, TermCost};
-use crate::rules::{find_crossings, find_head_on};
+use crate::plan::{MovingObstacle, Plan, PlanTimings, TermCost};
+use crate::rules::{find_crossings, find_head_on_into};
 use crate::system::{
     AgentInfo, AgentLanes, Footprint, LaneState, Lanes, ModelF32, PairLanes, PlanAgent,
     PlannerField, SystemInfo,
@@ -90,6 +90,11 @@ pub struct Planner {
     weighted: Vec<usize>,
     /// The planned vessels' current states (`try_plan`).
     starts: Vec<VesselState>,
+    /// The planned system (`plan_with_fixed`) and its description (`try_plan`).
+    agents: Vec<PlanAgent>,
+    system: SystemInfo,
+    /// Each term's cost of the optimal sequence (`optimal_rollout`).
+    per_term: Vec<f64>,
     /// σ per noise value and the Box–Muller pairs the rollouts read (`noise_scales`).
     sigma: Vec<f32>,
     needed: Vec<bool>,
@@ -147,6 +152,9 @@ impl Planner {
             weights: Vec::new(),
             weighted: Vec::new(),
             starts: Vec::new(),
+            agents: Vec::new(),
+            system: SystemInfo::default(),
+            per_term: Vec::new(),
             sigma: Vec::new(),
             needed: Vec::new(),
             sample_noise: Vec::new(),
@@ -214,7 +222,15 @@ impl Planner {
     /// One IA-MPPI iteration for `agents` (the ego first). Never panics on bad input: a failure is
     /// reported in [`Plan::failure`] with a safe command.
     pub fn plan(&mut self, agents: &[PlanAgent]) -> Plan {
-        self.plan_with_fixed(agents, Vec::new())
+        let mut out = Plan::empty();
+        self.plan_into(agents, &mut out);
+        out
+    }
+
+    /// [`Planner::plan`] into `out`, whose buffers it reuses: once they have grown to the
+    /// system's size, a call allocates nothing.
+    pub fn plan_into(&mut self, agents: &[PlanAgent], out: &mut Plan) {
+        self.plan_with_fixed(agents, &[], out);
     }
 
     /// Decoupled MPPI (the paper's MPPI-LBM baseline): only `ego` is sampled; every obstacle
@@ -229,66 +245,79 @@ impl Planner {
     /// are sampled and planned jointly, as [`Planner::plan`] does; every obstacle moves along its
     /// given trajectory whatever they do, as in [`Planner::plan_among`]. With no obstacles it is
     /// `plan(free)`, with only the ego free `plan_among`. The plan lists the free vessels, then
-    /// the obstacles.
+    /// the obstacles (those with a trajectory: one without any is left out).
     pub fn plan_mixed(&mut self, free: &[PlanAgent], obstacles: &[MovingObstacle]) -> Plan {
-        if free.is_empty() {
-            // Nothing to sample (an obstacle must not become the ego): no agents.
-            return self.plan_with_fixed(&[], Vec::new());
-        }
-        let mut agents = free.to_vec();
-        let mut fixed = Vec::with_capacity(obstacles.len());
-        for o in obstacles {
-            let Some(first) = o.states.first() else {
-                continue;
-            };
-            agents.push(PlanAgent {
-                id: o.id,
-                state: *first,
-                goal: o.goal,
-                goal_estimated: true,
-            });
-            fixed.push(o.states.clone());
-        }
-        self.plan_with_fixed(&agents, fixed)
+        let mut out = Plan::empty();
+        self.plan_mixed_into(free, obstacles, &mut out);
+        out
     }
 
-    fn plan_with_fixed(&mut self, agents: &[PlanAgent], fixed: Vec<Vec<VesselState>>) -> Plan {
-        let t0 = Instant::now();
-        match self.try_plan(agents, fixed, t0) {
-            Ok(p) => p,
-            Err(e) => {
-                self.priors.clear();
-                Plan {
-                    command: [0.0; 4],
-                    agents: agents
-                        .iter()
-                        .map(|a| AgentPlan {
-                            id: a.id,
-                            goal: a.goal,
-                            inputs: Vec::new(),
-                            trajectory: vec![a.state],
-                        })
-                        .collect(),
-                    costs: Vec::new(),
-                    total_cost: f64::NAN,
-                    min_sample_cost: f64::NAN,
-                    effective_samples: 0.0,
-                    timings: PlanTimings {
-                        total_ms: ms(t0),
-                        ..Default::default()
-                    },
-                    failure: Some(e),
-                }
-            }
+    /// [`Planner::plan_mixed`] into `out`, reusing its buffers as [`Planner::plan_into`] does.
+    pub fn plan_mixed_into(
+        &mut self,
+        free: &[PlanAgent],
+        obstacles: &[MovingObstacle],
+        out: &mut Plan,
+    ) {
+        if free.is_empty() {
+            // Nothing to sample (an obstacle must not become the ego): no agents.
+            return self.plan_with_fixed(&[], &[], out);
         }
+        self.plan_with_fixed(free, obstacles, out);
+    }
+
+    fn plan_with_fixed(
+        &mut self,
+        free: &[PlanAgent],
+        obstacles: &[MovingObstacle],
+        out: &mut Plan,
+    ) {
+        let t0 = Instant::now();
+        // The planned system: the free vessels, then the obstacles that have a trajectory.
+        let mut agents = std::mem::take(&mut self.agents);
+        agents.clear();
+        agents.extend_from_slice(free);
+        if !free.is_empty() {
+            agents.extend(obstacles.iter().filter_map(|o| {
+                o.states.first().map(|first| PlanAgent {
+                    id: o.id,
+                    state: *first,
+                    goal: o.goal,
+                    goal_estimated: true,
+                })
+            }));
+        }
+        if let Err(e) = self.try_plan(&agents, obstacles, t0, out) {
+            self.priors.clear();
+            out.command = [0.0; 4];
+            out.resize_agents(agents.len());
+            for (p, a) in out.agents.iter_mut().zip(&agents) {
+                p.id = a.id;
+                p.goal = a.goal;
+                p.inputs.clear();
+                p.trajectory.clear();
+                p.trajectory.push(a.state);
+            }
+            out.costs.clear();
+            out.total_cost = f64::NAN;
+            out.min_sample_cost = f64::NAN;
+            out.effective_samples = 0.0;
+            out.timings = PlanTimings {
+                total_ms: ms(t0),
+                ..Default::default()
+            };
+            out.failure = Some(e);
+        }
+        self.agents = agents;
     }
 
     fn try_plan(
         &mut self,
         agents: &[PlanAgent],
-        fixed: Vec<Vec<VesselState>>,
+        obstacles: &[MovingObstacle],
         t_start: Instant,
-    ) -> Result<Plan, PlanError> {
+        out: &mut Plan,
+    ) -> Result<(), PlanError> {
         if agents.is_empty() {
             return Err(PlanError::NoAgents);
         }
@@ -305,10 +334,14 @@ impl Planner {
         }
         let n = agents.len();
         self.ensure_buffers(n);
-        let mut system = self.system_info(agents);
-        let n_free = n - fixed.len().min(n - 1);
-        for (track, a) in fixed.iter().zip(&agents[n_free..]) {
-            if let Some(q) = track.iter().find(|q| !q.is_finite()) {
+        let mut system = std::mem::take(&mut self.system);
+        self.system_info(agents, &mut system);
+        let n_fixed = obstacles.iter().filter(|o| !o.states.is_empty()).count();
+        let n_free = n - n_fixed.min(n - 1);
+        let tracks = obstacles.iter().filter(|o| !o.states.is_empty());
+        for (o, a) in tracks.clone().zip(&agents[n_free..]) {
+            if let Some(q) = o.states.iter().find(|q| !q.is_finite()) {
+                self.system = system;
                 return Err(PlanError::NonFiniteState {
                     agent: a.id,
                     state: q.as_array(),
@@ -316,10 +349,12 @@ impl Planner {
             }
         }
         system.n_free = n_free;
-        system.fixed = fixed
-            .iter()
-            .map(|track| track.iter().map(LaneState::of).collect())
-            .collect();
+        // Each fixed track rewritten in place (the buffers are reused call after call).
+        system.fixed.resize_with(n - n_free, Vec::new);
+        for (lanes, o) in system.fixed.iter_mut().zip(tracks) {
+            lanes.clear();
+            lanes.extend(o.states.iter().map(LaneState::of));
+        }
         // Kept between calls (taken out while `iterate` borrows the planner).
         let mut starts = std::mem::take(&mut self.starts);
         starts.clear();
@@ -333,7 +368,14 @@ impl Planner {
             None => self.iterate(&system, &starts),
         };
         self.pool = pool;
-        let (timings, s_min, ess) = result?;
+        let (timings, s_min, ess) = match result {
+            Ok(r) => r,
+            Err(e) => {
+                self.starts = starts;
+                self.system = system;
+                return Err(e);
+            }
+        };
 
         // Warm start for the next call: U* shifted by one step, the last input repeated.
         let (t_steps, nc) = (self.config.n_steps, 4 * n);
@@ -350,64 +392,59 @@ impl Planner {
             }));
         }
         let t_opt = Instant::now();
-        let (agent_plans, costs) = self.optimal_rollout(&system, &starts, agents);
+        self.optimal_rollout(&system, &starts, agents, out);
         self.starts = starts;
-        let total_cost = costs.iter().map(|c| c.value).sum();
+        self.system = system;
+        out.total_cost = out.costs.iter().map(|c| c.value).sum();
         let mut timings = timings;
         timings.update_ms += ms(t_opt);
         timings.total_ms = ms(t_start);
-        Ok(Plan {
-            command: agent_plans[0].inputs[0],
-            agents: agent_plans,
-            costs,
-            total_cost,
-            min_sample_cost: s_min,
-            effective_samples: ess,
-            timings,
-            failure: None,
-        })
+        out.command = out.agents[0].inputs[0];
+        out.min_sample_cost = s_min;
+        out.effective_samples = ess;
+        out.timings = timings;
+        out.failure = None;
+        Ok(())
     }
 
-    fn system_info(&self, agents: &[PlanAgent]) -> SystemInfo {
-        let infos: Vec<AgentInfo> = agents
-            .iter()
-            .map(|a| {
-                let q = a.state;
-                let goal = [a.goal.x as f32, a.goal.y as f32];
-                let start = [q.x as f32, q.y as f32];
-                AgentInfo {
-                    id: a.id,
-                    goal,
-                    start,
-                    start_heading: [q.heading.cos() as f32, q.heading.sin() as f32],
-                    start_velocity: [q.vx as f32, q.vy as f32],
-                    goal_distance0: (goal[0] - start[0]).hypot(goal[1] - start[1]).max(
-                        if a.goal_estimated {
-                            self.tracking_floor_m
-                        } else {
-                            1.0
-                        },
-                    ),
-                }
-            })
-            .collect();
-        let n = infos.len();
-        let pairs: Vec<(usize, usize)> = (0..n)
-            .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
-            .collect();
-        let crossings = find_crossings(&infos, &self.cost_config);
-        let head_on = find_head_on(&infos, &pairs, &self.cost_config);
-        SystemInfo {
-            agents: infos,
-            pairs,
-            crossings,
-            head_on,
-            footprint: self.footprint,
-            v_ref: self.v_ref,
-            dt: self.config.dt_s as f32,
-            n_free: n,
-            fixed: Vec::new(),
-        }
+    /// The planned system's description, rewritten in `system` (its buffers reused).
+    fn system_info(&self, agents: &[PlanAgent], system: &mut SystemInfo) {
+        system.agents.clear();
+        system.agents.extend(agents.iter().map(|a| {
+            let q = a.state;
+            let goal = [a.goal.x as f32, a.goal.y as f32];
+            let start = [q.x as f32, q.y as f32];
+            AgentInfo {
+                id: a.id,
+                goal,
+                start,
+                start_heading: [q.heading.cos() as f32, q.heading.sin() as f32],
+                start_velocity: [q.vx as f32, q.vy as f32],
+                goal_distance0: (goal[0] - start[0]).hypot(goal[1] - start[1]).max(
+                    if a.goal_estimated {
+                        self.tracking_floor_m
+                    } else {
+                        1.0
+                    },
+                ),
+            }
+        }));
+        let n = agents.len();
+        system.pairs.clear();
+        system
+            .pairs
+            .extend((0..n).flat_map(|i| ((i + 1)..n).map(move |j| (i, j))));
+        system.crossings = find_crossings(&system.agents, &self.cost_config);
+        find_head_on_into(
+            &system.agents,
+            &system.pairs,
+            &self.cost_config,
+            &mut system.head_on,
+        );
+        system.footprint = self.footprint;
+        system.v_ref = self.v_ref;
+        system.dt = self.config.dt_s as f32;
+        system.n_free = n;
     }
 
     /// Fills `prior_flat[t · 4N + 4a + c]` from the stored warm starts; a vessel new to the
@@ -619,13 +656,15 @@ impl Planner {
         }
     }
 
-    /// Rolls out U* (in `prior_flat`) once, recording trajectories and the cost of every term.
+    /// Rolls out U* (in `prior_flat`) once, recording trajectories and the cost of every term
+    /// into `out` (its buffers reused).
     fn optimal_rollout(
         &mut self,
         system: &SystemInfo,
         starts: &[VesselState],
         agents: &[PlanAgent],
-    ) -> (Vec<AgentPlan>, Vec<TermCost>) {
+        out: &mut Plan,
+    ) {
         let n = agents.len();
         let nc = 4 * n;
         let dt = self.config.dt_s as f32;
@@ -634,22 +673,21 @@ impl Planner {
         let terms = &self.terms;
         let sc = &mut self.single;
         sc.lanes.reset(starts);
-        let mut per_term = vec![0.0f64; terms.len()];
-        let mut plans: Vec<AgentPlan> = agents
-            .iter()
-            .map(|a| AgentPlan {
-                id: a.id,
-                goal: a.goal,
-                inputs: Vec::with_capacity(n_steps),
-                trajectory: {
-                    let mut v = Vec::with_capacity(n_steps + 1);
-                    v.push(a.state);
-                    v
-                },
-            })
-            .collect();
+        let per_term = &mut self.per_term;
+        per_term.clear();
+        per_term.resize(terms.len(), 0.0);
+        out.resize_agents(n);
+        for (plan, a) in out.agents.iter_mut().zip(agents) {
+            plan.id = a.id;
+            plan.goal = a.goal;
+            plan.inputs.clear();
+            plan.inputs.reserve(n_steps);
+            plan.trajectory.clear();
+            plan.trajectory.reserve(n_steps + 1);
+            plan.trajectory.push(a.state);
+        }
         for t in 0..n_steps {
-            for (a, plan) in plans.iter_mut().enumerate() {
+            for (a, plan) in out.agents.iter_mut().enumerate() {
                 let u: [f32; 4] = std::array::from_fn(|c| self.prior_flat[t * nc + a * 4 + c]);
                 for (c, v) in u.iter().enumerate() {
                     sc.inputs[c][a] = *v;
@@ -663,7 +701,7 @@ impl Planner {
                     *acc += c[0] as f64;
                 }
             });
-            for (a, plan) in plans.iter_mut().enumerate() {
+            for (a, plan) in out.agents.iter_mut().enumerate() {
                 let l = &sc.lanes;
                 plan.trajectory.push(VesselState {
                     x: l.x[a] as f64,
@@ -675,15 +713,12 @@ impl Planner {
                 });
             }
         }
-        let costs = terms
-            .iter()
-            .zip(per_term)
-            .map(|(t, v)| TermCost {
+        out.costs.clear();
+        out.costs
+            .extend(terms.iter().zip(per_term.iter()).map(|(t, v)| TermCost {
                 name: t.name(),
-                value: v,
-            })
-            .collect();
-        (plans, costs)
+                value: *v,
+            }));
     }
 }
 
@@ -797,17 +832,33 @@ struct Padded<T>(T);
 
 /// The ego (first) and every other vessel within `radius_m` of it, nearest first.
 pub fn select_system(ego: &PlanAgent, others: &[PlanAgent], radius_m: f64) -> Vec<PlanAgent> {
+    let (mut near, mut out) = (Vec::new(), Vec::new());
+    select_system_into(ego, others, radius_m, &mut near, &mut out);
+    out
+}
+
+/// [`select_system`] into `out`, with `near` as its sorting buffer (both reused).
+pub fn select_system_into(
+    ego: &PlanAgent,
+    others: &[PlanAgent],
+    radius_m: f64,
+    near: &mut Vec<(f64, PlanAgent)>,
+    out: &mut Vec<PlanAgent>,
+) {
     let p = ego.state.position();
-    let mut near: Vec<(f64, PlanAgent)> = others
-        .iter()
-        .filter(|o| o.id != ego.id)
-        .map(|o| (o.state.position().distance(p), *o))
-        .filter(|(d, _)| *d <= radius_m)
-        .collect();
-    near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.id.cmp(&b.1.id)));
-    std::iter::once(*ego)
-        .chain(near.into_iter().map(|(_, o)| o))
-        .collect()
+    near.clear();
+    near.extend(
+        others
+            .iter()
+            .filter(|o| o.id != ego.id)
+            .map(|o| (o.state.position().distance(p), *o))
+            .filter(|(d, _)| *d <= radius_m),
+    );
+    // Unstable: no buffer, and no two entries compare equal (the ids differ).
+    near.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.id.cmp(&b.1.id)));
+    out.clear();
+    out.push(*ego);
+    out.extend(near.iter().map(|(_, o)| *o));
 }
 
 fn ms(t: Instant) -> f64 {

@@ -62,7 +62,41 @@ pub struct Plan {
     pub failure: Option<PlanError>,
 }
 
+impl Default for Plan {
+    fn default() -> Self {
+        Self::empty()
+    }
+}
+
 impl Plan {
+    /// A plan with nothing in it, for the planner's `_into` calls to fill (e.g.
+    /// [`crate::Planner::plan_into`]): kept from call to call, its buffers are reused.
+    pub fn empty() -> Self {
+        Self {
+            command: [0.0; 4],
+            agents: Vec::new(),
+            costs: Vec::new(),
+            total_cost: f64::NAN,
+            min_sample_cost: f64::NAN,
+            effective_samples: 0.0,
+            timings: PlanTimings::default(),
+            failure: None,
+        }
+    }
+
+    /// Exactly `n` agent plans, those kept keeping their buffers.
+    pub(crate) fn resize_agents(&mut self, n: usize) {
+        self.agents.truncate(n);
+        while self.agents.len() < n {
+            self.agents.push(AgentPlan {
+                id: 0,
+                goal: Vec2::new(0.0, 0.0),
+                inputs: Vec::new(),
+                trajectory: Vec::new(),
+            });
+        }
+    }
+
     /// The first input of the optimal sequence of vessel `id`, if it was planned.
     pub fn command_for(&self, id: AgentId) -> Option<Thrust> {
         if self.failure.is_some() {

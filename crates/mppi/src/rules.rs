@@ -105,26 +105,36 @@ fn break_cycles(agents: &[AgentInfo], crossings: Vec<Crossing>) -> Vec<Crossing>
 /// across the other's bow or slowed below the threshold made exactly those the cheapest escape.
 /// All false unless `head_on_from_t0` is set (see its documentation for why it is off).
 pub fn find_head_on(agents: &[AgentInfo], pairs: &[(usize, usize)], cfg: &CostConfig) -> Vec<bool> {
+    let mut out = Vec::new();
+    find_head_on_into(agents, pairs, cfg, &mut out);
+    out
+}
+
+/// [`find_head_on`] into `out` (its buffer reused).
+pub fn find_head_on_into(
+    agents: &[AgentInfo],
+    pairs: &[(usize, usize)],
+    cfg: &CostConfig,
+    out: &mut Vec<bool>,
+) {
     let vmin = cfg.rule_min_speed_mps as f32;
     let range = 2.0 * cfg.head_on_radius_m as f32;
     let cos_max = (cfg.head_on_angle_deg as f32).to_radians().cos();
     let speed = |a: &AgentInfo| a.start_velocity[0].hypot(a.start_velocity[1]);
-    pairs
-        .iter()
-        .map(|&(i, j)| {
-            let (a, b) = (&agents[i], &agents[j]);
-            let (rx, ry) = (b.start[0] - a.start[0], b.start[1] - a.start[1]);
-            let [hx, hy] = a.start_heading;
-            let [gx, gy] = b.start_heading;
-            let ahead = hx * rx + hy * ry > 0.0 || gx * rx + gy * ry < 0.0;
-            cfg.head_on_from_t0
-                && speed(a) >= vmin
-                && speed(b) >= vmin
-                && hx * gx + hy * gy <= cos_max
-                && rx.hypot(ry) < range
-                && ahead
-        })
-        .collect()
+    out.clear();
+    out.extend(pairs.iter().map(|&(i, j)| {
+        let (a, b) = (&agents[i], &agents[j]);
+        let (rx, ry) = (b.start[0] - a.start[0], b.start[1] - a.start[1]);
+        let [hx, hy] = a.start_heading;
+        let [gx, gy] = b.start_heading;
+        let ahead = hx * rx + hy * ry > 0.0 || gx * rx + gy * ry < 0.0;
+        cfg.head_on_from_t0
+            && speed(a) >= vmin
+            && speed(b) >= vmin
+            && hx * gx + hy * gy <= cos_max
+            && rx.hypot(ry) < range
+            && ahead
+    }));
 }
 
 #[cfg(test)]

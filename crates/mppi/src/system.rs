@@ -51,7 +51,7 @@ impl ModelF32 {
 /// The planner's conservative hull footprint: three circles on the hull's axis, at −L/3, 0 and
 /// +L/3, each of radius √((L/6)² + (B/2)²), which together cover the L × B rectangle exactly at
 /// its corners. Cheaper than rectangles in the hot loop and never optimistic.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Footprint {
     /// Offset of the outer circles from the centre along the axis, m.
     pub offset: f32,
@@ -100,7 +100,7 @@ pub struct Crossing {
 }
 
 /// Everything about the planned system that is constant during one iteration.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct SystemInfo {
     pub agents: Vec<AgentInfo>,
     /// Unordered pairs (i < j), in a fixed order; pair-lane index p refers to `pairs[p]`.

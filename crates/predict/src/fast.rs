@@ -198,32 +198,59 @@ impl FastLbm {
     /// Inputs `vel [B, T, 2]`, `emb [B, T, E]`, `inter [B, T, I]` (row-major) → the last
     /// observed step's `[B, T_H, 4]` = (μx, μy, log σx, log σy) per future step.
     pub fn forward(&self, b: usize, t: usize, vel: &[f32], emb: &[f32], inter: &[f32]) -> Vec<f32> {
+        let mut out = Vec::new();
+        self.forward_into(
+            b,
+            t,
+            vel,
+            emb,
+            inter,
+            &mut ForwardScratch::default(),
+            &mut out,
+        );
+        out
+    }
+
+    /// [`FastLbm::forward`] into `out`, with `sc`'s buffers (both reused).
+    #[allow(clippy::too_many_arguments)]
+    pub fn forward_into(
+        &self,
+        b: usize,
+        t: usize,
+        vel: &[f32],
+        emb: &[f32],
+        inter: &[f32],
+        sc: &mut ForwardScratch,
+        out: &mut Vec<f32>,
+    ) {
         let (dv, de, di) = (
             self.velocity.input.d_in,
             self.map.input.d_in,
             self.interaction.input.d_in,
         );
-        let (hv, hm, hi) = (
-            self.velocity.hidden,
-            self.map.hidden,
-            self.interaction.hidden,
-        );
+        let (hv, hm) = (self.velocity.hidden, self.map.hidden);
         let io = self.interaction_fc.d_out;
         let hr = self.vrnn.hidden;
-        let z = self.encoder_mean.d_out;
-        let (mut h_v, mut c_v) = (vec![0.0; b * hv], vec![0.0; b * hv]);
-        let (mut h_m, mut c_m) = (vec![0.0; b * hm], vec![0.0; b * hm]);
-        let (mut h_i, mut c_i) = (vec![0.0; b * hi], vec![0.0; b * hi]);
-        let (mut h_r, mut c_r) = (vec![0.0; b * hr], vec![0.0; b * hr]);
         let cat = hv + hm + io;
-        let mut x_cat = vec![0.0; b * cat];
-        let mut o = vec![0.0; b * io];
-        let mut phx = vec![0.0; b * self.phi_x.d_out];
-        let mut he = vec![0.0; b * self.encoder_x.d_out];
-        let mut mu = vec![0.0; b * z];
-        let mut phz = vec![0.0; b * self.phi_z.d_out];
-        let mut gates = Vec::new();
-        let mut xs = Vec::new();
+        sc.prepare(self, b);
+        let ForwardScratch {
+            h_v,
+            c_v,
+            h_m,
+            c_m,
+            h_i,
+            c_i,
+            h_r,
+            c_r,
+            x_cat,
+            o,
+            phx,
+            he,
+            mu,
+            phz,
+            gates,
+            xs,
+        } = sc;
         let gather = |src: &[f32], d: usize, s: usize, xs: &mut Vec<f32>| {
             xs.clear();
             for r in 0..b {
@@ -231,32 +258,31 @@ impl FastLbm {
             }
         };
         for s in 0..t {
-            gather(vel, dv, s, &mut xs);
-            self.velocity.step(&xs, b, &mut gates, &mut h_v, &mut c_v);
-            gather(emb, de, s, &mut xs);
-            self.map.step(&xs, b, &mut gates, &mut h_m, &mut c_m);
-            gather(inter, di, s, &mut xs);
-            self.interaction
-                .step(&xs, b, &mut gates, &mut h_i, &mut c_i);
-            self.interaction_fc.apply(&h_i, b, &mut o, false, true);
+            gather(vel, dv, s, xs);
+            self.velocity.step(xs, b, gates, h_v, c_v);
+            gather(emb, de, s, xs);
+            self.map.step(xs, b, gates, h_m, c_m);
+            gather(inter, di, s, xs);
+            self.interaction.step(xs, b, gates, h_i, c_i);
+            self.interaction_fc.apply(h_i, b, o, false, true);
             for r in 0..b {
                 let dst = &mut x_cat[r * cat..(r + 1) * cat];
                 dst[..hv].copy_from_slice(&h_v[r * hv..(r + 1) * hv]);
                 dst[hv..hv + hm].copy_from_slice(&h_m[r * hm..(r + 1) * hm]);
                 dst[hv + hm..].copy_from_slice(&o[r * io..(r + 1) * io]);
             }
-            self.phi_x.apply(&x_cat, b, &mut phx, false, true);
-            relu(&mut phx);
-            self.encoder_x.apply(&phx, b, &mut he, false, true);
-            self.encoder_h.apply(&h_r, b, &mut he, true, false);
-            relu(&mut he);
-            self.encoder_mean.apply(&he, b, &mut mu, false, true);
-            self.phi_z.apply(&mu, b, &mut phz, false, true);
-            relu(&mut phz);
+            self.phi_x.apply(x_cat, b, phx, false, true);
+            relu(phx);
+            self.encoder_x.apply(phx, b, he, false, true);
+            self.encoder_h.apply(h_r, b, he, true, false);
+            relu(he);
+            self.encoder_mean.apply(he, b, mu, false, true);
+            self.phi_z.apply(mu, b, phz, false, true);
+            relu(phz);
             gates.resize(b * 4 * hr, 0.0);
-            self.vrnn.input.apply(&phx, b, &mut gates, false, true);
-            self.vrnn_z.apply(&phz, b, &mut gates, true, false);
-            self.vrnn.finish(&mut gates, b, &mut h_r, &mut c_r);
+            self.vrnn.input.apply(phx, b, gates, false, true);
+            self.vrnn_z.apply(phz, b, gates, true, false);
+            self.vrnn.finish(gates, b, h_r, c_r);
         }
         // ELU(h) → head, on the last step only.
         for x in h_r.iter_mut() {
@@ -264,8 +290,9 @@ impl FastLbm {
                 *x = x.exp_m1();
             }
         }
-        let mut out = vec![0.0; b * self.head.d_out];
-        self.head.apply(&h_r, b, &mut out, false, true);
+        out.clear();
+        out.resize(b * self.head.d_out, 0.0);
+        self.head.apply(h_r, b, out, false, true);
         for r in 0..b {
             let last = &vel[(r * t + t - 1) * dv..(r * t + t - 1) * dv + 2];
             for k in 0..self.pred_steps {
@@ -279,7 +306,61 @@ impl FastLbm {
                 }
             }
         }
-        out
+    }
+}
+
+/// The activations [`FastLbm::forward_into`] reuses from call to call.
+#[derive(Debug, Default)]
+pub struct ForwardScratch {
+    h_v: Vec<f32>,
+    c_v: Vec<f32>,
+    h_m: Vec<f32>,
+    c_m: Vec<f32>,
+    h_i: Vec<f32>,
+    c_i: Vec<f32>,
+    h_r: Vec<f32>,
+    c_r: Vec<f32>,
+    x_cat: Vec<f32>,
+    o: Vec<f32>,
+    phx: Vec<f32>,
+    he: Vec<f32>,
+    mu: Vec<f32>,
+    phz: Vec<f32>,
+    gates: Vec<f32>,
+    xs: Vec<f32>,
+}
+
+impl ForwardScratch {
+    /// Every state and activation of a batch of `b` zeroed, sized for `net`.
+    fn prepare(&mut self, net: &FastLbm, b: usize) {
+        let (hv, hm, hi, hr) = (
+            net.velocity.hidden,
+            net.map.hidden,
+            net.interaction.hidden,
+            net.vrnn.hidden,
+        );
+        let (io, z) = (net.interaction_fc.d_out, net.encoder_mean.d_out);
+        for (v, n) in [
+            (&mut self.h_v, b * hv),
+            (&mut self.c_v, b * hv),
+            (&mut self.h_m, b * hm),
+            (&mut self.c_m, b * hm),
+            (&mut self.h_i, b * hi),
+            (&mut self.c_i, b * hi),
+            (&mut self.h_r, b * hr),
+            (&mut self.c_r, b * hr),
+            (&mut self.x_cat, b * (hv + hm + io)),
+            (&mut self.o, b * io),
+            (&mut self.phx, b * net.phi_x.d_out),
+            (&mut self.he, b * net.encoder_x.d_out),
+            (&mut self.mu, b * z),
+            (&mut self.phz, b * net.phi_z.d_out),
+        ] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        self.gates.clear();
+        self.xs.clear();
     }
 }
 
@@ -332,9 +413,10 @@ impl Conv {
         x: &[f32],
         h: usize,
         w: usize,
-        cols: &mut Vec<f32>,
+        sc: &mut ConvScratch,
         out: &mut Vec<f32>,
     ) -> (usize, usize) {
+        let ConvScratch { cols, live, prod } = sc;
         let (k, p, ci_n) = (self.k, self.pad, self.c_in);
         let oh = (h + 2 * p - k) / 2 + 1;
         let ow = (w + 2 * p - k) / 2 + 1;
@@ -366,9 +448,10 @@ impl Conv {
         let co_n = self.dense.d_out;
         // (With a weight that is not finite, 0 · w is not 0: every field is multiplied, as burn
         // does, so that the damage shows.)
-        let live: Vec<usize> = (0..oh * ow)
-            .filter(|r| !self.finite || cols[r * width..(r + 1) * width].iter().any(|v| *v != 0.0))
-            .collect();
+        live.clear();
+        live.extend((0..oh * ow).filter(|r| {
+            !self.finite || cols[r * width..(r + 1) * width].iter().any(|v| *v != 0.0)
+        }));
         out.clear();
         for _ in 0..oh * ow {
             out.extend(self.dense.b.iter().map(|b| relu1(*b)));
@@ -379,15 +462,11 @@ impl Conv {
                     cols.copy_within(r * width..(r + 1) * width, j * width);
                 }
             }
-            let mut prod = vec![0.0f32; live.len() * co_n];
-            self.dense.apply(
-                &cols[..live.len() * width],
-                live.len(),
-                &mut prod,
-                false,
-                true,
-            );
-            relu(&mut prod);
+            prod.clear();
+            prod.resize(live.len() * co_n, 0.0);
+            self.dense
+                .apply(&cols[..live.len() * width], live.len(), prod, false, true);
+            relu(prod);
             for (j, r) in live.iter().enumerate() {
                 out[r * co_n..(r + 1) * co_n].copy_from_slice(&prod[j * co_n..(j + 1) * co_n]);
             }
@@ -420,18 +499,32 @@ impl FastEncoder {
 
     /// `n` patches `[n, P·P]` → `[n, E]`.
     pub fn forward(&self, patches: &[f32], cells: usize) -> Vec<f32> {
+        let mut out = Vec::new();
+        self.forward_into(patches, cells, &mut EncoderScratch::default(), &mut out);
+        out
+    }
+
+    /// [`FastEncoder::forward`] into `out`, with `sc`'s buffers (both reused).
+    pub fn forward_into(
+        &self,
+        patches: &[f32],
+        cells: usize,
+        sc: &mut EncoderScratch,
+        out: &mut Vec<f32>,
+    ) {
         let per = cells * cells;
         let n = patches.len() / per.max(1);
         let e = self.fc.d_out;
-        let mut out = vec![0.0f32; n * e];
-        let (mut a, mut b, mut cols, mut flat) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        out.clear();
+        out.resize(n * e, 0.0);
+        let EncoderScratch { a, b, flat, conv } = sc;
         for (i, x) in patches.chunks_exact(per).enumerate() {
             let (mut h, mut w) = (cells, cells);
             a.clear();
             a.extend_from_slice(x);
             for c in &self.convs {
-                (h, w) = c.forward(&a, h, w, &mut cols, &mut b);
-                std::mem::swap(&mut a, &mut b);
+                (h, w) = c.forward(a, h, w, conv, b);
+                std::mem::swap(a, b);
             }
             // Channel-last → burn's `[c, h, w]` flattening.
             let c = self.convs[2].dense.d_out;
@@ -445,8 +538,24 @@ impl FastEncoder {
                 }
             }
             self.fc
-                .apply(&flat, 1, &mut out[i * e..(i + 1) * e], false, true);
+                .apply(flat, 1, &mut out[i * e..(i + 1) * e], false, true);
         }
-        out
     }
+}
+
+/// The buffers [`FastEncoder::forward_into`] reuses from call to call.
+#[derive(Debug, Default)]
+pub struct EncoderScratch {
+    a: Vec<f32>,
+    b: Vec<f32>,
+    flat: Vec<f32>,
+    conv: ConvScratch,
+}
+
+/// A convolution's buffers: the receptive fields, the live ones' rows, their product.
+#[derive(Debug, Default)]
+struct ConvScratch {
+    cols: Vec<f32>,
+    live: Vec<usize>,
+    prod: Vec<f32>,
 }

@@ -280,29 +280,55 @@ pub fn grid_index_floor(t: f64, dt: f64) -> i64 {
 /// Linear interpolation of a sampled track (`times` strictly increasing) at `t`; `None` outside
 /// the samples or inside a gap longer than `max_gap`.
 pub fn interpolate(times: &[f64], pos: &[Vec2], t: f64, max_gap: f64) -> Option<Vec2> {
+    interpolate_by(
+        times.len().min(pos.len()),
+        |i| times[i],
+        |i| pos[i],
+        t,
+        max_gap,
+    )
+}
+
+/// [`interpolate`] over `n` samples read through `time` and `value` (ascending times), so that
+/// a caller with its samples in another shape need not copy them.
+pub fn interpolate_by(
+    n: usize,
+    time: impl Fn(usize) -> f64,
+    value: impl Fn(usize) -> Vec2,
+    t: f64,
+    max_gap: f64,
+) -> Option<Vec2> {
     const EPS: f64 = 1e-6;
-    let n = times.len().min(pos.len());
-    if n == 0 || t < times[0] - EPS || t > times[n - 1] + EPS {
+    if n == 0 || t < time(0) - EPS || t > time(n - 1) + EPS {
         return None;
     }
-    // First sample at or after t.
-    let i = times[..n].partition_point(|&s| s < t - EPS);
-    if i < n && (times[i] - t).abs() <= EPS {
-        return Some(pos[i]);
+    // First sample at or after t (a binary search, as `partition_point`).
+    let (mut lo, mut hi) = (0, n);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if time(mid) < t - EPS {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    let i = lo;
+    if i < n && (time(i) - t).abs() <= EPS {
+        return Some(value(i));
     }
     if i == 0 || i >= n {
         return if i == 0 {
-            Some(pos[0])
+            Some(value(0))
         } else {
-            Some(pos[n - 1])
+            Some(value(n - 1))
         };
     }
-    let (t0, t1) = (times[i - 1], times[i]);
+    let (t0, t1) = (time(i - 1), time(i));
     if t1 - t0 > max_gap {
         return None;
     }
     let f = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
-    Some(pos[i - 1].lerp(pos[i], f))
+    Some(value(i - 1).lerp(value(i), f))
 }
 
 /// A track resampled onto the grid: positions at `(k0 + j)·dt`, `j = 0..len`.

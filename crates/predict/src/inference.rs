@@ -28,8 +28,54 @@ use std::sync::Mutex;
 /// Cached map embeddings at most (then the cache starts over).
 const CACHE_LIMIT: usize = 200_000;
 
-/// A cached embedding: map source, patch cell, heading bin.
-type CacheKey = (String, i64, i64, u16);
+/// The cached map embeddings: by map source, then by (patch cell, heading bin), each map's in one
+/// flat buffer, so that caching one more allocates only when a buffer grows (amortised).
+#[derive(Debug, Default)]
+struct EmbeddingCache {
+    maps: HashMap<String, MapEmbeddings>,
+    /// Embeddings held, over every map.
+    len: usize,
+}
+
+/// One map's cached embeddings: where each key's starts in `values` (`E` numbers each).
+#[derive(Debug, Default)]
+struct MapEmbeddings {
+    index: HashMap<(i64, i64, u16), usize>,
+    values: Vec<f32>,
+}
+
+impl MapEmbeddings {
+    fn get(&self, key: &(i64, i64, u16), e: usize) -> Option<&[f32]> {
+        let at = *self.index.get(key)?;
+        self.values.get(at..at + e)
+    }
+}
+
+impl EmbeddingCache {
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    fn clear(&mut self) {
+        self.maps.clear();
+        self.len = 0;
+    }
+
+    fn get(&self, source: &str) -> Option<&MapEmbeddings> {
+        self.maps.get(source)
+    }
+
+    fn insert(&mut self, source: &str, key: (i64, i64, u16), embedding: &[f32]) {
+        let map = match self.maps.get_mut(source) {
+            Some(m) => m,
+            None => self.maps.entry(source.to_string()).or_default(),
+        };
+        if map.index.insert(key, map.values.len()).is_none() {
+            self.len += 1;
+        }
+        map.values.extend_from_slice(embedding);
+    }
+}
 
 /// A loaded model.
 #[derive(Debug)]
@@ -42,7 +88,7 @@ pub struct LbmPredictor {
     fast: FastLbm,
     fast_encoder: FastEncoder,
     device: Device,
-    cache: Mutex<HashMap<CacheKey, Vec<f32>>>,
+    cache: Mutex<EmbeddingCache>,
 }
 
 /// The model inputs of one vessel at its current time.
@@ -75,9 +121,13 @@ fn position_at(h: &AgentHistory, t: f64) -> Option<Vec2> {
     if t < *t0 {
         return Some(s0.position() + s0.velocity() * (t - t0));
     }
-    let times: Vec<f64> = h.states.iter().map(|(t, _)| *t).collect();
-    let pos: Vec<Vec2> = h.states.iter().map(|(_, s)| s.position()).collect();
-    features::interpolate(&times, &pos, t, f64::INFINITY)
+    features::interpolate_by(
+        h.states.len(),
+        |i| h.states[i].0,
+        |i| h.states[i].1.position(),
+        t,
+        f64::INFINITY,
+    )
 }
 
 /// The recorded velocity at `t` (interpolated between states; before the first, the first).
@@ -86,9 +136,51 @@ fn velocity_at(h: &AgentHistory, t: f64) -> Option<Vec2> {
     if t < *t0 {
         return Some(s0.velocity());
     }
-    let times: Vec<f64> = h.states.iter().map(|(t, _)| *t).collect();
-    let vel: Vec<Vec2> = h.states.iter().map(|(_, s)| s.velocity()).collect();
-    features::interpolate(&times, &vel, t, f64::INFINITY)
+    features::interpolate_by(
+        h.states.len(),
+        |i| h.states[i].0,
+        |i| h.states[i].1.velocity(),
+        t,
+        f64::INFINITY,
+    )
+}
+
+/// What the forecasts of one thread reuse from call to call ([`LbmPredictor::predict_into`]).
+#[derive(Debug, Default)]
+struct Scratch {
+    inputs: InputScratch,
+    agent: Option<AgentInputs>,
+    cells: Vec<((i64, i64), u16)>,
+    embed: EmbedScratch,
+    emb: Vec<f32>,
+    forward: crate::fast::ForwardScratch,
+    out: Vec<f32>,
+}
+
+/// The buffers of [`LbmPredictor::embeddings_into`].
+#[derive(Debug, Default)]
+struct EmbedScratch {
+    missing: Vec<((i64, i64), u16)>,
+    patches: Vec<f32>,
+    patch: Vec<f32>,
+    encoder: crate::fast::EncoderScratch,
+    embedded: Vec<f32>,
+}
+
+/// The buffers of [`LbmPredictor::agent_inputs_into`].
+#[derive(Debug, Default)]
+pub struct InputScratch {
+    times: Vec<f64>,
+    ego: Vec<Vec2>,
+    /// Per other vessel: its id, its index in the scene, its positions at `times`.
+    others: Vec<(u64, usize, Vec<Option<Vec2>>)>,
+    ev: Vec<Vec2>,
+    buf: Vec<f32>,
+    nb: Vec<Neighbour>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
 }
 
 impl LbmPredictor {
@@ -138,7 +230,7 @@ impl LbmPredictor {
             fast,
             fast_encoder,
             device,
-            cache: Mutex::new(HashMap::new()),
+            cache: Mutex::new(EmbeddingCache::default()),
         })
     }
 
@@ -163,6 +255,25 @@ impl LbmPredictor {
         scene: &PredictionScene<'_>,
         agent: usize,
     ) -> Result<AgentInputs, PredictError> {
+        let mut out = AgentInputs {
+            vel: Vec::new(),
+            cells: Vec::new(),
+            inter: Vec::new(),
+            current: Vec2::new(0.0, 0.0),
+            rotation: Rotation::IDENTITY,
+        };
+        self.agent_inputs_into(scene, agent, &mut out, &mut InputScratch::default())?;
+        Ok(out)
+    }
+
+    /// [`LbmPredictor::agent_inputs`] into `out`, with `sc`'s buffers (both reused).
+    pub fn agent_inputs_into(
+        &self,
+        scene: &PredictionScene<'_>,
+        agent: usize,
+        out: &mut AgentInputs,
+        sc: &mut InputScratch,
+    ) -> Result<(), PredictError> {
         let fc = &self.config.features;
         let a = scene
             .agents
@@ -180,65 +291,66 @@ impl LbmPredictor {
         }
         let (to, dt) = (fc.obs_steps, fc.dt_s);
         let v = self.normalisation.velocity_scale_mps;
-        let times: Vec<f64> = (0..=to).map(|m| t_now - (to - m) as f64 * dt).collect();
-        let ego: Vec<Vec2> = times
-            .iter()
-            .map(|&t| position_at(a, t).unwrap_or(now.position()))
-            .collect();
-        let others: Vec<(u64, &AgentHistory, Vec<Option<Vec2>>)> = scene
-            .agents
-            .iter()
-            .enumerate()
-            .filter(|(i, o)| *i != agent && o.id != a.id)
-            .map(|(_, o)| {
-                let last = o
-                    .states
-                    .last()
-                    .map(|(t, _)| *t)
-                    .unwrap_or(f64::NEG_INFINITY);
-                (
-                    o.id as u64,
-                    o,
-                    times
-                        .iter()
-                        .map(|&t| {
-                            if t > last + 1e-6 {
-                                None
-                            } else {
-                                position_at(o, t)
-                            }
-                        })
-                        .collect(),
-                )
-            })
-            .collect();
-        let recorded = fc.velocity == VelocitySource::Recorded;
-        let ev: Vec<Vec2> = (1..=to)
-            .map(|m| {
-                if recorded {
-                    velocity_at(a, times[m]).unwrap_or(now.velocity())
+        let times = &mut sc.times;
+        times.clear();
+        times.extend((0..=to).map(|m| t_now - (to - m) as f64 * dt));
+        let ego = &mut sc.ego;
+        ego.clear();
+        ego.extend(
+            times
+                .iter()
+                .map(|&t| position_at(a, t).unwrap_or(now.position())),
+        );
+        let mut n_others = 0;
+        for (i, o) in scene.agents.iter().enumerate() {
+            if i == agent || o.id == a.id {
+                continue;
+            }
+            let last = o
+                .states
+                .last()
+                .map(|(t, _)| *t)
+                .unwrap_or(f64::NEG_INFINITY);
+            if sc.others.len() <= n_others {
+                sc.others.push((0, 0, Vec::new()));
+            }
+            let (id, at, p) = &mut sc.others[n_others];
+            (*id, *at) = (o.id as u64, i);
+            p.clear();
+            p.extend(times.iter().map(|&t| {
+                if t > last + 1e-6 {
+                    None
                 } else {
-                    (ego[m] - ego[m - 1]) * (1.0 / dt)
+                    position_at(o, t)
                 }
-            })
-            .collect();
-        let rotation = fc.rotation(ev.iter().map(|v| fc.heading_of(*v)));
-        let mut out = AgentInputs {
-            vel: Vec::with_capacity(to * 2),
-            cells: Vec::with_capacity(to),
-            inter: Vec::with_capacity(to * fc.interaction_dim()),
-            current: now.position(),
-            rotation,
-        };
-        let mut buf = Vec::new();
-        let mut nb = Vec::new();
+            }));
+            n_others += 1;
+        }
+        sc.others.truncate(n_others);
+        let recorded = fc.velocity == VelocitySource::Recorded;
+        sc.ev.clear();
+        sc.ev.extend((1..=to).map(|m| {
+            if recorded {
+                velocity_at(a, times[m]).unwrap_or(now.velocity())
+            } else {
+                (ego[m] - ego[m - 1]) * (1.0 / dt)
+            }
+        }));
+        let rotation = fc.rotation(sc.ev.iter().map(|v| fc.heading_of(*v)));
+        out.vel.clear();
+        out.cells.clear();
+        out.inter.clear();
+        out.current = now.position();
+        out.rotation = rotation;
+        let (buf, nb) = (&mut sc.buf, &mut sc.nb);
         for m in 1..=to {
-            let ev = ev[m - 1];
+            let ev = sc.ev[m - 1];
             out.vel.push((ev.x / v) as f32);
             out.vel.push((ev.y / v) as f32);
             out.cells.push(features::patch_cell(ego[m], fc));
             nb.clear();
-            for (id, h, p) in &others {
+            for (id, at, p) in &sc.others {
+                let h = &scene.agents[*at];
                 let velocity = match (p[m], p[m - 1]) {
                     (Some(_), _) if recorded => velocity_at(h, times[m]),
                     (Some(p1), Some(p0)) => Some((p1 - p0) * (1.0 / dt)),
@@ -252,12 +364,12 @@ impl LbmPredictor {
                     });
                 }
             }
-            features::interaction(fc, v, ego[m], ev, &mut nb, &mut buf);
-            fc.rotate_interaction(&rotation, &mut buf);
-            out.inter.extend_from_slice(&buf);
+            features::interaction(fc, v, ego[m], ev, nb, buf);
+            fc.rotate_interaction(&rotation, buf);
+            out.inter.extend_from_slice(buf);
         }
         rotation.pairs_to_local(&mut out.vel);
-        Ok(out)
+        Ok(())
     }
 
     /// The embeddings of `cells` (patch cell, heading bin) on `scene`'s map (`[len, E]`),
@@ -267,44 +379,73 @@ impl LbmPredictor {
         scene: &PredictionScene<'_>,
         cells: &[((i64, i64), u16)],
     ) -> Result<Vec<f32>, PredictError> {
+        let mut out = Vec::new();
+        self.embeddings_into(scene, cells, &mut EmbedScratch::default(), &mut out)?;
+        Ok(out)
+    }
+
+    /// [`LbmPredictor::embeddings`] into `out`, `missing` its buffer (both reused): a step whose
+    /// cells are all cached allocates nothing.
+    fn embeddings_into(
+        &self,
+        scene: &PredictionScene<'_>,
+        cells: &[((i64, i64), u16)],
+        sc: &mut EmbedScratch,
+        out: &mut Vec<f32>,
+    ) -> Result<(), PredictError> {
+        let EmbedScratch {
+            missing,
+            patches,
+            patch,
+            encoder,
+            embedded,
+        } = sc;
         let fc = &self.config.features;
         let e = self.config.model.autoencoder.embedding;
-        let key = |c: &((i64, i64), u16)| (scene.map.source.clone(), c.0.0, c.0.1, c.1);
+        let key = |c: &((i64, i64), u16)| (c.0.0, c.0.1, c.1);
         let mut cache = self.cache.lock().map_err(|_| {
             PredictError::Scene("the embedding cache was poisoned by a panic".into())
         })?;
-        let mut missing: Vec<((i64, i64), u16)> = cells
-            .iter()
-            .filter(|c| !cache.contains_key(&key(c)))
-            .copied()
-            .collect();
+        let source = scene.map.source.as_str();
+        missing.clear();
+        missing.extend(
+            cells
+                .iter()
+                .filter(|c| {
+                    !cache
+                        .get(source)
+                        .is_some_and(|m| m.index.contains_key(&key(c)))
+                })
+                .copied(),
+        );
         missing.sort_unstable();
         missing.dedup();
         if !missing.is_empty() {
             if cache.len() + missing.len() > CACHE_LIMIT {
                 cache.clear();
             }
-            let mut patches = Vec::with_capacity(missing.len() * fc.patch_len());
-            let mut buf = Vec::new();
-            for (c, bin) in &missing {
+            patches.clear();
+            for (c, bin) in missing.iter() {
                 features::patch(
                     scene.map,
                     features::patch_centre(*c, fc),
                     &Rotation::of_bin(*bin, fc.heading_bins),
                     fc.patch_cells,
                     fc.patch_size_m,
-                    &mut buf,
+                    patch,
                 );
-                patches.extend_from_slice(&buf);
+                patches.extend_from_slice(patch);
             }
-            let emb = self.fast_encoder.forward(&patches, fc.patch_cells);
+            self.fast_encoder
+                .forward_into(patches, fc.patch_cells, encoder, embedded);
             for (i, c) in missing.iter().enumerate() {
-                cache.insert(key(c), emb[i * e..(i + 1) * e].to_vec());
+                cache.insert(source, key(c), &embedded[i * e..(i + 1) * e]);
             }
         }
-        let mut out = Vec::with_capacity(cells.len() * e);
+        out.clear();
+        let map = cache.get(source);
         for c in cells {
-            match cache.get(&key(c)) {
+            match map.and_then(|m| m.get(&key(c), e)) {
                 Some(v) => out.extend_from_slice(v),
                 None => {
                     return Err(PredictError::Scene(
@@ -313,7 +454,7 @@ impl LbmPredictor {
                 }
             }
         }
-        Ok(out)
+        Ok(())
     }
 
     /// Forecasts of several vessels of a scene in one forward pass (mean velocities, σ, and
@@ -380,6 +521,65 @@ impl LbmPredictor {
             .collect())
     }
 
+    /// [`LbmPredictor::predict_many`] of one vessel, then [`LbmPredictor::forecast`], into
+    /// `out` with `sc`'s buffers: the same arithmetic in the same order.
+    fn forecast_into(
+        &self,
+        scene: &PredictionScene<'_>,
+        agent: usize,
+        horizon_s: f64,
+        sc: &mut Scratch,
+        out: &mut Forecast,
+    ) -> Result<(), PredictError> {
+        let fc = &self.config.features;
+        let (to, th) = (fc.obs_steps, fc.pred_steps);
+        let inp = sc.agent.get_or_insert_with(|| AgentInputs {
+            vel: Vec::new(),
+            cells: Vec::new(),
+            inter: Vec::new(),
+            current: Vec2::new(0.0, 0.0),
+            rotation: Rotation::IDENTITY,
+        });
+        self.agent_inputs_into(scene, agent, inp, &mut sc.inputs)?;
+        sc.cells.clear();
+        sc.cells
+            .extend(inp.cells.iter().map(|c| (*c, inp.rotation.bin)));
+        self.embeddings_into(scene, &sc.cells, &mut sc.embed, &mut sc.emb)?;
+        self.fast.forward_into(
+            1,
+            to,
+            &inp.vel,
+            &sc.emb,
+            &inp.inter,
+            &mut sc.forward,
+            &mut sc.out,
+        );
+        let v = self.normalisation.velocity_scale_mps;
+        let dt = fc.dt_s;
+        let n = (horizon_s / dt).round().max(0.0) as usize;
+        out.dt_s = dt;
+        out.positions.clear();
+        let (mut p, rot) = (inp.current, &inp.rotation);
+        let mut last_v = None;
+        for k in 0..th {
+            let i = k * 4;
+            let (vx, vy) = rot.to_world(sc.out[i] as f64 * v, sc.out[i + 1] as f64 * v);
+            let vel = Vec2::new(vx, vy);
+            p = p + vel * fc.dt_s;
+            if out.positions.len() < n {
+                out.positions.push(p);
+            }
+            last_v = Some(vel);
+        }
+        if let (Some(last_v), true) = (last_v, th > 0) {
+            while out.positions.len() < n {
+                p = p + last_v * dt;
+                out.positions.push(p);
+            }
+        }
+        Ok(())
+    }
+
     /// Positions of a [`Distribution`] over `horizon_s`: truncated, or beyond T_H extended with
     /// the last predicted velocity.
     pub fn forecast(&self, d: &Distribution, horizon_s: f64) -> Forecast {
@@ -427,6 +627,31 @@ impl Predictor for LbmPredictor {
                 message: "lbm: no forecast".into(),
             }),
         }
+    }
+
+    /// One vessel's forecast with this thread's buffers: once they have grown, a forecast whose
+    /// map cells are all in the embedding cache allocates nothing. The same numbers as
+    /// [`Predictor::predict`].
+    fn predict_into(
+        &self,
+        scene: &PredictionScene<'_>,
+        agent: usize,
+        horizon_s: f64,
+        out: &mut Forecast,
+    ) -> Result<(), WorldError> {
+        if !(horizon_s.is_finite() && horizon_s >= 0.0) {
+            return Err(WorldError::Simulation {
+                message: format!("lbm: bad horizon {horizon_s} s"),
+            });
+        }
+        let made = SCRATCH.with(|sc| match sc.try_borrow_mut() {
+            Ok(mut sc) => self.forecast_into(scene, agent, horizon_s, &mut sc, out),
+            // Called again from within a forecast (it never is): fresh buffers.
+            Err(_) => self.forecast_into(scene, agent, horizon_s, &mut Scratch::default(), out),
+        });
+        made.map_err(|e| WorldError::Simulation {
+            message: format!("lbm ({}): {e}", self.dir.display()),
+        })
     }
 
     /// All of them in one forward pass; if that fails, one by one, so that the error names the

@@ -30,7 +30,7 @@ pub struct PredictionScene<'a> {
 }
 
 /// A forecast trajectory: positions at `dt_s, 2·dt_s, …` after the current state.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Forecast {
     pub dt_s: f64,
     pub positions: Vec<Vec2>,
@@ -47,6 +47,20 @@ pub trait Predictor: Send + Sync + std::fmt::Debug {
         agent: usize,
         horizon_s: f64,
     ) -> Result<Forecast, WorldError>;
+
+    /// [`Predictor::predict`] into `out`, reusing its buffer. The default makes a new forecast; a
+    /// model that can write in place (constant velocity) overrides it, so that a control loop
+    /// forecasting every step allocates nothing.
+    fn predict_into(
+        &self,
+        scene: &PredictionScene<'_>,
+        agent: usize,
+        horizon_s: f64,
+        out: &mut Forecast,
+    ) -> Result<(), WorldError> {
+        *out = self.predict(scene, agent, horizon_s)?;
+        Ok(())
+    }
 
     /// Forecasts of several vessels of one scene (`agents` index `scene.agents`), one result per
     /// agent, in order. The default asks [`Predictor::predict`] for each; a batched model
@@ -88,6 +102,21 @@ impl Predictor for ConstantVelocity {
         agent: usize,
         horizon_s: f64,
     ) -> Result<Forecast, WorldError> {
+        let mut out = Forecast {
+            dt_s: self.dt_s,
+            positions: Vec::new(),
+        };
+        self.predict_into(scene, agent, horizon_s, &mut out)?;
+        Ok(out)
+    }
+
+    fn predict_into(
+        &self,
+        scene: &PredictionScene<'_>,
+        agent: usize,
+        horizon_s: f64,
+        out: &mut Forecast,
+    ) -> Result<(), WorldError> {
         let err = |m: String| WorldError::Simulation { message: m };
         let a = scene
             .agents
@@ -104,10 +133,11 @@ impl Predictor for ConstantVelocity {
         }
         let n = (horizon_s / self.dt_s).round() as usize;
         let (p, v) = (q.position(), q.velocity());
-        Ok(Forecast {
-            dt_s: self.dt_s,
-            positions: (1..=n).map(|k| p + v * (k as f64 * self.dt_s)).collect(),
-        })
+        out.dt_s = self.dt_s;
+        out.positions.clear();
+        out.positions
+            .extend((1..=n).map(|k| p + v * (k as f64 * self.dt_s)));
+        Ok(())
     }
 }
 
