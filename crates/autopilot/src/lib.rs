@@ -298,11 +298,18 @@ impl Autopilot {
             Some(p) => p,
             None => VesselParams::preset(&map.vessel)?,
         };
-        let parsed =
-            Method::parse_with(method, &config.predictors).map_err(|e| AutopilotError::Method {
+        let parsed = Method::parse_with(method, &config.predictors).map_err(|e| {
+            let message = e.to_string();
+            // The parser's message may name the method already.
+            let prefix = format!("method `{method}`: ");
+            AutopilotError::Method {
                 method: method.into(),
-                message: e.to_string(),
-            })?;
+                message: message
+                    .strip_prefix(&prefix)
+                    .map(str::to_string)
+                    .unwrap_or(message),
+            }
+        })?;
         let Method::Decentralized {
             name,
             estimator,
