@@ -177,6 +177,43 @@ fn clearance_patch(map: &Map, c: Vec2, heading: f64, cells: usize, size_m: f64) 
     out
 }
 
+/// A configuration as `gracht run --config FILE` reads it (`configs/default.toml`'s sections,
+/// every key optional): from a TOML file, or from a dict of the same shape.
+#[derive(Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct Settings {
+    vessel: String,
+    sim: SimConfig,
+    planner: PlannerConfig,
+    cost: CostConfig,
+}
+
+impl Settings {
+    fn of(config: Option<&Bound<'_, PyAny>>) -> PyResult<Settings> {
+        let Some(c) = config else {
+            return Ok(Settings::default());
+        };
+        let s: Settings = if c.is_instance_of::<PyDict>() {
+            let json = c.py().import("json")?.call_method1("dumps", (c,))?;
+            let text: String = json.extract()?;
+            serde_json::from_str(&text).map_err(|e| err(format!("config: {e}")))?
+        } else {
+            let path: PathBuf = c.extract()?;
+            let text = gracht_world::files::read_text(&path).map_err(err)?;
+            toml::from_str(&text).map_err(|e| err(format!("{}: {e}", path.display())))?
+        };
+        let origin = "config";
+        s.sim.validate(origin).map_err(err)?;
+        s.planner
+            .validate()
+            .map_err(|e| err(format!("{origin}: {e}")))?;
+        s.cost
+            .validate()
+            .map_err(|e| err(format!("{origin}: {e}")))?;
+        Ok(s)
+    }
+}
+
 /// The planner settings a Python caller may change (the rest are gracht's defaults).
 fn planner_config(
     n_samples: Option<usize>,
@@ -194,11 +231,28 @@ fn planner_config(
     }
 }
 
-fn predictor_options(model: Option<PathBuf>) -> PredictorOptions {
-    PredictorOptions {
-        lbm_model: model,
-        ..PredictorOptions::default()
-    }
+/// The learned predictor's options as the command line sets them: the model folder (or the
+/// shipped model) and, when a method uses it, its weights' id (recorded in summaries and suites).
+fn predictor_options(model: Option<PathBuf>, methods: &[&str]) -> PyResult<PredictorOptions> {
+    let uses_lbm = methods.iter().any(|m| m.ends_with("-lbm"));
+    let Some(dir) = model else {
+        return Ok(PredictorOptions {
+            lbm_model: None,
+            lbm_weights: uses_lbm.then(gracht_predict::shipped::shipped_weights_id),
+        });
+    };
+    let abs = std::fs::canonicalize(&dir).map_err(|e| {
+        err(format!(
+            "model {}: no such model folder ({e})",
+            dir.display()
+        ))
+    })?;
+    let id = gracht_predict::shipped::folder_weights_id(&abs)
+        .map_err(|e| err(format!("model {}: {e}", dir.display())))?;
+    Ok(PredictorOptions {
+        lbm_model: Some(abs),
+        lbm_weights: uses_lbm.then_some(id),
+    })
 }
 
 /// The planner of one boat: observation in, command out (`gracht_autopilot::Autopilot`).
@@ -212,7 +266,7 @@ struct PyAutopilot {
 #[pymethods]
 impl PyAutopilot {
     #[new]
-    #[pyo3(signature = (map, method = "ia-mppi-lbm", vessel = None, own_id = 0, n_samples = None, n_steps = None, n_threads = None, seed = None, model = None))]
+    #[pyo3(signature = (map, method = "ia-mppi-lbm", vessel = None, own_id = 0, n_samples = None, n_steps = None, n_threads = None, seed = None, model = None, config = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         map: &PyMap,
@@ -224,14 +278,28 @@ impl PyAutopilot {
         n_threads: Option<usize>,
         seed: Option<u64>,
         model: Option<PathBuf>,
+        config: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let params = match vessel {
-            Some(v) => Some(VesselParams::preset(v).map_err(err)?),
+        let settings = Settings::of(config)?;
+        let preset = vessel
+            .map(str::to_string)
+            .or((!settings.vessel.is_empty()).then(|| settings.vessel.clone()));
+        let params = match preset {
+            Some(v) => Some(VesselParams::preset(&v).map_err(err)?),
             None => None,
         };
+        let p = settings.planner;
         let config = AutopilotConfig {
-            planner: planner_config(n_samples, n_steps, n_threads, seed),
-            predictors: predictor_options(model),
+            planner: PlannerConfig {
+                n_samples: n_samples.unwrap_or(p.n_samples),
+                n_steps: n_steps.unwrap_or(p.n_steps),
+                n_threads: n_threads.unwrap_or(p.n_threads),
+                seed: seed.unwrap_or(p.seed),
+                ..p
+            },
+            cost: settings.cost,
+            goal_tolerance_m: settings.sim.goal_tolerance_m,
+            predictors: predictor_options(model, &[method])?,
             own_id,
             ..AutopilotConfig::default()
         };
@@ -363,7 +431,8 @@ impl PyPredictor {
     #[new]
     #[pyo3(signature = (kind = "lbm", model = None))]
     fn new(kind: &str, model: Option<PathBuf>) -> PyResult<Self> {
-        let inner = predictor_by_name(kind, &predictor_options(model)).map_err(err)?;
+        let method = format!("mppi-{kind}");
+        let inner = predictor_by_name(kind, &predictor_options(model, &[&method])?).map_err(err)?;
         Ok(Self { inner })
     }
 
@@ -491,7 +560,7 @@ fn run<'py>(
     let m = Arc::new(resolve_map(map, None).map_err(err)?);
     let params = VesselParams::preset(&m.vessel).map_err(err)?;
     let s = scenario_for(&m, &params, scenario.as_deref(), vessels, regions, seed)?;
-    let method = Method::parse_with(method, &predictor_options(model)).map_err(err)?;
+    let method = Method::parse_with(method, &predictor_options(model, &[method])?).map_err(err)?;
     // The threads of `gracht run`: all cores (results do not depend on it).
     let planner = planner_config(n_samples, n_steps, None, Some(seed));
     let (sim, cost) = (SimConfig::default(), CostConfig::default());
@@ -516,6 +585,64 @@ fn run<'py>(
     let recorded = recorded.map_err(err)?;
     let json = recorded.summary.to_json().map_err(err)?;
     Ok((json, trajectory_array(py, &recorded.records)?))
+}
+
+/// An experiment suite as `gracht suite NAME --out OUT` runs it (`high`, `low`, `decoupled` or
+/// `mixed`; resumable in `out`, the same folder layout), on `threads` cores (0: all). Returns the
+/// folder; its `runs.csv` holds the rows.
+#[pyfunction]
+#[pyo3(signature = (name, out, methods = None, experiments = None, maps = None, seed = 1, n_samples = None, n_steps = None, threads = 0, model = None))]
+#[allow(clippy::too_many_arguments)]
+fn suite(
+    py: Python<'_>,
+    name: &str,
+    out: PathBuf,
+    methods: Option<Vec<String>>,
+    experiments: Option<usize>,
+    maps: Option<Vec<String>>,
+    seed: u64,
+    n_samples: Option<usize>,
+    n_steps: Option<usize>,
+    threads: usize,
+    model: Option<PathBuf>,
+) -> PyResult<PathBuf> {
+    use gracht_experiments::suite::{SuiteConfig, run_suite};
+    let mut cfg = SuiteConfig::preset(name).map_err(err)?;
+    cfg.seed = seed;
+    if let Some(m) = methods {
+        cfg.methods = m;
+    }
+    if let Some(n) = experiments {
+        cfg.experiments = n;
+    }
+    if let Some(maps) = maps {
+        cfg.maps.clear();
+        for m in maps {
+            let shipped = gracht_world::shipped::find_shipped(&m).ok_or_else(|| {
+                err(format!(
+                    "maps: `{m}` is not a shipped map (a suite of your own maps: `gracht suite --maps`)"
+                ))
+            })?;
+            cfg.maps.push(shipped.name.to_string());
+        }
+    }
+    if let Some(k) = n_samples {
+        cfg.planner.n_samples = k;
+    }
+    if let Some(t) = n_steps {
+        cfg.planner.n_steps = t;
+    }
+    let names: Vec<&str> = cfg.methods.iter().map(String::as_str).collect();
+    cfg.predictors = predictor_options(model, &names)?;
+    cfg.validate().map_err(err)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(err)?;
+    let dir = out.clone();
+    py.detach(move || pool.install(|| run_suite(&dir, &cfg, &|_| {})))
+        .map_err(err)?;
+    Ok(out)
 }
 
 /// The canal simulator, stepped from Python: the vessels of a scenario (sampled as `gracht run`
@@ -807,6 +934,7 @@ fn _gracht(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPredictor>()?;
     m.add_class::<PySimulation>()?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(suite, m)?)?;
     m.add_function(wrap_pyfunction!(shipped_maps, m)?)?;
     m.add_function(wrap_pyfunction!(vessel_step, m)?)?;
     Ok(())

@@ -140,3 +140,42 @@ def test_the_example_script_crosses_the_junction():
     assert arrived is not None and arrived < 120
     assert gap > 2.0
     assert len(wall) == len(inside) and (wall >= inside).all()
+
+
+def test_suite_gives_the_rows_of_the_command_line(tmp_path):
+    exe = ROOT / "target" / "release" / "gracht"
+    if not exe.exists():
+        pytest.skip("the release binary is built by the README's commands")
+    args = dict(methods=["centralized", "ia-mppi-cvm"], experiments=1, maps=["PG"],
+                n_samples=64, n_steps=20)
+    rows = gracht.suite("high", tmp_path / "py", **args)
+    assert [r["method"] for r in rows] == ["centralized", "ia-mppi-cvm"]
+    assert rows[0]["experiment"] == "prinsengracht-000"
+    subprocess.run(
+        [str(exe), "suite", "high", "--methods", "centralized,ia-mppi-cvm", "--experiments", "1",
+         "--maps", "PG", "--samples", "64", "--steps", "20", "--quiet",
+         "--out", str(tmp_path / "cli")],
+        check=True,
+    )
+    assert (tmp_path / "py" / "runs.csv").read_text() == (tmp_path / "cli" / "runs.csv").read_text()
+    with pytest.raises(gracht.GrachtError, match="unknown suite"):
+        gracht.suite("nothing", tmp_path / "x")
+
+
+def test_configs_come_as_dicts_or_files(tmp_path):
+    m = gracht.Map("PG")
+    own = np.array([9.7, 38.6, 0.0, 0.0, 0.0, 0.0])
+    a = gracht.Autopilot(m, method="ia-mppi-cvm", config={"planner": {"n_samples": 128, "n_steps": 30, "n_threads": 1, "seed": 2}})
+    f = tmp_path / "c.toml"
+    f.write_text("[planner]\nn_samples = 128\nn_steps = 30\nn_threads = 1\nseed = 2\n")
+    b = gracht.Autopilot(m, method="ia-mppi-cvm", config=str(f))
+    for p in (a, b):
+        p.set_goal((9.7, 38.6), (66.1, 29.4))
+    ca, cb = a.step(0.0, own), b.step(0.0, own)
+    assert ca["planned"].shape == (31, 6)
+    assert np.array_equal(ca["thrust"], cb["thrust"])
+    with pytest.raises(gracht.GrachtError, match="n_sample"):
+        gracht.Autopilot(m, config={"planner": {"n_sample": 5}})
+    f.write_text("[planner]\nn_samples = -1\n")
+    with pytest.raises(gracht.GrachtError, match="c.toml"):
+        gracht.Autopilot(m, config=str(f))

@@ -7,7 +7,9 @@
   plans).
 - ``Predictor("lbm" | "cvm")``: histories in, forecasts out, batched.
 - ``run(map, method, vessels, regions, seed, ...)``: one episode as ``gracht run`` sails it; its
-  ``summary.json`` as a dict and its trajectory.
+  ``summary.json`` as a dict and its trajectory. ``suite(name, out, ...)``: a suite as ``gracht
+  suite`` runs it, its ``runs.csv`` rows as dicts. ``sweep(parameter, values, ...)``: ``run`` per
+  value.
 - ``Simulation``: the canal simulator stepped from Python; ``gracht.env.CanalEnv`` (PettingZoo
   ``ParallelEnv``) and ``gracht.env.SingleVesselEnv`` (Gymnasium) are built on it.
 
@@ -16,7 +18,9 @@ heading counter-clockwise from east), thrusts four (port surge, starboard surge,
 stern sway; N). Errors are ``GrachtError`` with the command line's messages.
 """
 
+import csv as _csv
 import json as _json
+import pathlib as _pathlib
 
 from gracht._gracht import (  # noqa: F401
     Autopilot,
@@ -28,6 +32,7 @@ from gracht._gracht import (  # noqa: F401
     vessel_step,
 )
 from gracht._gracht import run as _run
+from gracht._gracht import suite as _suite
 
 #: Rows of ``RunResult.trajectory``.
 TRAJECTORY_COLUMNS = ("t", "id", "x", "y", "heading", "vx", "vy", "yaw_rate")
@@ -77,6 +82,46 @@ def run(
     return RunResult(_json.loads(summary), trajectory)
 
 
+def suite(
+    name,
+    out,
+    methods=None,
+    experiments=None,
+    maps=None,
+    seed=1,
+    n_samples=None,
+    n_steps=None,
+    threads=0,
+    model=None,
+):
+    """Runs the suite ``name`` (``high``, ``low``, ``decoupled`` or ``mixed``) into the folder
+    ``out`` as ``gracht suite NAME --out OUT`` does (an interrupted suite resumes there) and
+    returns the rows of its ``runs.csv`` as a list of dicts (numbers as numbers)."""
+    folder = _suite(
+        name,
+        str(out),
+        methods=None if methods is None else list(methods),
+        experiments=experiments,
+        maps=None if maps is None else list(maps),
+        seed=seed,
+        n_samples=n_samples,
+        n_steps=n_steps,
+        threads=threads,
+        model=None if model is None else str(model),
+    )
+    with open(_pathlib.Path(folder) / "runs.csv", newline="") as f:
+        return [{k: _number(v) for k, v in row.items()} for row in _csv.DictReader(f)]
+
+
+def _number(v):
+    for kind in (int, float):
+        try:
+            return kind(v)
+        except ValueError:
+            pass
+    return v
+
+
 def sweep(parameter, values, **run_args):
     """``run`` once per value of ``parameter`` (a keyword of :func:`run`): a list of
     ``(value, RunResult)``."""
@@ -93,6 +138,7 @@ __all__ = [
     "TRAJECTORY_COLUMNS",
     "run",
     "shipped_maps",
+    "suite",
     "sweep",
     "vessel_step",
 ]
