@@ -301,7 +301,6 @@ impl PyAutopilot {
             goal_tolerance_m: settings.sim.goal_tolerance_m,
             predictors: predictor_options(model, &[method])?,
             own_id,
-            ..AutopilotConfig::default()
         };
         let inner = Autopilot::new((*map.inner).clone(), params, method, config).map_err(err)?;
         Ok(Self {
