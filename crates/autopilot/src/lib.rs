@@ -62,6 +62,8 @@
 //! time the step took, and the planner's failure if it had one (then the thrusts are zero: a
 //! safe stop, never a guess).
 
+pub mod simulation;
+
 use gracht_experiments::ExperimentError;
 use gracht_experiments::episode::{HISTORY_S, NavigatorSpec, navigator_for};
 use gracht_experiments::methods::{Method, PredictorOptions};
@@ -187,6 +189,9 @@ pub struct Command {
     pub local_goal: Vec2,
     /// The ego's planned trajectory: the current state, then one state per planner step.
     pub planned: Vec<VesselState>,
+    /// The thrusts of the plan, one per planner step (`planned_thrust[0] == thrust` unless the
+    /// planner failed): what a loop that misses its next deadline can go on applying.
+    pub planned_thrust: Vec<Thrust>,
     /// The neighbours within the sensing radius, as planned with.
     pub neighbours: Vec<NeighbourPlan>,
     /// The last line of defence, when it fired this step.
@@ -206,6 +211,7 @@ impl Command {
             thrust: [0.0; 4],
             local_goal: Vec2::new(0.0, 0.0),
             planned: Vec::new(),
+            planned_thrust: Vec::new(),
             neighbours: Vec::new(),
             defence: None,
             arrived: false,
@@ -220,8 +226,10 @@ fn fill_command(step: &NavStep, command: &mut Command) {
     command.thrust = step.command;
     command.local_goal = step.goal;
     command.planned.clear();
+    command.planned_thrust.clear();
     if let Some(a) = step.plan.agents.first() {
         command.planned.extend_from_slice(&a.trajectory);
+        command.planned_thrust.extend_from_slice(&a.inputs);
     }
     command.neighbours.truncate(step.estimated.len());
     for (i, (id, goal)) in step.estimated.iter().enumerate() {

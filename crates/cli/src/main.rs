@@ -10,6 +10,7 @@ mod output;
 mod predictor;
 mod progress;
 mod replay;
+mod ros2;
 mod run;
 mod suite;
 
@@ -50,6 +51,12 @@ enum Command {
     /// Measure the planner's (or the predictor's) speed.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+    /// The planner and the simulator as ROS 2 nodes (pure Rust DDS; no ROS installation needed).
+    #[command(subcommand)]
+    Ros2(ros2::Ros2Command),
+    /// Export a run for other tools: MCAP for Foxglove and rosbag2.
+    #[command(subcommand)]
+    Export(ros2::ExportCommand),
 }
 
 /// Exit code for every failure, including command-line usage errors.
@@ -91,6 +98,8 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Dataset(cmd) => dataset::run(cmd),
         Command::Animate(a) => replay::animate(a),
         Command::View(a) => replay::view(a),
+        Command::Ros2(cmd) => ros2::run(cmd),
+        Command::Export(cmd) => ros2::export(cmd),
     }
 }
 

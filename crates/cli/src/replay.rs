@@ -48,7 +48,7 @@ fn load(dir: &std::path::Path) -> Result<(gracht_world::Map, Replay)> {
 /// the run folder and must stay inside it once links are resolved; any path must lead to a
 /// regular `.toml` or map_server `.yaml` file. (A run folder is something users pass around: it
 /// must not make `view` read whatever file a link points at.)
-fn run_map(dir: &std::path::Path, source: &str) -> Result<gracht_world::Map> {
+pub fn run_map(dir: &std::path::Path, source: &str) -> Result<gracht_world::Map> {
     let context = || format!("the map of {}", dir.display());
     if gracht_world::shipped::find_shipped(source).is_some() {
         return resolve_map_in(source, dir, None).with_context(context);

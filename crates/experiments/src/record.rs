@@ -37,7 +37,10 @@ pub struct RecordedRun {
 
 /// Every 5th point of a planned trajectory: enough for pictures, a fifth of the bytes.
 fn thin(traj: &[VesselState]) -> Vec<[f64; 2]> {
-    traj.iter().step_by(5).map(|q| [q.x, q.y]).collect()
+    traj.iter()
+        .step_by(gracht_world::run_folder::PLAN_POINT_EVERY)
+        .map(|q| [q.x, q.y])
+        .collect()
 }
 
 /// The plans of one step as the replay shows them: each vessel's local goal, planned trajectory

@@ -7,18 +7,15 @@
 //! port surge, starboard surge, bow sway, stern sway (N). Planning and forecasting release the
 //! GIL. Every error is a `gracht.GrachtError` with the message the command line would print.
 
+use gracht_autopilot::simulation::{ScenarioSource, Simulation, load_scenario, status_word};
 use gracht_autopilot::{Autopilot, AutopilotConfig, Command, Neighbour, Observation};
 use gracht_experiments::methods::{Method, PredictorOptions, predictor_by_name};
-use gracht_experiments::metrics::RuleMonitor;
-use gracht_experiments::traffic::track_reader;
 use gracht_experiments::{EpisodeSetup, RunInfo, record_run};
 use gracht_mppi::{CostConfig, PlannerConfig};
 use gracht_world::log::TrajectoryRecord;
 use gracht_world::predict::{AgentHistory, PredictionScene, Predictor};
-use gracht_world::traffic::{Driver, Seen};
 use gracht_world::{
-    AgentId, Map, RegionTag, RouteConfig, RoutePlanner, Scenario, ScenarioFile, ScenarioRequest,
-    SimConfig, Vec2, VesselParams, VesselState, VesselStatus, World, resolve_map, sample_scenario,
+    AgentId, Map, RegionTag, Scenario, SimConfig, Vec2, VesselParams, VesselState, resolve_map,
     shipped_names,
 };
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
@@ -388,6 +385,11 @@ fn command_dict<'py>(py: Python<'py>, c: &Command) -> PyResult<Bound<'py, PyDict
     let d = PyDict::new(py);
     d.set_item("thrust", PyArray1::from_slice(py, &c.thrust))?;
     d.set_item("planned", states_array(py, &c.planned)?)?;
+    let rows: Vec<Vec<f64>> = c.planned_thrust.iter().map(|u| u.to_vec()).collect();
+    d.set_item(
+        "planned_thrust",
+        PyArray2::from_vec2(py, &rows).map_err(err)?,
+    )?;
     d.set_item("local_goal", (c.local_goal.x, c.local_goal.y))?;
     let neighbours = PyList::empty(py);
     for n in &c.neighbours {
@@ -499,21 +501,15 @@ fn scenario_for(
     regions: &str,
     seed: u64,
 ) -> PyResult<Scenario> {
-    let rp = RoutePlanner::new(map, RouteConfig::for_beam(params.beam_m));
-    match scenario {
-        Some(p) => {
-            let file = ScenarioFile::read(p).map_err(err)?;
-            let base = p.parent().unwrap_or(Path::new(""));
-            let mut read = track_reader(base);
-            file.scenario(&p.display().to_string(), map, &rp, params, &mut read)
-                .map_err(err)
-        }
-        None => {
-            let tag: RegionTag = regions.parse().map_err(err)?;
-            let req = ScenarioRequest::new(vessels, tag, seed, params);
-            sample_scenario(map, &rp, params, &req).map_err(err)
-        }
-    }
+    let source = match scenario {
+        Some(p) => ScenarioSource::File(p),
+        None => ScenarioSource::Sampled {
+            vessels,
+            regions,
+            seed,
+        },
+    };
+    load_scenario(map, params, source).map_err(err)
 }
 
 fn trajectory_array<'py>(
@@ -650,12 +646,7 @@ fn suite(
 #[pyclass(module = "gracht._gracht", name = "Simulation")]
 #[derive(Debug)]
 struct PySimulation {
-    world: World,
-    drivers: Vec<Option<Driver>>,
-    params: VesselParams,
-    rules: RuleMonitor,
-    /// Per vessel, the closest hull gap to any other so far, m.
-    closest: Vec<f64>,
+    sim: Simulation,
 }
 
 #[pymethods]
@@ -672,41 +663,21 @@ impl PySimulation {
         let m = map.inner.clone();
         let params = VesselParams::preset(&m.vessel).map_err(err)?;
         let s = scenario_for(&m, &params, scenario.as_deref(), vessels, regions, seed)?;
-        let world = World::new(
-            m.clone(),
-            SimConfig::default(),
-            s.sim_vessels(&params),
-            s.routes.clone(),
-        )
-        .map_err(err)?;
-        let drivers = s
-            .vessels
-            .iter()
-            .zip(&s.routes)
-            .map(|(v, r)| Driver::new(&v.behaviour, r, &params))
-            .collect();
-        let n = world.vessels.len();
-        let mut sim = Self {
-            world,
-            drivers,
-            params,
-            rules: RuleMonitor::default(),
-            closest: vec![f64::INFINITY; n],
-        };
-        sim.observe();
-        Ok(sim)
+        let sim = Simulation::new(m, &s).map_err(err)?;
+        Ok(Self { sim })
     }
 
     /// Every vessel's id, in order.
     #[getter]
     fn ids(&self) -> Vec<AgentId> {
-        self.world.vessels.iter().map(|v| v.id).collect()
+        self.sim.ids()
     }
 
     /// Whether each vessel is autonomous (takes thrusts) or traffic.
     #[getter]
     fn autonomous(&self) -> Vec<bool> {
-        self.world
+        self.sim
+            .world()
             .vessels
             .iter()
             .map(|v| v.kind.is_autonomous())
@@ -715,42 +686,42 @@ impl PySimulation {
 
     #[getter]
     fn time_s(&self) -> f64 {
-        self.world.time_s
+        self.sim.world().time_s
     }
 
     #[getter]
     fn dt_s(&self) -> f64 {
-        self.world.config.dt_s
+        self.sim.world().config.dt_s
     }
 
     /// The episode's timeout, s.
     #[getter]
     fn timeout_s(&self) -> f64 {
-        self.world.timeout_s
+        self.sim.world().timeout_s
     }
 
     /// The largest thrust of a thruster, N.
     #[getter]
     fn max_thrust_n(&self) -> f64 {
-        self.params.max_thrust_n
+        self.sim.params().max_thrust_n
     }
 
     /// `(length, beam)` of the hulls, m.
     #[getter]
     fn hull_m(&self) -> (f64, f64) {
-        (self.params.length_m, self.params.beam_m)
+        (self.sim.params().length_m, self.sim.params().beam_m)
     }
 
     /// Every vessel's state, an `(n, 6)` array.
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let s: Vec<VesselState> = self.world.vessels.iter().map(|v| v.state).collect();
-        states_array(py, &s)
+        states_array(py, &self.sim.states())
     }
 
     /// Every vessel's goal (its route's end), an `(n, 2)` array.
     fn goals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let g: Vec<Vec2> = self
-            .world
+            .sim
+            .world()
             .followers
             .iter()
             .map(|f| f.route.goal())
@@ -761,7 +732,7 @@ impl PySimulation {
     /// Every vessel's route, a list of `(n_i, 2)` arrays.
     fn routes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
         let out = PyList::empty(py);
-        for f in &self.world.followers {
+        for f in &self.sim.world().followers {
             out.append(points_array(py, &f.route.points)?)?;
         }
         Ok(out)
@@ -769,43 +740,29 @@ impl PySimulation {
 
     /// Each vessel's status: `sailing`, `arrived` or `collided`.
     fn statuses(&self) -> Vec<&'static str> {
-        self.world
+        self.sim
+            .world()
             .vessels
             .iter()
-            .map(|v| match v.status {
-                VesselStatus::Active => "sailing",
-                VesselStatus::Done { .. } => "arrived",
-                VesselStatus::Collided => "collided",
-            })
+            .map(|v| status_word(&v.status))
             .collect()
     }
 
     /// Rule violations so far, per vessel (as the give-way vessel of a head-on or crossing
     /// encounter it did not keep to the rules in).
     fn rule_violations(&self) -> Vec<usize> {
-        self.world
-            .vessels
-            .iter()
-            .map(|v| {
-                self.rules
-                    .head_on_violations
-                    .iter()
-                    .chain(&self.rules.crossing_violations)
-                    .filter(|(a, _)| *a == v.id)
-                    .count()
-            })
-            .collect()
+        self.sim.rule_violations()
     }
 
     /// Per vessel, the closest hull gap to any other vessel so far, m.
     fn closest_approach(&self) -> Vec<f64> {
-        self.closest.clone()
+        self.sim.closest_approach().to_vec()
     }
 
     /// The outcome once the episode is over: `None`, or a dict (`outcome`: success, collision
     /// or deadlock; `time_s`; the vessels involved).
     fn outcome<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let Some(o) = self.world.outcome() else {
+        let Some(o) = self.sim.world().outcome() else {
             return Ok(None);
         };
         let d = PyDict::new(py);
@@ -819,12 +776,9 @@ impl PySimulation {
     /// of vessels no longer sailing are ignored). Returns whether the episode is over.
     fn step(&mut self, py: Python<'_>, thrusts: PyReadonlyArray2<'_, f64>) -> PyResult<bool> {
         let rows = rows_of(&thrusts, 4, "thrusts")?;
-        if rows.len() != self.world.vessels.len() {
-            return Err(err(format!(
-                "thrusts: {} rows for {} vessels",
-                rows.len(),
-                self.world.vessels.len()
-            )));
+        let n = self.sim.world().vessels.len();
+        if rows.len() != n {
+            return Err(err(format!("thrusts: {} rows for {n} vessels", rows.len())));
         }
         let mut inputs = Vec::with_capacity(rows.len());
         for (i, r) in rows.iter().enumerate() {
@@ -833,64 +787,8 @@ impl PySimulation {
             }
             inputs.push([r[0], r[1], r[2], r[3]]);
         }
-        let over = py.detach(|| self.advance(&inputs)).map_err(err)?;
+        let over = py.detach(|| self.sim.step(&inputs)).map_err(err)?;
         Ok(over)
-    }
-}
-
-impl PySimulation {
-    fn advance(&mut self, inputs: &[[f64; 4]]) -> Result<bool, gracht_world::WorldError> {
-        let w = &self.world;
-        let mut placed = Vec::with_capacity(w.vessels.len());
-        for (i, d) in self.drivers.iter_mut().enumerate() {
-            let v = &w.vessels[i];
-            placed.push(match d {
-                Some(d) if v.is_active() => {
-                    let others: Vec<Seen> = w
-                        .vessels
-                        .iter()
-                        .enumerate()
-                        .filter(|(j, o)| *j != i && o.is_active())
-                        .map(|(_, o)| Seen {
-                            state: o.state,
-                            length_m: o.params.length_m,
-                        })
-                        .collect();
-                    Some(d.next(&w.map, &v.state, w.time_s, w.config.dt_s, &others))
-                }
-                _ => None,
-            });
-        }
-        let over = self.world.step_mixed(inputs, &placed)?.is_some();
-        self.observe();
-        if over {
-            self.rules.finish();
-        }
-        Ok(over)
-    }
-
-    /// Feeds the rules and the closest approaches with the vessels in the scene now.
-    fn observe(&mut self) {
-        let sailing: Vec<(AgentId, VesselState)> = self
-            .world
-            .vessels
-            .iter()
-            .filter(|v| v.is_active())
-            .map(|v| (v.id, v.state))
-            .collect();
-        self.rules.observe(&sailing);
-        let vs = &self.world.vessels;
-        for (i, a) in vs.iter().enumerate() {
-            if !a.is_active() {
-                continue;
-            }
-            for b in vs.iter().filter(|b| b.id != a.id && b.is_active()) {
-                let gap = a.hull().gap(&b.hull());
-                if gap < self.closest[i] {
-                    self.closest[i] = gap;
-                }
-            }
-        }
     }
 }
 

@@ -305,6 +305,9 @@ pub struct PlanFrame {
     pub vessels: Vec<VesselPlan>,
 }
 
+/// `plans.json` keeps every this many points of a planned trajectory (one per planner step).
+pub const PLAN_POINT_EVERY: usize = 5;
+
 /// `plans.json`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlansFile {

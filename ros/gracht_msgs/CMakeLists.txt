@@ -1,0 +1,13 @@
+cmake_minimum_required(VERSION 3.8)
+project(gracht_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/Thrusts.msg"
+  DEPENDENCIES std_msgs
+)
+
+ament_package()
