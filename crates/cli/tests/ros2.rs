@@ -29,8 +29,8 @@ fn text(o: &Output) -> String {
 
 const TINY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/tiny.toml");
 
-#[test]
-fn the_node_talks_to_cyclone_dds() {
+/// `roundtrip.py` against the node of `planner` settings; `late`: the deadline no plan meets.
+fn roundtrip(planner: &str, late: bool) {
     let Some(python) = common::python_with(&["cyclonedds"]) else {
         return;
     };
@@ -39,21 +39,26 @@ fn the_node_talks_to_cyclone_dds() {
     }
     let dir = tempfile::tempdir().unwrap();
     let config = dir.path().join("vessel0.toml");
+    let deadline = if late { "deadline_ms = 0.5\n" } else { "" };
     std::fs::write(
         &config,
-        "name = \"vessel0\"\nmap = \"prinsengracht\"\nmethod = \"ia-mppi-cvm\"\n\
-         [[neighbours]]\nname = \"vessel1\"\n\
-         [planner]\nn_samples = 256\nn_steps = 60\n",
+        format!(
+            "name = \"vessel0\"\nmap = \"prinsengracht\"\nmethod = \"ia-mppi-cvm\"\n{deadline}\
+             [[neighbours]]\nname = \"vessel1\"\n[planner]\n{planner}"
+        ),
     )
     .unwrap();
     let log = dir.path().join("node.log");
-    let argv: Vec<String> = vec![
+    let mut argv: Vec<String> = vec![
         python.display().to_string(),
         common::script("roundtrip.py").display().to_string(),
         env!("CARGO_BIN_EXE_gracht").into(),
         config.display().to_string(),
         log.display().to_string(),
     ];
+    if late {
+        argv.push("late".into());
+    }
     let o = common::isolated(&argv, 90);
     let node_log = std::fs::read_to_string(&log).unwrap_or_default();
     assert!(o.status.success(), "{}\nnode:\n{node_log}", text(&o));
@@ -67,6 +72,25 @@ fn the_node_talks_to_cyclone_dds() {
         summary["zero_thrusts_after_stale"].as_u64().unwrap() >= 3,
         "{summary}"
     );
+    // The node reports what it did when it is stopped (SIGTERM).
+    assert!(node_log.contains(" ticks: "), "{node_log}");
+    if late {
+        assert!(
+            summary["late_statuses"].as_u64().unwrap() >= 10,
+            "{summary}"
+        );
+    }
+}
+
+#[test]
+fn the_node_talks_to_cyclone_dds() {
+    roundtrip("n_samples = 256\nn_steps = 60\n", false);
+}
+
+#[test]
+fn a_late_plan_sends_the_previous_plans_continuation() {
+    // K = 4500, T = 100 on one thread never meets a deadline of 0.5 ms.
+    roundtrip("n_threads = 1\n", true);
 }
 
 #[test]

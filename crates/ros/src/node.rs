@@ -158,6 +158,8 @@ struct Plans {
     spare: Option<Command>,
     /// A plan is out and not back yet.
     pending: bool,
+    /// `previous` is a plan not yet published (its paths, markers and local goal).
+    unpublished: bool,
 }
 
 /// What one tick decided.
@@ -166,7 +168,6 @@ struct Decision {
     level: u8,
     message: String,
     late: bool,
-    fresh: bool,
 }
 
 /// The node, set up: subscriptions and publishers made, the planner's thread started.
@@ -281,6 +282,7 @@ impl RosNode {
                 previous: None,
                 spare: Some(Command::empty()),
                 pending: false,
+                unpublished: false,
             },
             report: NodeReport::default(),
             last_warning: None,
@@ -421,7 +423,6 @@ impl RosNode {
             level,
             message,
             late: false,
-            fresh: false,
         };
         let stale_after = self.config.stale_after_s;
         let Some(own) = self.own_fix else {
@@ -514,7 +515,6 @@ impl RosNode {
                 level: DiagnosticStatus::ERROR,
                 message: "stopped: the planner's thread has ended".into(),
                 late: false,
-                fresh: false,
             };
         }
         self.goal_sent = Some(goal);
@@ -532,7 +532,6 @@ impl RosNode {
                             level: DiagnosticStatus::ERROR,
                             message: format!("stopped: {e}"),
                             late: false,
-                            fresh: false,
                         }
                     }
                 }
@@ -548,7 +547,6 @@ impl RosNode {
                     level: DiagnosticStatus::ERROR,
                     message: "stopped: the planner's thread has ended".into(),
                     late: false,
-                    fresh: false,
                 }
             }
         }
@@ -560,6 +558,7 @@ impl RosNode {
             if let Some((_, old)) = self.plans.previous.replace((r.time_s, r.command)) {
                 self.plans.spare = Some(old);
             }
+            self.plans.unpublished = true;
         } else {
             // A failed step leaves its command as it was: keep it as the spare buffer, and
             // ask for the route again with the next plan.
@@ -575,7 +574,6 @@ impl RosNode {
                 level: DiagnosticStatus::ERROR,
                 message: "stopped: no plan".into(),
                 late: false,
-                fresh: false,
             };
         };
         self.report.planned += 1;
@@ -594,7 +592,6 @@ impl RosNode {
             level,
             message,
             late: false,
-            fresh: true,
         }
     }
 
@@ -613,7 +610,6 @@ impl RosNode {
             level: DiagnosticStatus::WARN,
             message: format!("late: {why}; sending the previous plan's continuation"),
             late: true,
-            fresh: false,
         }
     }
 
@@ -626,9 +622,13 @@ impl RosNode {
             header: Header::new(now, &body),
             force: d.thrust,
         });
-        if d.fresh
-            && let Some((_, c)) = &self.plans.previous
+        // A new plan (in time, or late and taken up now): its paths, markers and local goal,
+        // stamped with the tick it was planned for.
+        if self.plans.unpublished
+            && let Some((t, c)) = &self.plans.previous
         {
+            self.plans.unpublished = false;
+            let now = *t;
             let lg = self.frame.from_map(c.local_goal);
             let _ = self.out.local_goal.publish(PointStamped {
                 header: Header::new(now, frame),

@@ -3,8 +3,9 @@
 (`rt/...` topics, ROS 2's DDS type names), and must send back thrusts, its planned path and a
 status; when the ego's odometry stops, the node must stop the boat and say why.
 
-Usage: roundtrip.py GRACHT NODE_CONFIG.toml LOG — starts `GRACHT ros2 node --config ...`, runs
-the exchange, stops the node. Run inside a network namespace of its own (see common/mod.rs).
+Usage: roundtrip.py GRACHT NODE_CONFIG.toml LOG [late] — starts `GRACHT ros2 node --config
+...`, runs the exchange, stops the node. With `late` the config's deadline is too short for any
+plan: every tick must be reported late and the boat sail on the previous plans' continuations. Run inside a network namespace of its own (see common/mod.rs).
 Prints a JSON summary; exits 1 if a check fails."""
 
 import json
@@ -50,6 +51,7 @@ def odometry(t, x, y, heading, speed, frame="map", child="base_link"):
 
 def main():
     gracht, config, log = sys.argv[1], sys.argv[2], sys.argv[3]
+    late_mode = len(sys.argv) > 4 and sys.argv[4] == "late"
     node = subprocess.Popen(
         [gracht, "ros2", "node", "--config", config],
         stdout=open(log, "w"),
@@ -108,6 +110,8 @@ def main():
                     statuses.append((st.level, st.message))
                     if "stale odometry" in st.message and st.level == 2:
                         stale_seen += 1
+                    if st.message.startswith("late:") and st.level == 1:
+                        summary["late_statuses"] = summary.get("late_statuses", 0) + 1
             if stop_at is None and summary["moving_thrusts"] >= 15 and summary["paths"] >= 5:
                 stop_at = time.time()
             if stop_at is not None and stale_seen >= 3 and stopped_thrusts >= 3:
@@ -123,7 +127,10 @@ def main():
             failures.append("no planned path of 10 poses or more")
         if first_path_start is None or abs(first_path_start[0] - own[0]) > 3.0:
             failures.append(f"the plan does not start at the ego: {first_path_start}")
-        if summary["planning_statuses"] < 5:
+        if late_mode:
+            if summary.get("late_statuses", 0) < 10:
+                failures.append("fewer than 10 statuses `late`")
+        elif summary["planning_statuses"] < 5:
             failures.append("fewer than 5 statuses `planning`")
         if stale_seen < 3 or stopped_thrusts < 3:
             failures.append("the node did not stop the boat when its odometry stopped")
