@@ -3,9 +3,10 @@
 //! thrusts you give them, the others driven by their behaviour (replayed tracks, skippers,
 //! stubborn vessels). The Python `Simulation` and `gracht ros2 sim` are this type.
 
+use gracht_experiments::episode::place_driven;
 use gracht_experiments::metrics::RuleMonitor;
 use gracht_experiments::traffic::track_reader;
-use gracht_world::traffic::{Driver, Seen};
+use gracht_world::traffic::Driver;
 use gracht_world::{
     AgentId, Map, RegionTag, RouteConfig, RoutePlanner, Scenario, ScenarioFile, ScenarioRequest,
     SimConfig, VesselParams, VesselState, VesselStatus, World, WorldError, sample_scenario,
@@ -154,27 +155,8 @@ impl Simulation {
     /// One step of `dt_s`: `inputs` has a thrust per vessel (those of traffic and of vessels no
     /// longer sailing are ignored). Returns whether the episode is over.
     pub fn step(&mut self, inputs: &[[f64; 4]]) -> Result<bool, WorldError> {
-        let w = &self.world;
-        let mut placed = Vec::with_capacity(w.vessels.len());
-        for (i, d) in self.drivers.iter_mut().enumerate() {
-            let v = &w.vessels[i];
-            placed.push(match d {
-                Some(d) if v.is_active() => {
-                    let others: Vec<Seen> = w
-                        .vessels
-                        .iter()
-                        .enumerate()
-                        .filter(|(j, o)| *j != i && o.is_active())
-                        .map(|(_, o)| Seen {
-                            state: o.state,
-                            length_m: o.params.length_m,
-                        })
-                        .collect();
-                    Some(d.next(&w.map, &v.state, w.time_s, w.config.dt_s, &others))
-                }
-                _ => None,
-            });
-        }
+        let mut placed = Vec::with_capacity(self.world.vessels.len());
+        place_driven(&self.world, &mut self.drivers, &mut placed);
         let over = self.world.step_mixed(inputs, &placed)?.is_some();
         self.observe();
         if over {

@@ -70,6 +70,42 @@ struct Control<S> {
     detail: S,
 }
 
+/// The next state of every driven vessel that is sailing (`None` for the others), into
+/// `placed`: each driver sees the other sailing vessels as they are now. What
+/// [`World::step_mixed`] places instead of stepping their thruster model.
+pub fn place_driven(
+    world: &World,
+    drivers: &mut [Option<Driver>],
+    placed: &mut Vec<Option<VesselState>>,
+) {
+    placed.clear();
+    for (i, d) in drivers.iter_mut().enumerate() {
+        let v = &world.vessels[i];
+        placed.push(match d {
+            Some(d) if v.is_active() => {
+                let others: Vec<Seen> = world
+                    .vessels
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, o)| *j != i && o.is_active())
+                    .map(|(_, o)| Seen {
+                        state: o.state,
+                        length_m: o.params.length_m,
+                    })
+                    .collect();
+                Some(d.next(
+                    &world.map,
+                    &v.state,
+                    world.time_s,
+                    world.config.dt_s,
+                    &others,
+                ))
+            }
+            _ => None,
+        });
+    }
+}
+
 /// The episode loop shared by both modes: control, step, record, report, until an outcome.
 fn drive<S>(
     setup: &EpisodeSetup<'_>,
@@ -106,32 +142,7 @@ fn drive<S>(
         defence.acted += c.defence.acted;
         planner_ms.push(c.ms);
         if mixed {
-            placed.clear();
-            for (i, d) in drivers.iter_mut().enumerate() {
-                let v = &world.vessels[i];
-                placed.push(match d {
-                    Some(d) if v.is_active() => {
-                        let others: Vec<Seen> = world
-                            .vessels
-                            .iter()
-                            .enumerate()
-                            .filter(|(j, o)| *j != i && o.is_active())
-                            .map(|(_, o)| Seen {
-                                state: o.state,
-                                length_m: o.params.length_m,
-                            })
-                            .collect();
-                        Some(d.next(
-                            &world.map,
-                            &v.state,
-                            world.time_s,
-                            world.config.dt_s,
-                            &others,
-                        ))
-                    }
-                    _ => None,
-                });
-            }
+            place_driven(&world, &mut drivers, &mut placed);
         }
         let out = world.step_mixed(&c.inputs, &placed)?;
         if mixed {
