@@ -48,17 +48,10 @@ fn pose_json(p: Vec2, heading: f64) -> Value {
     })
 }
 
+/// The `i`-th vessel's colour, as gracht's pictures draw it.
 fn colour(i: usize) -> Value {
-    const C: [[f64; 3]; 6] = [
-        [0.12, 0.47, 0.71],
-        [1.0, 0.5, 0.05],
-        [0.17, 0.63, 0.17],
-        [0.84, 0.15, 0.16],
-        [0.58, 0.4, 0.74],
-        [0.55, 0.34, 0.29],
-    ];
-    let c = C[i % C.len()];
-    json!({"r": c[0], "g": c[1], "b": c[2], "a": 1.0})
+    let [r, g, b] = gracht_viz::style::vessel_colour(i).map(|c| f64::from(c) / 255.0);
+    json!({"r": r, "g": g, "b": b, "a": 1.0})
 }
 
 /// A JSON schema object with these typed properties.

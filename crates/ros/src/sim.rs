@@ -20,7 +20,7 @@ use crate::msgs::{Clock, Header, Odometry, PoseStamped, Thrusts, Time};
 use gracht_autopilot::simulation::{Simulation, status_word};
 use gracht_autopilot::{Autopilot, AutopilotConfig, Command, Neighbour, Observation};
 use gracht_world::log::{TrajectoryRecord, TrajectoryRecorder};
-use gracht_world::{AgentId, Map, Scenario, Vec2};
+use gracht_world::{AgentId, Map, Scenario};
 use ros2_client::{Publisher, Subscription};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
@@ -447,13 +447,5 @@ impl SimNode {
                 .collect(),
             wall_time_s,
         }
-    }
-}
-
-/// A map-frame point as the vessels' goal topic carries it.
-pub fn goal_pose(p: Vec2) -> PoseStamped {
-    PoseStamped {
-        header: Header::new(0.0, "map"),
-        pose: FrameConfig::default().pose_of(p, 0.0),
     }
 }
