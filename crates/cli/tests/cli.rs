@@ -301,6 +301,29 @@ fn run_rejects_bad_input_with_exit_2() {
         bad.to_str().unwrap(),
     ]));
     assert!(e.contains("bad.toml") && e.contains("lamda"), "{e}");
+    // The cooperation estimator's settings are checked like the others'.
+    std::fs::write(&bad, "[planner.cooperation]\nprior = 1.5\n").unwrap();
+    let e = assert_error(&gracht(&[
+        "run",
+        "--map",
+        "pg",
+        "--out",
+        out.to_str().unwrap(),
+        "--config",
+        bad.to_str().unwrap(),
+    ]));
+    assert!(e.contains("cooperation.prior"), "{e}");
+    std::fs::write(&bad, "[planner.cooperation]\npriors = 0.5\n").unwrap();
+    let e = assert_error(&gracht(&[
+        "run",
+        "--map",
+        "pg",
+        "--out",
+        out.to_str().unwrap(),
+        "--config",
+        bad.to_str().unwrap(),
+    ]));
+    assert!(e.contains("bad.toml") && e.contains("priors"), "{e}");
     // Open crossing has no high regions.
     let e = assert_error(&gracht(&[
         "run",

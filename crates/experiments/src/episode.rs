@@ -2,7 +2,7 @@
 //! the vessels that are not autonomous are driven by their behaviour (`gracht_world::traffic`).
 
 use crate::error::ExperimentError;
-use gracht_mppi::cooperation::{CooperationConfig, CooperationEstimator};
+use gracht_mppi::cooperation::CooperationEstimator;
 use gracht_mppi::defence::DefenceConfig;
 use gracht_mppi::navigator::{
     Coupling, GoalEstimator, NavScene, NavStep, Navigator, SeenVessel, StepForecasts,
@@ -273,7 +273,7 @@ pub fn navigator_for(
             ..cfg.clone()
         };
         (
-            Some(CooperationEstimator::new(CooperationConfig::default())),
+            Some(CooperationEstimator::new(cfg.cooperation.clone())),
             Some(Planner::for_map(probe_cfg, cost.clone(), params, map)?),
         )
     } else {

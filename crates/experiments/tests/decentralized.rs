@@ -331,6 +331,62 @@ fn cooperation_aware_planning_does_not_count_on_a_stubborn_vessel() {
     assert!(trusted > 100);
 }
 
+/// The estimator's settings come from the planner's configuration (`[planner.cooperation]`): with
+/// a prior above `react_above` a stubborn vessel is planned jointly from the first step, and its
+/// estimate falls as it is seen not to react.
+#[test]
+fn the_cooperation_settings_reach_the_estimator() {
+    let (map, p, mut scenario) = head_on_scenario(0.1);
+    scenario.vessels[1].behaviour =
+        gracht_world::traffic::Behaviour::Stubborn(gracht_world::traffic::SkipperConfig::default());
+    let mut planner = PlannerConfig {
+        n_samples: 768,
+        seed: 7,
+        ..PlannerConfig::default()
+    };
+    planner.cooperation.prior = 0.9;
+    planner.validate().unwrap();
+    let (sim, cost) = (SimConfig::default(), CostConfig::default());
+    let setup = EpisodeSetup {
+        map: map.clone(),
+        params: &p,
+        sim: &sim,
+        planner: &planner,
+        cost: &cost,
+        scenario: &scenario,
+    };
+    let mut seen: Vec<(f64, bool)> = Vec::new();
+    let (r, _) = run_method(
+        &setup,
+        &Method::parse("ia-mppi-cvm").unwrap(),
+        TrajectoryRecorder::default(),
+        |_, view| {
+            if let StepView::Navigation(steps) = view {
+                for s in steps.iter().filter(|s| s.id == 0) {
+                    seen.extend(
+                        s.cooperation
+                            .iter()
+                            .filter(|c| c.0 == 1)
+                            .map(|c| (c.1, c.2)),
+                    );
+                }
+            }
+        },
+    )
+    .unwrap();
+    assert!(
+        matches!(r.outcome, Outcome::Success { .. }),
+        "{}",
+        r.outcome
+    );
+    let first = seen.first().copied().unwrap();
+    assert!(first.1 && first.0 > 0.85, "first estimate {first:?}");
+    // The evidence goes against it (with the default prior of 0.3 the same vessel falls below
+    // 0.05 and is never planned jointly: the test above).
+    let lowest = seen.iter().map(|c| c.0).fold(1.0, f64::min);
+    assert!(lowest < 0.8, "lowest cooperation {lowest}");
+}
+
 /// The last line of defence: a stubborn vessel bearing down head-on, 14 m away at 1.5 m/s each.
 /// The joint plan counts on it to share the avoidance and keeps less than the margin against its
 /// constant-velocity track: the check fires and the ego takes a plan that keeps a wider gap.

@@ -61,6 +61,9 @@ pub struct PlannerConfig {
     pub goal_sight_margin_m: f64,
     /// Arc-length step of the search for the local goal in sight, m (default: 0.5).
     pub goal_sight_step_m: f64,
+    /// The cooperation estimator of cooperation-aware planning (`ia-mppi-*`, `ca-mppi-*`):
+    /// `[planner.cooperation]` in a config file (crate::cooperation; defaults there).
+    pub cooperation: crate::cooperation::CooperationConfig,
 }
 
 impl Default for PlannerConfig {
@@ -80,6 +83,7 @@ impl Default for PlannerConfig {
             field_resolution_m: 0.2,
             goal_sight_margin_m: 2.0,
             goal_sight_step_m: 0.5,
+            cooperation: crate::cooperation::CooperationConfig::default(),
         }
     }
 }
@@ -173,6 +177,9 @@ impl PlannerConfig {
                 format!("must be in [1, 4096], got {}", self.block_size),
             ));
         }
+        self.cooperation
+            .validate()
+            .map_err(|m| bad("planner.cooperation", m))?;
         Ok(())
     }
 
