@@ -41,8 +41,8 @@ enum Command {
     /// Generate, inspect, validate and merge the vessel trajectory dataset.
     #[command(subcommand)]
     Dataset(dataset::DatasetCommand),
-    /// Run an experiment suite: the paper's (high, low, decoupled), mixed traffic (mixed) or
-    /// recorded real traffic (real); every method on the same experiments; writes runs.csv,
+    /// Run an experiment suite: the paper's (high, low, decoupled), mixed traffic (mixed),
+    /// recorded real traffic (real) or dense traffic (dense); every method on the same experiments; writes runs.csv,
     /// table.md, box plots.
     Suite(suite::SuiteArgs),
     /// Train and evaluate the learned predictor (LBM).

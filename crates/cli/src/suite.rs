@@ -19,12 +19,14 @@ pub struct SuiteArgs {
     /// among two replayed, skipper or stubborn ones, the kinds in turn); `real`: the scenario
     /// files given after it (recorded traffic around autonomous vessels, e.g.
     /// scenarios/real/*.toml), every method on each, with each encounter's closest approach and
-    /// time to collision; or `merge`: join the shard folders given after
+    /// time to collision; `dense`: the same for scenario files of many autonomous vessels in one
+    /// junction, bridge or narrow canal (scenarios/dense/*.toml), every planning method by
+    /// default, encounters between autonomous vessels included; or `merge`: join the shard folders given after
     /// it into --out; or `report`: tables, paired comparisons and box plots of the finished suite
     /// folders given after it, into --out.
     pub suite: String,
     /// With `merge`: the shard folders (from `--shard i/n`); with `report`: suite folders; with
-    /// `real`: scenario files.
+    /// `real` and `dense`: scenario files.
     pub shards: Vec<PathBuf>,
     /// Run only the episodes (experiment × method, in plan order) whose number k has
     /// k mod n = i, or `slurm`: the shard of this Slurm array task (SLURM_ARRAY_TASK_ID of
@@ -176,7 +178,7 @@ pub fn run(a: SuiteArgs) -> Result<()> {
     if a.suite == "report" {
         return report(&a);
     }
-    if a.suite == "real" {
+    if a.suite == "real" || a.suite == "dense" {
         return real(&a);
     }
     if !a.shards.is_empty() {
@@ -258,13 +260,31 @@ pub const REAL_METHODS: [&str; 4] = [
     "mppi-lbm",
 ];
 
-/// `gracht suite real SCENARIO.toml… --out DIR`: recorded traffic replayed around autonomous
-/// vessels, every method on every scenario file (`gracht_experiments::suite::real`).
+/// The methods of `gracht suite dense` by default: every planning method there is — centralized
+/// IA-MPPI, the recommended (cooperation-aware with the defence) and the paper's joint IA-MPPI
+/// with each estimator, decoupled MPPI with each forecast.
+pub const DENSE_METHODS: [&str; 8] = [
+    "centralized",
+    "ia-mppi-lbm",
+    "ia-mppi-cvm",
+    "ia-mppi-comm",
+    "ia-mppi-joint-lbm",
+    "ia-mppi-joint-cvm",
+    "mppi-lbm",
+    "mppi-cvm",
+];
+
+/// `gracht suite real|dense SCENARIO.toml… --out DIR`: recorded traffic replayed around
+/// autonomous vessels (`real`), or many autonomous vessels in one junction, bridge or narrow
+/// canal (`dense`), every method on every scenario file (`gracht_experiments::suite::real`).
 fn real(a: &SuiteArgs) -> Result<()> {
     use gracht_experiments::suite::real::{self, RealRow, RealSuiteConfig};
+    let dense = a.suite == real::DENSE;
+    let suite = a.suite.as_str();
     if a.shards.is_empty() {
+        let shipped = if dense { "dense" } else { "real" };
         anyhow::bail!(
-            "gracht suite real SCENARIO.toml… --out DIR: give the scenario files (the repository's are scenarios/real/*.toml)"
+            "gracht suite {suite} SCENARIO.toml… --out DIR: give the scenario files (the repository's are scenarios/{shipped}/*.toml)"
         );
     }
     for (what, given) in [
@@ -276,7 +296,7 @@ fn real(a: &SuiteArgs) -> Result<()> {
     ] {
         if given {
             anyhow::bail!(
-                "{what} is not for `gracht suite real`: its scenario files decide the episodes"
+                "{what} is not for `gracht suite {suite}`: its scenario files decide the episodes"
             );
         }
     }
@@ -290,10 +310,15 @@ fn real(a: &SuiteArgs) -> Result<()> {
         .context("command line")?;
     let methods: Vec<String> = match &a.methods {
         Some(m) => m.iter().map(|s| s.trim().to_string()).collect(),
+        None if dense => DENSE_METHODS.iter().map(|s| s.to_string()).collect(),
         None => REAL_METHODS.iter().map(|s| s.to_string()).collect(),
     };
     let names: Vec<&str> = methods.iter().map(String::as_str).collect();
     let predictors = crate::config::predictor_options(a.model.as_deref(), &names)?;
+    let parsed: Vec<gracht_experiments::Method> = names
+        .iter()
+        .map(|m| gracht_experiments::Method::parse_with(m, &predictors))
+        .collect::<Result<_, _>>()?;
     let mut scenarios = Vec::new();
     for p in &a.shards {
         scenarios.push(real::load_scenario(p, &run_cfg.vessel)?);
@@ -309,7 +334,7 @@ fn real(a: &SuiteArgs) -> Result<()> {
         }
     }
     let cfg = RealSuiteConfig {
-        suite: "real".into(),
+        suite: suite.into(),
         scenarios: a.shards.clone(),
         methods,
         sim: run_cfg.sim.clone(),
@@ -317,7 +342,10 @@ fn real(a: &SuiteArgs) -> Result<()> {
         cost: run_cfg.cost.clone(),
         predictors,
     };
-    let total = scenarios.len() * cfg.methods.len();
+    let total = scenarios
+        .iter()
+        .map(|s| parsed.iter().filter(|m| real::applies(s, m)).count())
+        .sum::<usize>();
     let bar = progress::bar(total as u64, "episodes", a.quiet);
     let counts = OutcomeCounts::default();
     let progress = |row: &RealRow| {
@@ -343,7 +371,7 @@ fn real(a: &SuiteArgs) -> Result<()> {
     bar.finish_and_clear();
     print_table(&a.out)?;
     crate::say!(
-        "suite real in {}: {} episodes in {:.1} s; wrote runs.csv, encounters.csv, table.md, trajectories/, config.toml",
+        "suite {suite} in {}: {} episodes in {:.1} s; wrote runs.csv, encounters.csv, table.md, trajectories/, config.toml",
         a.out.display(),
         rows.len(),
         t0.elapsed().as_secs_f64()

@@ -486,3 +486,98 @@ fn the_real_traffic_suite_sails_the_repository_scenarios_and_tabulates_the_encou
     assert!(!o.status.success());
     assert!(stderr(&o).contains("nowhere.toml"), "{}", stderr(&o));
 }
+
+/// The dense suite: scenario files of many autonomous vessels; its encounters include pairs of
+/// autonomous vessels, centralized IA-MPPI sails the scenarios whose vessels are all autonomous
+/// (and no row for one with a stubborn boat), and the per-method summary is in the table. The
+/// real suite refuses centralized planning.
+#[test]
+fn the_dense_suite_counts_encounters_between_autonomous_vessels_and_sails_centralized_where_it_can()
+{
+    let dir = tempfile::tempdir().unwrap();
+    let three = dir.path().join("three.toml");
+    std::fs::write(
+        &three,
+        "map = \"open-crossing\"\n\
+         [[vessels]]\nstart = [10.0, 30.0]\ngoal = [50.0, 30.0]\n\
+         [[vessels]]\nstart = [30.0, 10.0]\ngoal = [30.0, 50.0]\n\
+         [[vessels]]\nstart = [50.0, 34.0]\ngoal = [10.0, 34.0]\n",
+    )
+    .unwrap();
+    let mixed = dir.path().join("mixed.toml");
+    std::fs::write(
+        &mixed,
+        "map = \"open-crossing\"\n\
+         [[vessels]]\nstart = [10.0, 30.0]\ngoal = [50.0, 30.0]\n\
+         [[vessels]]\nkind = \"stubborn\"\nstart = [50.0, 30.0]\ngoal = [10.0, 30.0]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("dense");
+    let o = gracht(&[
+        "suite",
+        "dense",
+        three.to_str().unwrap(),
+        mixed.to_str().unwrap(),
+        "--methods",
+        "centralized,mppi-cvm",
+        "--config",
+        TINY,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let rows: Vec<&str> = runs.lines().skip(1).collect();
+    assert_eq!(rows.len(), 3, "{runs}");
+    assert!(rows[0].starts_with("three,centralized,"), "{runs}");
+    assert!(rows[1].starts_with("three,mppi-cvm,"), "{runs}");
+    assert!(rows[2].starts_with("mixed,mppi-cvm,"), "{runs}");
+    let enc = std::fs::read_to_string(out.join("encounters.csv")).unwrap();
+    // The three autonomous vessels of `three` meet each other: every pair once, lower id first.
+    for method in ["centralized", "mppi-cvm"] {
+        let pairs: Vec<(u32, u32)> = enc
+            .lines()
+            .filter(|l| l.starts_with(&format!("three,{method},")))
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                (f[2].parse().unwrap(), f[3].parse().unwrap())
+            })
+            .collect();
+        assert_eq!(pairs, vec![(0, 1), (0, 2), (1, 2)], "{enc}");
+    }
+    assert!(
+        enc.lines().any(|l| l.starts_with("mixed,mppi-cvm,0,1,")),
+        "{enc}"
+    );
+    let table = std::fs::read_to_string(out.join("table.md")).unwrap();
+    assert!(table.contains("## Per method"), "{table}");
+    let (_, per_method) = table.split_once("## Per method").unwrap();
+    let line = per_method
+        .lines()
+        .find(|l| l.starts_with("| centralized IA-MPPI |"))
+        .unwrap_or_else(|| panic!("{table}"));
+    let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+    // One scenario sailed (won, deadlocked or collided), its three vessels.
+    let sdc: usize = cells[2]
+        .split(" / ")
+        .map(|n| n.parse::<usize>().unwrap())
+        .sum();
+    assert_eq!(sdc, 1, "{line}");
+    assert!(cells[3].ends_with("/ 3"), "{line}");
+    // The real suite's recorded boats cannot be steered.
+    let o = gracht(&[
+        "suite",
+        "real",
+        three.to_str().unwrap(),
+        "--methods",
+        "centralized",
+        "--config",
+        TINY,
+        "--out",
+        dir.path().join("real").to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("centralized"), "{}", stderr(&o));
+}

@@ -1,9 +1,11 @@
-//! The real-traffic suite (`gracht suite real`): scenario files that replay recorded boats around
-//! autonomous vessels, every method on every file, with each encounter's closest approach and
-//! time to collision in the table.
+//! The scenario-file suites: `gracht suite real` (scenario files that replay recorded boats
+//! around autonomous vessels) and `gracht suite dense` (many autonomous vessels in one junction,
+//! bridge or narrow canal: where planning jointly should pay), every method on every file, with
+//! each encounter's closest approach and time to collision in the table.
 //!
 //! An *encounter* is an autonomous vessel and a vessel that is not autonomous whose hulls came
-//! within [`ENCOUNTER_GAP_M`] of each other. Per encounter: the closest approach (the smallest gap
+//! within [`ENCOUNTER_GAP_M`] of each other — and in the dense suite also two autonomous vessels
+//! (each pair once, the lower id first). Per encounter: the closest approach (the smallest gap
 //! between the hulls, m, and when) and the smallest time to collision — at every frame, how long
 //! until the hulls would touch if both held their velocity (searched over [`TTC_HORIZON_S`];
 //! none when they would not within it; 0 at a collision). Rows are kept per scenario and method
@@ -29,6 +31,9 @@ use std::sync::{Arc, Mutex};
 pub const ENCOUNTER_GAP_M: f64 = 20.0;
 /// How far ahead the time to collision is searched, s.
 pub const TTC_HORIZON_S: f64 = 10.0;
+
+/// The name of the dense suite in its `config.toml`.
+pub const DENSE: &str = "dense";
 
 /// A scenario file, loaded: its map, vessel preset and vessels.
 #[derive(Clone, Debug)]
@@ -96,6 +101,12 @@ pub struct RealSuiteConfig {
 }
 
 impl RealSuiteConfig {
+    /// The dense suite (`suite = "dense"`): encounters between autonomous vessels count too, and
+    /// centralized planning sails the scenarios whose vessels are all autonomous.
+    pub fn dense(&self) -> bool {
+        self.suite == DENSE
+    }
+
     /// The settings that decide the episodes (not which scenarios and methods are selected).
     fn same_episodes(&self, other: &RealSuiteConfig) -> bool {
         self.sim == other.sim
@@ -156,12 +167,14 @@ impl RealRow {
     }
 }
 
-/// The encounters of an episode from its records (every vessel every frame).
+/// The encounters of an episode from its records (every vessel every frame); with
+/// `between_autonomous`, pairs of autonomous vessels too (the dense suite).
 pub fn encounters(
     records: &[TrajectoryRecord],
     scenario: &Scenario,
     params: &VesselParams,
     dt_s: f64,
+    between_autonomous: bool,
 ) -> Vec<Encounter> {
     let own: BTreeMap<AgentId, (bool, VesselParams)> = scenario
         .vessels
@@ -200,10 +213,10 @@ pub fn encounters(
             let Some((_, pa)) = own.get(&a.vessel_id) else {
                 continue;
             };
-            for o in frame
-                .iter()
-                .filter(|r| own.get(&r.vessel_id).is_some_and(|o| !o.0))
-            {
+            for o in frame.iter().filter(|r| {
+                own.get(&r.vessel_id)
+                    .is_some_and(|o| !o.0 || (between_autonomous && r.vessel_id > a.vessel_id))
+            }) {
                 let Some((_, po)) = own.get(&o.vessel_id) else {
                     continue;
                 };
@@ -284,7 +297,13 @@ pub fn run_real_one(
         arrived: time_s.iter().flatten().count(),
         time_s,
         rule_violations: metrics.rule_violations(),
-        encounters: encounters(&result.records, &s.scenario, &s.params, cfg.sim.dt_s),
+        encounters: encounters(
+            &result.records,
+            &s.scenario,
+            &s.params,
+            cfg.sim.dt_s,
+            cfg.dense(),
+        ),
         defence: result.defence.map(|d| (d.fired, d.acted)),
         planner_ms: result.planner_ms.iter().sum::<f64>() / result.planner_ms.len().max(1) as f64,
         wall_s,
@@ -296,9 +315,20 @@ fn row_path(dir: &Path, scenario: &str, method: &str) -> PathBuf {
     dir.join("rows").join(format!("{scenario}.{method}.json"))
 }
 
+/// Whether `method` can sail `s`: centralized planning steers every vessel, so only a scenario
+/// whose vessels are all autonomous.
+pub fn applies(s: &RealScenario, method: &Method) -> bool {
+    !matches!(method, Method::Centralized)
+        || s.scenario
+            .vessels
+            .iter()
+            .all(|v| v.behaviour.kind().is_autonomous())
+}
+
 /// Sails every scenario with every method not yet in `dir`, writes `runs.csv`,
 /// `encounters.csv` and `table.md`, and returns every row (scenario order, then method order).
-/// `progress` sees each row as it is finished.
+/// In the dense suite centralized planning sails only the scenarios it [`applies`] to (no row for
+/// the others). `progress` sees each row as it is finished.
 pub fn run_real_suite(
     dir: &Path,
     cfg: &RealSuiteConfig,
@@ -308,7 +338,7 @@ pub fn run_real_suite(
     let mut methods = Vec::new();
     for m in &cfg.methods {
         let method = Method::parse_with(m, &cfg.predictors)?;
-        if matches!(method, Method::Centralized) {
+        if matches!(method, Method::Centralized) && !cfg.dense() {
             return Err(ExperimentError::Invalid(
                 "the real suite's recorded boats cannot be steered: centralized planning does not apply (use ia-mppi-cvm, ia-mppi-lbm, mppi-lbm, …)".into(),
             ));
@@ -324,7 +354,7 @@ pub fn run_real_suite(
     let todo: Vec<(&RealScenario, &Method)> = scenarios
         .iter()
         .flat_map(|s| methods.iter().map(move |m| (s, m)))
-        .filter(|(s, m)| !row_path(dir, &s.name, m.name()).exists())
+        .filter(|(s, m)| applies(s, m) && !row_path(dir, &s.name, m.name()).exists())
         .collect();
     let failed: Mutex<Option<ExperimentError>> = Mutex::new(None);
     todo.par_iter().for_each(|(s, m)| {
@@ -359,12 +389,12 @@ pub fn run_real_suite(
     }
     let mut rows = Vec::new();
     for s in scenarios {
-        for m in &methods {
+        for m in methods.iter().filter(|m| applies(s, m)) {
             let p = row_path(dir, &s.name, m.name());
             rows.push(super::rows::read_row(&p)?);
         }
     }
-    write_tables(dir, &rows)?;
+    write_tables(dir, &rows, cfg.dense())?;
     Ok(rows)
 }
 
@@ -372,8 +402,80 @@ fn opt(x: Option<f64>, digits: usize) -> String {
     x.map(|v| format!("{v:.digits$}")).unwrap_or_default()
 }
 
-/// `runs.csv`, `encounters.csv` and `table.md` of the rows.
-pub fn write_tables(dir: &Path, rows: &[RealRow]) -> Result<(), ExperimentError> {
+/// Per method over every scenario it sailed: outcomes, vessels arrived, the mean time per
+/// vessel over the scenarios that every method of the rows sailed and won (so that the methods
+/// are compared on the same vessels), the closest gap, the smallest TTC, rule violations and the defence.
+pub fn summary_markdown(rows: &[RealRow]) -> String {
+    let mut methods: Vec<&str> = Vec::new();
+    for r in rows {
+        if !methods.contains(&r.method.as_str()) {
+            methods.push(&r.method);
+        }
+    }
+    let won_by_all = |scenario: &str| {
+        methods.iter().all(|m| {
+            rows.iter()
+                .find(|r| r.scenario == scenario && r.method == *m)
+                .is_some_and(|r| r.outcome == OutcomeKind::Success)
+        })
+    };
+    let mut common: Vec<&str> = Vec::new();
+    for r in rows {
+        if !common.contains(&r.scenario.as_str()) && won_by_all(&r.scenario) {
+            common.push(&r.scenario);
+        }
+    }
+    let mut md = format!(
+        "| Method | Scenarios won / deadlocked / collided | Vessels arrived | Time / vessel ({} scenarios every method won) | Closest gap | Min. TTC | Rule viol. | Defence fired / acted | Planner ms / step |\n|---|---|---|---|---|---|---|---|---|\n",
+        common.len()
+    );
+    for m in &methods {
+        let own: Vec<&RealRow> = rows.iter().filter(|r| r.method == *m).collect();
+        let count = |k: OutcomeKind| own.iter().filter(|r| r.outcome == k).count();
+        let (s, d) = (count(OutcomeKind::Success), count(OutcomeKind::Deadlock));
+        let c = own.len() - s - d;
+        let times: Vec<f64> = own
+            .iter()
+            .filter(|r| common.contains(&r.scenario.as_str()))
+            .flat_map(|r| r.time_s.iter().flatten().copied())
+            .collect();
+        let gap = own
+            .iter()
+            .filter_map(|r| r.closest().0)
+            .min_by(f64::total_cmp);
+        let ttc = own
+            .iter()
+            .filter_map(|r| r.closest().1)
+            .min_by(f64::total_cmp);
+        let defence = own
+            .iter()
+            .filter_map(|r| r.defence)
+            .reduce(|a, b| (a.0 + b.0, a.1 + b.1));
+        md.push_str(&format!(
+            "| {} | {s} / {d} / {c} | {} / {} | {} | {} | {} | {} | {} | {:.1} |\n",
+            method_label(m),
+            own.iter().map(|r| r.arrived).sum::<usize>(),
+            own.iter().map(|r| r.autonomous).sum::<usize>(),
+            if times.is_empty() {
+                "—".into()
+            } else {
+                format!("{:.1} s", times.iter().sum::<f64>() / times.len() as f64)
+            },
+            gap.map(|g| format!("{g:.2} m")).unwrap_or("—".into()),
+            ttc.map(|t| format!("{t:.1} s")).unwrap_or("—".into()),
+            own.iter().map(|r| r.rule_violations).sum::<usize>(),
+            defence
+                .map(|(f, a)| format!("{f} / {a}"))
+                .unwrap_or("—".into()),
+            own.iter().map(|r| r.planner_ms).sum::<f64>() / own.len().max(1) as f64,
+        ));
+    }
+    md
+}
+
+/// `runs.csv`, `encounters.csv` and `table.md` of the rows; `dense`: the dense suite's (its
+/// encounters include pairs of autonomous vessels).
+pub fn write_tables(dir: &Path, rows: &[RealRow], dense: bool) -> Result<(), ExperimentError> {
     let mut runs = String::from(
         "scenario,method,outcome,sim_time_s,autonomous,arrived,time_s,rule_violations,encounters,min_gap_m,min_ttc_s,defence_fired,defence_acted\n",
     );
@@ -440,8 +542,14 @@ pub fn write_tables(dir: &Path, rows: &[RealRow]) -> Result<(), ExperimentError>
                 .unwrap_or("—".into()),
         ));
     }
+    let who = if dense {
+        "an autonomous vessel and any other vessel (two autonomous ones: each pair once)"
+    } else {
+        "an autonomous vessel and a recorded boat"
+    };
     md.push_str(&format!(
-        "\nEncounters: an autonomous vessel and a recorded boat whose hulls came within {ENCOUNTER_GAP_M} m. Closest gap: the smallest gap between their hulls over the episode; min. TTC: the smallest time until the hulls would touch if both held their velocity (searched over {TTC_HORIZON_S} s; — never). Per encounter in `encounters.csv`; definitions in gracht's docs/metrics.md.\n"
+        "\nEncounters: {who} whose hulls came within {ENCOUNTER_GAP_M} m. Closest gap: the smallest gap between their hulls over the episode; min. TTC: the smallest time until the hulls would touch if both held their velocity (searched over {TTC_HORIZON_S} s; — never). Per encounter in `encounters.csv`; definitions in gracht's docs/metrics.md.\n\n## Per method\n\n{}",
+        summary_markdown(rows)
     ));
     write_atomic(&dir.join("runs.csv"), runs.as_bytes())?;
     write_atomic(&dir.join("encounters.csv"), enc.as_bytes())?;
