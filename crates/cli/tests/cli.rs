@@ -290,40 +290,31 @@ fn run_rejects_bad_input_with_exit_2() {
     ]));
     assert!(e.contains("middle"), "{e}");
     let bad = dir.path().join("bad.toml");
-    std::fs::write(&bad, "[planner]\nlamda = 1.0\n").unwrap();
-    let e = assert_error(&gracht(&[
-        "run",
-        "--map",
-        "pg",
-        "--out",
-        out.to_str().unwrap(),
-        "--config",
-        bad.to_str().unwrap(),
-    ]));
-    assert!(e.contains("bad.toml") && e.contains("lamda"), "{e}");
-    // The cooperation estimator's settings are checked like the others'.
-    std::fs::write(&bad, "[planner.cooperation]\nprior = 1.5\n").unwrap();
-    let e = assert_error(&gracht(&[
-        "run",
-        "--map",
-        "pg",
-        "--out",
-        out.to_str().unwrap(),
-        "--config",
-        bad.to_str().unwrap(),
-    ]));
-    assert!(e.contains("cooperation.prior"), "{e}");
-    std::fs::write(&bad, "[planner.cooperation]\npriors = 0.5\n").unwrap();
-    let e = assert_error(&gracht(&[
-        "run",
-        "--map",
-        "pg",
-        "--out",
-        out.to_str().unwrap(),
-        "--config",
-        bad.to_str().unwrap(),
-    ]));
-    assert!(e.contains("bad.toml") && e.contains("priors"), "{e}");
+    // An unknown key names the file and the key; a bad value of the cooperation estimator's
+    // settings (checked like the others') names its key.
+    for (text, names) in [
+        ("[planner]\nlamda = 1.0\n", &["bad.toml", "lamda"][..]),
+        (
+            "[planner.cooperation]\nprior = 1.5\n",
+            &["cooperation.prior"][..],
+        ),
+        (
+            "[planner.cooperation]\npriors = 0.5\n",
+            &["bad.toml", "priors"][..],
+        ),
+    ] {
+        std::fs::write(&bad, text).unwrap();
+        let e = assert_error(&gracht(&[
+            "run",
+            "--map",
+            "pg",
+            "--out",
+            out.to_str().unwrap(),
+            "--config",
+            bad.to_str().unwrap(),
+        ]));
+        assert!(names.iter().all(|n| e.contains(n)), "{text}: {e}");
+    }
     // Open crossing has no high regions.
     let e = assert_error(&gracht(&[
         "run",

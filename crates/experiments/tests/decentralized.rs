@@ -251,32 +251,25 @@ fn each_vessel_is_forecast_once_per_step_for_all_navigators() {
     assert_eq!(shared.records, plain.records);
 }
 
-/// Cooperation-aware planning (`ca-mppi-*`): a stubborn vessel that holds its course head-on is
-/// seen not to react and is planned as a fixed obstacle on its forecast, and the ego gets past
-/// it; vessels that communicate are trusted outright.
-#[test]
-fn cooperation_aware_planning_does_not_count_on_a_stubborn_vessel() {
+/// The head-on scenario with vessel 1 stubborn, sailed by `method` with `planner`: the outcome and
+/// vessel 0's estimates of vessel 1, step by step (time, estimate, planned jointly).
+fn stubborn_head_on(planner: &PlannerConfig, method: &str) -> (Outcome, Vec<(f64, f64, bool)>) {
     let (map, p, mut scenario) = head_on_scenario(0.1);
     scenario.vessels[1].behaviour =
         gracht_world::traffic::Behaviour::Stubborn(gracht_world::traffic::SkipperConfig::default());
-    let planner = PlannerConfig {
-        n_samples: 768,
-        seed: 7,
-        ..PlannerConfig::default()
-    };
     let (sim, cost) = (SimConfig::default(), CostConfig::default());
     let setup = EpisodeSetup {
-        map: map.clone(),
+        map,
         params: &p,
         sim: &sim,
-        planner: &planner,
+        planner,
         cost: &cost,
         scenario: &scenario,
     };
     let mut seen: Vec<(f64, f64, bool)> = Vec::new();
     let (r, _) = run_method(
         &setup,
-        &Method::parse("ca-mppi-cvm").unwrap(),
+        &Method::parse(method).unwrap(),
         TrajectoryRecorder::default(),
         |world, view| {
             if let StepView::Navigation(steps) = view {
@@ -291,22 +284,38 @@ fn cooperation_aware_planning_does_not_count_on_a_stubborn_vessel() {
         },
     )
     .unwrap();
-    assert!(
-        matches!(r.outcome, Outcome::Success { .. }),
-        "{}",
-        r.outcome
-    );
+    (r.outcome, seen)
+}
+
+/// Cooperation-aware planning (`ca-mppi-*`): a stubborn vessel that holds its course head-on is
+/// seen not to react and is planned as a fixed obstacle on its forecast, and the ego gets past
+/// it; vessels that communicate are trusted outright.
+#[test]
+fn cooperation_aware_planning_does_not_count_on_a_stubborn_vessel() {
+    let planner = PlannerConfig {
+        n_samples: 768,
+        seed: 7,
+        ..PlannerConfig::default()
+    };
+    let (outcome, seen) = stubborn_head_on(&planner, "ca-mppi-cvm");
+    assert!(matches!(outcome, Outcome::Success { .. }), "{outcome}");
     assert!(seen.len() > 100, "{}", seen.len());
     // Never planned jointly: it never reacted as the joint plan expected.
     assert!(seen.iter().all(|(_, _, reacts)| !reacts), "{seen:?}");
     let lowest = seen.iter().map(|s| s.1).fold(1.0, f64::min);
     assert!(lowest < 0.05, "lowest cooperation {lowest}");
 
+    let (map, p, _) = head_on_scenario(0.1);
+    let (sim, cost) = (SimConfig::default(), CostConfig::default());
     // Two autonomous vessels that communicate: each trusts the other.
     let (_, _, scenario) = head_on_scenario(0.1);
     let setup = EpisodeSetup {
+        map,
+        params: &p,
+        sim: &sim,
+        planner: &planner,
+        cost: &cost,
         scenario: &scenario,
-        ..setup
     };
     let mut trusted = 0;
     let (r, _) = run_method(
@@ -336,9 +345,6 @@ fn cooperation_aware_planning_does_not_count_on_a_stubborn_vessel() {
 /// estimate falls as it is seen not to react.
 #[test]
 fn the_cooperation_settings_reach_the_estimator() {
-    let (map, p, mut scenario) = head_on_scenario(0.1);
-    scenario.vessels[1].behaviour =
-        gracht_world::traffic::Behaviour::Stubborn(gracht_world::traffic::SkipperConfig::default());
     let mut planner = PlannerConfig {
         n_samples: 768,
         seed: 7,
@@ -346,44 +352,13 @@ fn the_cooperation_settings_reach_the_estimator() {
     };
     planner.cooperation.prior = 0.9;
     planner.validate().unwrap();
-    let (sim, cost) = (SimConfig::default(), CostConfig::default());
-    let setup = EpisodeSetup {
-        map: map.clone(),
-        params: &p,
-        sim: &sim,
-        planner: &planner,
-        cost: &cost,
-        scenario: &scenario,
-    };
-    let mut seen: Vec<(f64, bool)> = Vec::new();
-    let (r, _) = run_method(
-        &setup,
-        &Method::parse("ia-mppi-cvm").unwrap(),
-        TrajectoryRecorder::default(),
-        |_, view| {
-            if let StepView::Navigation(steps) = view {
-                for s in steps.iter().filter(|s| s.id == 0) {
-                    seen.extend(
-                        s.cooperation
-                            .iter()
-                            .filter(|c| c.0 == 1)
-                            .map(|c| (c.1, c.2)),
-                    );
-                }
-            }
-        },
-    )
-    .unwrap();
-    assert!(
-        matches!(r.outcome, Outcome::Success { .. }),
-        "{}",
-        r.outcome
-    );
-    let first = seen.first().copied().unwrap();
-    assert!(first.1 && first.0 > 0.85, "first estimate {first:?}");
+    let (outcome, seen) = stubborn_head_on(&planner, "ia-mppi-cvm");
+    assert!(matches!(outcome, Outcome::Success { .. }), "{outcome}");
+    let (_, estimate, joint) = seen.first().copied().unwrap();
+    assert!(joint && estimate > 0.85, "first estimate {estimate}");
     // The evidence goes against it (with the default prior of 0.3 the same vessel falls below
     // 0.05 and is never planned jointly: the test above).
-    let lowest = seen.iter().map(|c| c.0).fold(1.0, f64::min);
+    let lowest = seen.iter().map(|c| c.1).fold(1.0, f64::min);
     assert!(lowest < 0.8, "lowest cooperation {lowest}");
 }
 
