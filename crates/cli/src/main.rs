@@ -42,8 +42,8 @@ enum Command {
     #[command(subcommand)]
     Dataset(dataset::DatasetCommand),
     /// Run an experiment suite: the paper's (high, low, decoupled), mixed traffic (mixed),
-    /// recorded real traffic (real) or dense traffic (dense); every method on the same experiments; writes runs.csv,
-    /// table.md, box plots.
+    /// recorded real traffic (real) or dense traffic (dense); every method on the same
+    /// experiments; writes runs.csv, table.md, box plots.
     Suite(suite::SuiteArgs),
     /// Train and evaluate the learned predictor (LBM).
     #[command(subcommand)]

@@ -21,9 +21,9 @@ pub struct SuiteArgs {
     /// scenarios/real/*.toml), every method on each, with each encounter's closest approach and
     /// time to collision; `dense`: the same for scenario files of many autonomous vessels in one
     /// junction, bridge or narrow canal (scenarios/dense/*.toml), every planning method by
-    /// default, encounters between autonomous vessels included; or `merge`: join the shard folders given after
-    /// it into --out; or `report`: tables, paired comparisons and box plots of the finished suite
-    /// folders given after it, into --out.
+    /// default, encounters between autonomous vessels included; or `merge`: join the shard
+    /// folders given after it into --out; or `report`: tables, paired comparisons and box plots
+    /// of the finished suite folders given after it, into --out.
     pub suite: String,
     /// With `merge`: the shard folders (from `--shard i/n`); with `report`: suite folders; with
     /// `real` and `dense`: scenario files.
@@ -315,10 +315,6 @@ fn real(a: &SuiteArgs) -> Result<()> {
     };
     let names: Vec<&str> = methods.iter().map(String::as_str).collect();
     let predictors = crate::config::predictor_options(a.model.as_deref(), &names)?;
-    let parsed: Vec<gracht_experiments::Method> = names
-        .iter()
-        .map(|m| gracht_experiments::Method::parse_with(m, &predictors))
-        .collect::<Result<_, _>>()?;
     let mut scenarios = Vec::new();
     for p in &a.shards {
         scenarios.push(real::load_scenario(p, &run_cfg.vessel)?);
@@ -342,10 +338,7 @@ fn real(a: &SuiteArgs) -> Result<()> {
         cost: run_cfg.cost.clone(),
         predictors,
     };
-    let total = scenarios
-        .iter()
-        .map(|s| parsed.iter().filter(|m| real::applies(s, m)).count())
-        .sum::<usize>();
+    let total = real::episode_count(&cfg, &scenarios)?;
     let bar = progress::bar(total as u64, "episodes", a.quiet);
     let counts = OutcomeCounts::default();
     let progress = |row: &RealRow| {

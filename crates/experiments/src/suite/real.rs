@@ -325,6 +325,21 @@ pub fn applies(s: &RealScenario, method: &Method) -> bool {
             .all(|v| v.behaviour.kind().is_autonomous())
 }
 
+/// How many episodes `cfg` sails on `scenarios`: every method on every scenario it [`applies`] to.
+pub fn episode_count(
+    cfg: &RealSuiteConfig,
+    scenarios: &[RealScenario],
+) -> Result<usize, ExperimentError> {
+    let mut methods = Vec::new();
+    for m in &cfg.methods {
+        methods.push(Method::parse_with(m, &cfg.predictors)?);
+    }
+    Ok(scenarios
+        .iter()
+        .map(|s| methods.iter().filter(|m| applies(s, m)).count())
+        .sum())
+}
+
 /// Sails every scenario with every method not yet in `dir`, writes `runs.csv`,
 /// `encounters.csv` and `table.md`, and returns every row (scenario order, then method order).
 /// In the dense suite centralized planning sails only the scenarios it [`applies`] to (no row for
@@ -404,7 +419,8 @@ fn opt(x: Option<f64>, digits: usize) -> String {
 
 /// Per method over every scenario it sailed: outcomes, vessels arrived, the mean time per
 /// vessel over the scenarios that every method of the rows sailed and won (so that the methods
-/// are compared on the same vessels), the closest gap, the smallest TTC, rule violations and the defence.
+/// are compared on the same vessels), the closest gap, the smallest TTC, rule violations and the
+/// defence.
 pub fn summary_markdown(rows: &[RealRow]) -> String {
     let mut methods: Vec<&str> = Vec::new();
     for r in rows {
@@ -439,14 +455,9 @@ pub fn summary_markdown(rows: &[RealRow]) -> String {
             .filter(|r| common.contains(&r.scenario.as_str()))
             .flat_map(|r| r.time_s.iter().flatten().copied())
             .collect();
-        let gap = own
-            .iter()
-            .filter_map(|r| r.closest().0)
-            .min_by(f64::total_cmp);
-        let ttc = own
-            .iter()
-            .filter_map(|r| r.closest().1)
-            .min_by(f64::total_cmp);
+        let closest: Vec<(Option<f64>, Option<f64>)> = own.iter().map(|r| r.closest()).collect();
+        let gap = closest.iter().filter_map(|c| c.0).min_by(f64::total_cmp);
+        let ttc = closest.iter().filter_map(|c| c.1).min_by(f64::total_cmp);
         let defence = own
             .iter()
             .filter_map(|r| r.defence)
