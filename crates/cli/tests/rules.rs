@@ -14,19 +14,31 @@ fn gracht(args: &[&str]) -> Output {
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 
-/// The tiny planner of CI, with the inland rules on or off.
-fn config(dir: &Path, rules: bool) -> String {
-    let path = dir.join(format!("config-{rules}.toml"));
+/// The tiny planner of CI (256 samples, `n_steps` steps), with the inland rules on or off.
+fn config(dir: &Path, rules: bool, n_steps: usize) -> String {
+    let path = dir.join(format!("config-{rules}-{n_steps}.toml"));
     std::fs::write(
         &path,
-        format!("[planner]\nn_samples = 256\nn_steps = 60\n\n[cost.inland]\nenabled = {rules}\n"),
+        format!(
+            "[planner]\nn_samples = 256\nn_steps = {n_steps}\n\n[cost.inland]\nenabled = {rules}\n"
+        ),
     )
     .unwrap();
     path.display().to_string()
 }
 
+/// Sails a scenario of `scenarios/rules/` with a 6 s horizon.
 fn sail(dir: &Path, scenario: &str, rules: bool) -> (serde_json::Value, String) {
-    let out = dir.join(format!("run-{rules}"));
+    sail_steps(dir, scenario, rules, 60)
+}
+
+fn sail_steps(
+    dir: &Path,
+    scenario: &str,
+    rules: bool,
+    n_steps: usize,
+) -> (serde_json::Value, String) {
+    let out = dir.join(format!("run-{rules}-{n_steps}"));
     let o = gracht(&[
         "run",
         "--scenario",
@@ -34,7 +46,7 @@ fn sail(dir: &Path, scenario: &str, rules: bool) -> (serde_json::Value, String) 
         "--method",
         "ia-mppi-cvm",
         "--config",
-        &config(dir, rules),
+        &config(dir, rules, n_steps),
         "--out",
         &out.display().to_string(),
     ]);
@@ -91,6 +103,27 @@ fn a_speed_zone_is_a_hard_bound_with_the_rules_on_and_a_violation_without() {
     );
 }
 
+/// The closest the centres of vessels 0 and 1 came, m.
+fn closest_centres(csv: &str) -> f64 {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, id, x, y) = (col("timestamp"), col("vessel_id"), col("x"), col("y"));
+    let mut at: std::collections::BTreeMap<String, [Option<[f64; 2]>; 2]> = Default::default();
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let k: usize = f[id].parse().unwrap();
+        if k < 2 {
+            at.entry(f[t].to_string()).or_default()[k] =
+                Some([f[x].parse().unwrap(), f[y].parse().unwrap()]);
+        }
+    }
+    at.values()
+        .filter_map(|p| Some((p[0]?, p[1]?)))
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .fold(f64::INFINITY, f64::min)
+}
+
 fn inland(s: &serde_json::Value, rule: &str) -> u64 {
     s["rule_violations"]["inland"][rule].as_u64().unwrap_or(0)
 }
@@ -101,15 +134,21 @@ fn outcome(s: &serde_json::Value) -> &str {
 
 #[test]
 fn a_small_craft_gives_way_to_a_passenger_boat_and_a_side_canal_to_the_main_canal() {
-    // The cruiser is 12 m long: planned with the Roboat's footprint, it is run into without the
-    // rules; the give-way box, sized from its own hull, keeps the Roboat astern of it.
+    // The cruiser is 12 m long, and planned as 12 m: with the rules the give-way box keeps the
+    // Roboat astern of it; without them the collision terms keep it clear of the whole hull
+    // (planned with the Roboat's 4 m footprint, as before, it was run into). The default 10 s
+    // horizon: with 6 s the Roboat, kept off the long hull, waits beside it until the
+    // no-progress check calls a deadlock.
     let dir = tempfile::tempdir().unwrap();
     let (on, _) = sail(dir.path(), "passenger-boat.toml", true);
-    let (off, _) = sail(dir.path(), "passenger-boat.toml", false);
+    let (off, csv_off) = sail_steps(dir.path(), "passenger-boat.toml", false, 100);
     assert_eq!(outcome(&on), "success", "{}", on["outcome"]);
     assert_eq!(inland(&on, "give_way"), 0, "{}", on["rule_violations"]);
-    assert_eq!(outcome(&off), "collision", "{}", off["outcome"]);
-    assert!(inland(&off, "give_way") >= 1, "{}", off["rule_violations"]);
+    assert_eq!(outcome(&off), "success", "{}", off["outcome"]);
+    let closest = closest_centres(&csv_off);
+    // Centre to centre at least half the cruiser's length and half the Roboat's: never alongside
+    // its bow or stern as a 4 m boat would be.
+    assert!(closest > 6.0 + 2.0, "closest centres {closest:.2} m");
     // Two motor boats: only the fairway rule says who gives way.
     let dir = tempfile::tempdir().unwrap();
     let (on, _) = sail(dir.path(), "side-canal-exit.toml", true);

@@ -70,7 +70,6 @@ pub struct Planner {
     config: PlannerConfig,
     cost_config: CostConfig,
     model: ModelF32,
-    footprint: Footprint,
     v_ref: f32,
     /// The planned vessels' parameters (for the first guess of a new vessel's inputs).
     params: VesselParams,
@@ -140,7 +139,6 @@ impl Planner {
         Ok(Self {
             terms: all_terms(&cost_config),
             model: ModelF32::new(params),
-            footprint: Footprint::new(params),
             v_ref: params.v_ref_mps as f32,
             params: params.clone(),
             tracking_floor_m: params.local_goal_radius_m.max(1.0) as f32,
@@ -444,6 +442,7 @@ impl Planner {
                 priority: a.class.priority(),
                 half_length: 0.5 * a.class.length_m as f32,
                 half_beam: 0.5 * a.class.beam_m as f32,
+                footprint: Footprint::of_hull(a.class.length_m, a.class.beam_m),
                 fairway: self
                     .inland
                     .as_ref()
@@ -470,7 +469,6 @@ impl Planner {
             &self.cost_config,
             &mut system.head_on,
         );
-        system.footprint = self.footprint;
         system.v_ref = self.v_ref;
         system.dt = self.config.dt_s as f32;
         system.n_free = n;

@@ -64,8 +64,12 @@ pub struct Footprint {
 
 impl Footprint {
     pub fn new(p: &VesselParams) -> Self {
-        let l = p.length_m as f32;
-        let b = p.beam_m as f32;
+        Self::of_hull(p.length_m, p.beam_m)
+    }
+    /// The footprint of a `length_m` × `beam_m` hull.
+    pub fn of_hull(length_m: f64, beam_m: f64) -> Self {
+        let l = length_m as f32;
+        let b = beam_m as f32;
         Self {
             offset: l / 3.0,
             radius: ((l / 6.0).powi(2) + (b / 2.0).powi(2)).sqrt(),
@@ -97,6 +101,9 @@ pub struct AgentInfo {
     /// Half its hull's length and beam, m.
     pub half_length: f32,
     pub half_beam: f32,
+    /// Its own hull's footprint (the collision and static-obstacle terms): a 12 m cruiser is
+    /// planned as 12 m, not with the ego's hull.
+    pub footprint: Footprint,
     /// The fairway it is on at t0 (the inland rules; `None` without them or untagged water).
     pub fairway: Option<Fairway>,
 }
@@ -142,7 +149,6 @@ pub struct SystemInfo {
     pub overtakes: Vec<Overtake>,
     /// Per pair of `pairs`: a head-on encounter at t0 ([`crate::rules::find_head_on`]).
     pub head_on: Vec<bool>,
-    pub footprint: Footprint,
     pub v_ref: f32,
     pub dt: f32,
     /// Decoupled planning: agents from `n_free` on are not sampled; their states over the horizon

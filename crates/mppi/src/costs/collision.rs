@@ -67,7 +67,7 @@ mod tests {
             &[moving(0.0, 0.0, 0.0, 1.0), moving(0.0, 5.0, 0.0, 1.0)],
             &[[9.0, 0.0], [9.0, 5.0]],
         );
-        let gap = 5.0 - 2.0 * f.system.footprint.radius;
+        let gap = 5.0 - 2.0 * f.system.agents[0].footprint.radius;
         assert!((f.pairs.gap[0] - gap).abs() < 1e-5);
         let z = 1.0 - gap / 4.0;
         assert!((f.eval(&CollisionCost, 0) - 10.0 * z * z).abs() < 1e-4);
@@ -87,6 +87,47 @@ mod tests {
             &[[9.0, 0.0], [50.0, 0.0]],
         );
         assert_eq!(f.eval(&CollisionCost, 0), 0.0);
+    }
+
+    /// Each vessel is planned with its own hull: a 12 m × 3.5 m cruiser 10.5 m ahead on the
+    /// Roboat's axis is 10.5 − (4/3 + 1.2019) − (4 + 2.6575) = 1.31 m away (its circles 4 m
+    /// apart, radius √(2² + 1.75²)); planned with the Roboat's hull it would look
+    /// 10.5 − 2·(4/3 + 1.2019) = 5.43 m away, beyond the proximity cost. Side by side, 6 m apart
+    /// across: 6 − 1.2019 − 2.6575.
+    #[test]
+    fn a_large_vessel_is_planned_with_its_own_hull() {
+        let mut f = Fixture::new(
+            &[moving(0.0, 0.0, 0.0, 1.0), moving(10.5, 0.0, 0.0, 1.0)],
+            &[[9.0, 0.0], [50.0, 0.0]],
+        );
+        let small = f.system.agents[0].footprint;
+        assert!((f.pairs.gap[0] - (10.5 - 2.0 * small.reach())).abs() < 1e-5);
+        let as_small = f.eval(&CollisionCost, 0);
+        let cruiser = crate::system::Footprint::of_hull(12.0, 3.5);
+        assert!((cruiser.offset - 4.0).abs() < 1e-6);
+        assert!((cruiser.radius - 2.0f32.hypot(1.75)).abs() < 1e-6);
+        f.system.agents[1].footprint = cruiser;
+        crate::costs::compute_pairs(&f.system, &f.state, &mut f.pairs);
+        let gap = 10.5 - small.reach() - cruiser.reach();
+        assert!((gap - 1.307).abs() < 1e-3, "{gap}");
+        assert!(
+            (f.pairs.gap[0] - gap).abs() < 1e-5,
+            "{} {gap}",
+            f.pairs.gap[0]
+        );
+        let z = 1.0 - gap / 4.0;
+        assert!((f.eval(&CollisionCost, 0) - 10.0 * z * z).abs() < 1e-4);
+        assert_eq!(as_small, 0.0);
+        // Side by side (the exact three-circle gap, not the bounding circles').
+        f.state.x[1] = 0.0;
+        f.state.y[1] = 6.0;
+        crate::costs::compute_pairs(&f.system, &f.state, &mut f.pairs);
+        let gap = 6.0 - small.radius - cruiser.radius;
+        assert!(
+            (f.pairs.gap[0] - gap).abs() < 1e-5,
+            "{} {gap}",
+            f.pairs.gap[0]
+        );
     }
 
     /// The select form adds what the branches `if g < margin { c += hit }` and

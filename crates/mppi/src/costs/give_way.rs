@@ -8,9 +8,8 @@
 //! reach either way (it may be crossing j's line), the box's half-width is `r_i + B_j/2 +
 //! clearance` and its back `r_i + L_j/2 + clearance` astern of j's centre.
 //!
-//! A large vessel is planned with the ego's hull footprint in the collision terms (one footprint
-//! per planned system); this box, sized from its own hull, is what keeps a small craft clear of
-//! all of it.
+//! The collision terms keep the two hulls apart (each planned with its own footprint); this box,
+//! sized from the stand-on vessel's hull, keeps a small craft out of the room it needs besides.
 
 super::cost_term! {
     GiveWayCost, "give_way", |ctx: &super::StepContext<'_>, cost: &mut [f32]| {

@@ -209,9 +209,16 @@ crate::simd::simd_fn! {
     /// Fills the pair intermediates for the current state (see [`LANE_GROUP`]).
     pub fn compute_pairs(system: &SystemInfo, st: &Lanes, out: &mut PairLanes) {
         let n = st.lanes;
-        let fp = system.footprint;
-        let reach2 = 2.0 * fp.reach();
         for (p, &(i, j)) in system.pairs.iter().enumerate() {
+            // Each vessel with its own hull: for two equal hulls these are 2·reach, 2·offset and
+            // 2·radius bit for bit (a + a is 2a exactly), so a fleet of one size plans as before.
+            let (fi, fj) = match (system.agents.get(i), system.agents.get(j)) {
+                (Some(a), Some(b)) => (a.footprint, b.footprint),
+                _ => continue,
+            };
+            let reach2 = fi.reach() + fj.reach();
+            let offsets = fi.offset + fj.offset;
+            let radii = fi.radius + fj.radius;
             let (ri, rj, rp) = (i * n..(i + 1) * n, j * n..(j + 1) * n, p * n..(p + 1) * n);
             let (xi, yi, ci, si) = (
                 &st.x[ri.clone()],
@@ -251,7 +258,7 @@ crate::simd::simd_fn! {
                     ody[l] = dy;
                     odist[l] = d;
                     ogap[l] = d - reach2;
-                    any_close |= d - reach2 < 2.0 * fp.offset;
+                    any_close |= d - reach2 < offsets;
                 }
                 if !any_close {
                     continue;
@@ -264,8 +271,8 @@ crate::simd::simd_fn! {
                 // (at most the sign of a zero that is then squared), so the squared distances are
                 // those of the multiplied form, bit for bit, with 20 operations fewer per lane.
                 for l in g {
-                    let (ax, ay) = (fp.offset * ci[l], fp.offset * si[l]);
-                    let (bx, by) = (fp.offset * cj[l], fp.offset * sj[l]);
+                    let (ax, ay) = (fi.offset * ci[l], fi.offset * si[l]);
+                    let (bx, by) = (fj.offset * cj[l], fj.offset * sj[l]);
                     let (dx, dy) = (odx[l], ody[l]);
                     let mut best = f32::INFINITY;
                     for (px, py) in [(dx - bx, dy - by), (dx, dy), (dx + bx, dy + by)] {
@@ -273,7 +280,7 @@ crate::simd::simd_fn! {
                             best = at_most(ex * ex + ey * ey, best);
                         }
                     }
-                    ogap[l] = best.sqrt() - 2.0 * fp.radius;
+                    ogap[l] = best.sqrt() - radii;
                 }
             }
         }
@@ -314,6 +321,7 @@ pub(crate) mod test_support {
                     priority: 0,
                     half_length: 0.5 * p.length_m as f32,
                     half_beam: 0.5 * p.beam_m as f32,
+                    footprint: Footprint::new(&p),
                     fairway: None,
                 })
                 .collect();
@@ -328,7 +336,6 @@ pub(crate) mod test_support {
                 yields: Vec::new(),
                 overtakes: Vec::new(),
                 head_on: vec![false; pairs.len()],
-                footprint: Footprint::new(&p),
                 v_ref: 1.5,
                 dt: 0.1,
                 n_free: n,

@@ -6,14 +6,11 @@ use crate::fastmath::{at_least, at_most};
 
 super::cost_term! {
     StaticObstacleCost, "static_obstacle", simd |ctx, cost| {
-        let fp = ctx.system.footprint;
         let margin = ctx.config.static_margin_m as f32;
         let hit = ctx.config.static_collision as f32;
         let graded = ctx.config.static_graded as f32;
         let inv_margin = 1.0 / margin;
         let field = ctx.field;
-        // A centre this clear puts the whole footprint beyond the margin.
-        let far = fp.reach() + margin;
         // In chunks, passes over lanes: cell indices (vector arithmetic), loads (scalar, in cache),
         // cost (vector arithmetic, branch-free). Per-lane branches here mispredict on every other
         // sample near a quay; a per-chunk early exit does not.
@@ -29,6 +26,12 @@ super::cost_term! {
         };
         let load = |k: u32| values[(k as usize).min(last)];
         for a in 0..ctx.system.n_free {
+            // Each vessel with its own hull.
+            let Some(fp) = ctx.system.agents.get(a).map(|info| info.footprint) else {
+                continue;
+            };
+            // A centre this clear puts the whole footprint beyond the margin.
+            let far = fp.reach() + margin;
             let r = ctx.agent(a);
             let (x, y, c, s) = (
                 &ctx.state.x[r.clone()],
@@ -90,7 +93,7 @@ mod tests {
             .map(|k| 3.0 - (-100.0 + (k % 200) as f32 + 0.5))
             .collect();
         f.field = crate::system::PlannerField::from_values([-100.0, -100.0], 1.0, 200, 200, &quay);
-        let fp = f.system.footprint;
+        let fp = f.system.agents[0].footprint;
         let gap = (3.0 - 1.5) - fp.radius;
         let z = 1.0 - gap / 1.5;
         assert!((f.eval(&StaticObstacleCost, 0) - 20.0 * z * z).abs() < 1e-4);
