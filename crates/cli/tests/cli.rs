@@ -290,8 +290,8 @@ fn run_rejects_bad_input_with_exit_2() {
     ]));
     assert!(e.contains("middle"), "{e}");
     let bad = dir.path().join("bad.toml");
-    // An unknown key names the file and the key; a bad value of the cooperation estimator's
-    // settings (checked like the others') names its key.
+    // An unknown key names the file and the key; a bad value of the cooperation estimator's or
+    // overtaking's settings (checked like the others') names its key.
     for (text, names) in [
         ("[planner]\nlamda = 1.0\n", &["bad.toml", "lamda"][..]),
         (
@@ -301,6 +301,14 @@ fn run_rejects_bad_input_with_exit_2() {
         (
             "[planner.cooperation]\npriors = 0.5\n",
             &["bad.toml", "priors"][..],
+        ),
+        (
+            "[planner.overtake]\nenabled = true\nmax_course_deg = 95.0\n",
+            &["overtake.max_course_deg"][..],
+        ),
+        (
+            "[planner.overtake]\novertake = true\n",
+            &["bad.toml", "overtake"][..],
         ),
     ] {
         std::fs::write(&bad, text).unwrap();

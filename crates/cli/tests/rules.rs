@@ -160,16 +160,84 @@ fn a_small_craft_gives_way_to_a_passenger_boat_and_a_side_canal_to_the_main_cana
 }
 
 #[test]
-fn a_motor_boat_keeps_clear_of_a_rower_and_of_a_boat_it_cannot_overtake() {
+fn a_motor_boat_keeps_clear_of_a_rower_and_overtakes_only_where_the_canal_is_wide_enough() {
     let dir = tempfile::tempdir().unwrap();
     let (on, _) = sail(dir.path(), "rowing-boat.toml", true);
     assert_eq!(outcome(&on), "success", "{}", on["outcome"]);
     assert_eq!(inland(&on, "give_way"), 0, "{}", on["rule_violations"]);
-    // In the 9 m canal it never gets ahead of the slow boat while that is there.
+    // In the 9 m canal it never gets ahead of the slow boat while that is there, with
+    // overtaking on or off.
+    for overtake in [false, true] {
+        let dir = tempfile::tempdir().unwrap();
+        let (on, csv) = sail_overtaking(dir.path(), "overtaking-narrow.toml", overtake);
+        assert_eq!(outcome(&on), "success", "{}", on["outcome"]);
+        assert_eq!(inland(&on, "overtaking"), 0, "{}", on["rule_violations"]);
+        let both = xs_of_both(&csv);
+        assert!(both.len() > 100);
+        assert!(
+            both.iter().all(|p| p[0] < p[1]),
+            "the Roboat got ahead of the slow boat in the narrow canal (overtaking {overtake})"
+        );
+    }
+    // In the 24 m canal it follows without overtaking …
     let dir = tempfile::tempdir().unwrap();
-    let (on, csv) = sail(dir.path(), "overtaking-narrow.toml", true);
+    let (off, csv) = sail_overtaking(dir.path(), "overtaking-wide.toml", false);
+    assert_eq!(outcome(&off), "success", "{}", off["outcome"]);
+    assert!(xs_of_both(&csv).iter().all(|p| p[0] < p[1]));
+    // … and with it, passes to port, keeps clear alongside, and is not counted for sailing to
+    // port while it does; it arrives long before following would have brought it there.
+    let (on, csv) = sail_overtaking(dir.path(), "overtaking-wide.toml", true);
     assert_eq!(outcome(&on), "success", "{}", on["outcome"]);
-    assert_eq!(inland(&on, "overtaking"), 0, "{}", on["rule_violations"]);
+    assert!(
+        inland(&on, "overtaking") == 0 && inland(&on, "keep_starboard") == 0,
+        "{}",
+        on["rule_violations"]
+    );
+    assert!(
+        xs_of_both(&csv).iter().any(|p| p[0] > p[1] + 10.0),
+        "the Roboat never got ahead of the slow boat in the wide canal"
+    );
+    let (t_on, t_off) = (
+        on["outcome"]["time_s"].as_f64().unwrap(),
+        off["outcome"]["time_s"].as_f64().unwrap(),
+    );
+    assert!(t_on + 40.0 < t_off, "{t_on} s against {t_off} s");
+}
+
+/// Sails a scenario with the rules on and overtaking (`[planner.overtake]`) on or off.
+fn sail_overtaking(dir: &Path, scenario: &str, overtake: bool) -> (serde_json::Value, String) {
+    let cfg = dir.join(format!("overtake-{overtake}.toml"));
+    std::fs::write(
+        &cfg,
+        format!(
+            "[planner]\nn_samples = 256\nn_steps = 60\n\n[planner.overtake]\nenabled = {overtake}\n\n[cost.inland]\nenabled = true\n"
+        ),
+    )
+    .unwrap();
+    let out = dir.join(format!(
+        "overtake-{overtake}-{}",
+        scenario.replace(".toml", "")
+    ));
+    let o = gracht(&[
+        "run",
+        "--scenario",
+        &format!("{ROOT}/scenarios/rules/{scenario}"),
+        "--method",
+        "ia-mppi-cvm",
+        "--config",
+        &cfg.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    (summary, csv)
+}
+
+/// The x of vessels 0 and 1 at every step both were there.
+fn xs_of_both(csv: &str) -> Vec<[f64; 2]> {
     let mut at: std::collections::BTreeMap<String, [f64; 2]> = Default::default();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -180,14 +248,5 @@ fn a_motor_boat_keeps_clear_of_a_rower_and_of_a_boat_it_cannot_overtake() {
         let e = at.entry(f[t].to_string()).or_insert([f64::NAN; 2]);
         e[f[id].parse::<usize>().unwrap()] = f[x].parse().unwrap();
     }
-    let both: Vec<&[f64; 2]> = at.values().filter(|p| p[1].is_finite()).collect();
-    assert!(both.len() > 100);
-    assert!(
-        both.iter().all(|p| p[0] < p[1]),
-        "the Roboat got ahead of the slow boat in the narrow canal"
-    );
-    let dir = tempfile::tempdir().unwrap();
-    let (on, _) = sail(dir.path(), "overtaking-wide.toml", true);
-    assert_eq!(outcome(&on), "success", "{}", on["outcome"]);
-    assert_eq!(inland(&on, "overtaking"), 0, "{}", on["rule_violations"]);
+    at.into_values().filter(|p| p[1].is_finite()).collect()
 }

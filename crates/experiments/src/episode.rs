@@ -287,6 +287,7 @@ pub fn navigator_for(
         cooperation,
         probe,
         defence: spec.defence.cloned(),
+        overtaking: None,
         scratch: Default::default(),
     })
 }

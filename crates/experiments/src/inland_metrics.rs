@@ -17,7 +17,9 @@
 //!   `speed_limit_kmh`) by more than 0.05 m/s for 1 s or longer — each such spell once;
 //! - **keep to starboard** (art. 6.04): a vessel sailing (faster than 0.2 m/s) more than 1 m to
 //!   port of a canal's centre line (the routes' lanes: not in open water) for 10 s or longer —
-//!   each spell once.
+//!   each spell once; not while it overtakes (art. 6.10 has the overtaker pass to port): while a
+//!   vessel sailing the same way (headings within 22.5°, faster than 0.2 m/s) is at most 10 m to
+//!   its starboard and 15 m ahead or astern.
 
 use gracht_world::{
     AgentId, Fairway, LaneField, Map, OrientedRect, RouteConfig, Vec2, VesselClass, VesselState,
@@ -164,7 +166,8 @@ impl InlandMonitor {
             if !self.counted.contains(i) {
                 continue;
             }
-            self.solo_step(map, time_s, *i, qi);
+            let overtaking = vessels.iter().any(|(j, qj)| j != i && is_passing(qi, qj));
+            self.solo_step(map, time_s, *i, qi, overtaking);
             for (b, (j, qj)) in vessels.iter().enumerate() {
                 if i != j {
                     self.give_way_step((*i, *j), qi, qj, (fairways[a], fairways[b]));
@@ -175,13 +178,21 @@ impl InlandMonitor {
     }
 
     /// Speed and keeping to starboard: one vessel's spells.
-    fn solo_step(&mut self, map: &Map, time_s: f64, id: AgentId, q: &VesselState) {
+    fn solo_step(
+        &mut self,
+        map: &Map,
+        time_s: f64,
+        id: AgentId,
+        q: &VesselState,
+        overtaking: bool,
+    ) {
         let limit = map.water_rules(q.position()).speed_limit_mps;
         let fast = limit.is_some_and(|l| q.speed() > l + 0.05);
         if spell(&mut self.fast_since, id, fast, time_s, SPEED_SPELL_S) {
             self.counts.speed += 1;
         }
         let port = q.speed() > MIN_SPEED
+            && !overtaking
             && self
                 .lanes
                 .starboard_offset(q.position(), Vec2::from_angle(q.heading))
@@ -315,6 +326,19 @@ fn spell(
     false
 }
 
+/// `i` is overtaking `j` (or sailing past it) on `j`'s port side: both sailing the same way
+/// (headings within 22.5°, `j` faster than 0.2 m/s), `j` at most 10 m to `i`'s starboard and
+/// `i`'s centre within 15 m ahead or astern of `j`'s.
+fn is_passing(qi: &VesselState, qj: &VesselState) -> bool {
+    let (hi, hj) = (Vec2::from_angle(qi.heading), Vec2::from_angle(qj.heading));
+    if qj.speed() <= MIN_SPEED || hi.dot(hj) < 22.5f64.to_radians().cos() {
+        return false;
+    }
+    let d = qi.position() - qj.position();
+    let (along, to_port) = (d.dot(hj), d.dot(hj.perp()));
+    along.abs() <= 15.0 && (0.0..=10.0).contains(&to_port)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -426,6 +450,21 @@ points = [[25.0, 0.0], [35.0, 0.0], [35.0, 30.0], [25.0, 30.0], [25.0, 0.0]]
                 &map,
                 t,
                 &[(0, boat(80.0 - t, y0 + 1.6, std::f64::consts::PI, 1.0))],
+            );
+        }
+        assert_eq!(m.counts.keep_starboard, 0);
+        // The same 12 s to port while overtaking a slower boat in the lane: none.
+        let mut m = InlandMonitor::new(&map, [(0, small()), (1, small())], [0]);
+        for k in 0..200 {
+            let t = k as f64 * 0.1;
+            let y = if t < 12.0 { y0 + 1.6 } else { y0 };
+            m.observe(
+                &map,
+                t,
+                &[
+                    (0, boat(10.0 + 1.2 * t, y, 0.0, 1.2)),
+                    (1, boat(16.0 + 0.6 * t, y0 - 2.5, 0.0, 0.6)),
+                ],
             );
         }
         assert_eq!(m.counts.keep_starboard, 0);

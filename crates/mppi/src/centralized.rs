@@ -32,6 +32,7 @@ impl CentralizedController {
                 goal: route_goal(world, i, self.planner.config()),
                 goal_estimated: false,
                 class: v.params.vessel_class(),
+                passing: false,
             })
             .collect()
     }

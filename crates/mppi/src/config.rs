@@ -64,6 +64,8 @@ pub struct PlannerConfig {
     /// The cooperation estimator of cooperation-aware planning (`ia-mppi-*`, `ca-mppi-*`):
     /// `[planner.cooperation]` in a config file (crate::cooperation; defaults there).
     pub cooperation: crate::cooperation::CooperationConfig,
+    /// Overtaking a slow vessel ahead (`[planner.overtake]`, off by default; crate::overtake).
+    pub overtake: crate::overtake::OvertakeConfig,
 }
 
 impl Default for PlannerConfig {
@@ -84,6 +86,7 @@ impl Default for PlannerConfig {
             goal_sight_margin_m: 2.0,
             goal_sight_step_m: 0.5,
             cooperation: crate::cooperation::CooperationConfig::default(),
+            overtake: crate::overtake::OvertakeConfig::default(),
         }
     }
 }
@@ -180,6 +183,9 @@ impl PlannerConfig {
         self.cooperation
             .validate()
             .map_err(|m| bad("planner.cooperation", m))?;
+        self.overtake
+            .validate()
+            .map_err(|m| bad("planner.overtake", m))?;
         Ok(())
     }
 

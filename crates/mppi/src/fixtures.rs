@@ -26,6 +26,7 @@ pub fn pg_junction(n_vessels: usize) -> Vec<PlanAgent> {
         class: VesselClass::default(),
         goal: Vec2::new(gx, gy),
         goal_estimated: false,
+        passing: false,
     };
     use std::f64::consts::{FRAC_PI_2, PI};
     [
@@ -83,6 +84,7 @@ pub fn encounter(
             goal: route.point_at(params.local_goal_radius_m),
             goal_estimated: false,
             class: params.vessel_class(),
+            passing: false,
         });
     }
     Ok(out)

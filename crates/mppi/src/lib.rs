@@ -35,6 +35,7 @@ pub mod inland;
 pub mod navigator;
 pub mod noise;
 pub mod optimizer;
+pub mod overtake;
 pub mod plan;
 pub mod rules;
 pub mod simd;

@@ -13,6 +13,7 @@ use crate::defence::{
 use crate::error::PlanError;
 use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states_into, route_goal};
 use crate::optimizer::{Planner, select_system_into};
+use crate::overtake::{Other, passing_goal};
 use crate::plan::{MovingObstacle, Plan};
 use crate::system::PlanAgent;
 use gracht_world::predict::{AgentHistory, Forecast, PredictionScene, Predictor};
@@ -63,6 +64,9 @@ pub struct NavStep {
     /// plan's closest approach to a neighbour holding its velocity, and whether the evasive plan
     /// was taken instead (then `plan` is the evasive one).
     pub defence: Option<DefenceReport>,
+    /// The slow vessel it is overtaking at this step, its local goal then the passing goal
+    /// ([`crate::overtake`]; `[planner.overtake]`).
+    pub overtaking: Option<AgentId>,
 }
 
 impl NavStep {
@@ -77,6 +81,7 @@ impl NavStep {
             plan: Plan::empty(),
             cooperation: Vec::new(),
             defence: None,
+            overtaking: None,
         }
     }
 }
@@ -239,6 +244,8 @@ pub struct Navigator {
     /// The last line of defence ([`crate::defence`]): every plan checked against the
     /// neighbours' constant-velocity tracks, an evasive plan when it would come too close.
     pub defence: Option<DefenceConfig>,
+    /// The slow vessel it was overtaking at its last step ([`crate::overtake`]).
+    pub overtaking: Option<AgentId>,
     /// The buffers its steps reuse.
     pub scratch: NavScratch,
 }
@@ -307,15 +314,43 @@ impl Navigator {
                 message: format!("vessel {}: the ego needs its own local goal", self.id),
             });
         };
+        // Behind a slow vessel where there is room to pass: the passing goal instead.
+        let overtake = &self.planner.config().overtake;
+        let pass = if overtake.enabled {
+            let others: Vec<Other<'_>> = vessels
+                .iter()
+                .enumerate()
+                .filter(|(i, v)| *i != k && v.active)
+                .map(|(_, v)| Other {
+                    id: v.id,
+                    state: v.state,
+                    params: v.params,
+                })
+                .collect();
+            passing_goal(
+                scene.map,
+                &ego_v.state,
+                ego_v.params,
+                ego_goal,
+                &others,
+                self.overtaking,
+                overtake,
+            )
+        } else {
+            None
+        };
+        self.overtaking = pass.map(|p| p.overtaken);
         let ego = PlanAgent {
             id: ego_v.id,
             state: ego_v.state,
-            goal: ego_goal,
+            goal: pass.map_or(ego_goal, |p| p.goal),
             goal_estimated: false,
             class: ego_v.params.vessel_class(),
+            passing: pass.is_some(),
         };
         let mut sc = std::mem::take(&mut self.scratch);
         let result = self.plan_step(scene, k, &ego, shared, &mut sc, out);
+        out.overtaking = self.overtaking;
         self.scratch = sc;
         result.map(|()| true)
     }
@@ -451,6 +486,7 @@ impl Navigator {
                 goal,
                 goal_estimated: predictor.is_some(),
                 class: v.params.vessel_class(),
+                passing: false,
             });
         }
         sc.tracks.truncate(n_tracks);

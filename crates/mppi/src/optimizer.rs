@@ -296,6 +296,7 @@ impl Planner {
                     goal: o.goal,
                     goal_estimated: true,
                     class: o.class,
+                    passing: false,
                 })
             }));
         }
@@ -443,6 +444,7 @@ impl Planner {
                 half_length: 0.5 * a.class.length_m as f32,
                 half_beam: 0.5 * a.class.beam_m as f32,
                 footprint: Footprint::of_hull(a.class.length_m, a.class.beam_m),
+                passing: a.passing,
                 fairway: self
                     .inland
                     .as_ref()

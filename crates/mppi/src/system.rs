@@ -19,6 +19,9 @@ pub struct PlanAgent {
     /// Its class for the inland rules (kind and hull; [`VesselClass::default`], a 4 m motor boat,
     /// when unknown).
     pub class: VesselClass,
+    /// Overtaking a slow vessel on its port side ([`crate::overtake`]): its keep-to-starboard
+    /// cost is waived meanwhile (CEVNI / BPR art. 6.10: the overtaker passes to port).
+    pub passing: bool,
 }
 
 /// Model constants in f32 for the rollout.
@@ -104,6 +107,8 @@ pub struct AgentInfo {
     /// Its own hull's footprint (the collision and static-obstacle terms): a 12 m cruiser is
     /// planned as 12 m, not with the ego's hull.
     pub footprint: Footprint,
+    /// Overtaking ([`PlanAgent::passing`]): no keep-to-starboard cost.
+    pub passing: bool,
     /// The fairway it is on at t0 (the inland rules; `None` without them or untagged water).
     pub fairway: Option<Fairway>,
 }

@@ -11,6 +11,8 @@
 //! water (15 m or more from every quay) or on land. At any speed: a vessel that could escape the
 //! cost by creeping below `rule_min_speed_mps` did (in a canal too narrow for the lane).
 //!
+//! Waived for a vessel while it overtakes ([`crate::overtake`], `AgentInfo::passing`).
+//!
 //! It is scored every [`EVERY`]-th step with [`EVERY`] times the weight (a vessel's side of the
 //! canal changes slowly, and a lookup per sample and step added half to the planner's time).
 
@@ -29,6 +31,10 @@ super::cost_term! {
         let target = field.offset_m.max(1e-3);
         let n = cost.len();
         for a in 0..ctx.system.n_free {
+            // Overtaking to port (art. 6.10): no side to keep meanwhile.
+            if ctx.system.agents.get(a).is_none_or(|info| info.passing) {
+                continue;
+            }
             let r = ctx.agent(a);
             let (x, y) = (&ctx.state.x[r.clone()][..n], &ctx.state.y[r.clone()][..n]);
             let (c, s) = (&ctx.state.cos[r.clone()][..n], &ctx.state.sin[r][..n]);

@@ -322,6 +322,7 @@ pub(crate) mod test_support {
                     half_length: 0.5 * p.length_m as f32,
                     half_beam: 0.5 * p.beam_m as f32,
                     footprint: Footprint::new(&p),
+                    passing: false,
                     fairway: None,
                 })
                 .collect();
