@@ -257,6 +257,12 @@ pub struct CostConfig {
     pub heading: f64,
     /// `heading` applies only farther than this from the goal, m (default: 3).
     pub heading_min_distance_m: f64,
+    /// Weight of the hull turned off the course over the ground, `(|v| − surge)/max(|v|, v0)`
+    /// with v0 = `course_speed_mps`: 0 sailing bow first or stopped, 1 sideways, 2 stern first,
+    /// ramping in with the speed below v0 (`crate::costs::CourseCost`) (default: 0, off).
+    pub course: f64,
+    /// v0 of `course`, m/s (default: 0.3).
+    pub course_speed_mps: f64,
     /// Cost per step of a hull footprint touching a static obstacle (default: 1000).
     pub static_collision: f64,
     /// Clearance below which the static-obstacle cost grows, m (default: 1.5).
@@ -414,6 +420,8 @@ impl Default for CostConfig {
             yaw_rate: 2.0,
             heading: 0.3,
             heading_min_distance_m: 3.0,
+            course: 0.0,
+            course_speed_mps: 0.3,
             static_collision: 1000.0,
             static_margin_m: 1.5,
             static_graded: 20.0,
@@ -447,6 +455,8 @@ impl CostConfig {
             ("yaw_rate", self.yaw_rate),
             ("heading", self.heading),
             ("heading_min_distance_m", self.heading_min_distance_m),
+            ("course", self.course),
+            ("course_speed_mps", self.course_speed_mps),
             ("static_collision", self.static_collision),
             ("static_graded", self.static_graded),
             ("collision", self.collision),

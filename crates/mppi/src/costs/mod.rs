@@ -32,7 +32,7 @@ pub use collision::CollisionCost;
 pub use crossing::CrossingCost;
 pub use give_way::GiveWayCost;
 pub use head_on::HeadOnCost;
-pub use heading::HeadingCost;
+pub use heading::{CourseCost, HeadingCost};
 pub use keep_starboard::KeepStarboardCost;
 pub use overtaking::OvertakingCost;
 pub use speed::SpeedCost;
@@ -148,6 +148,7 @@ pub fn all_terms(config: &CostConfig) -> Vec<Box<dyn CostTerm>> {
     push(config.lateral, Box::new(LateralCost));
     push(config.yaw_rate, Box::new(YawRateCost));
     push(config.heading, Box::new(HeadingCost));
+    push(config.course, Box::new(CourseCost));
     push(
         config.static_collision.max(config.static_graded),
         Box::new(StaticObstacleCost),
