@@ -197,6 +197,19 @@ fn a_motor_boat_keeps_clear_of_a_rower_and_overtakes_only_where_the_canal_is_wid
         xs_of_both(&csv).iter().any(|p| p[0] > p[1] + 10.0),
         "the Roboat never got ahead of the slow boat in the wide canal"
     );
+    // plans.json says when it was overtaking whom (the slow boat is vessel 1).
+    let plans: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("overtake-true-overtaking-wide/plans.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    let passing = plans["frames"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|f| f["vessels"][0]["overtaking"] == 1)
+        .count();
+    assert!(passing > 50, "{passing} frames overtaking");
     let (t_on, t_off) = (
         on["outcome"]["time_s"].as_f64().unwrap(),
         off["outcome"]["time_s"].as_f64().unwrap(),

@@ -60,6 +60,7 @@ fn plan_frame(world: &World, view: StepView<'_>) -> Option<PlanFrame> {
                     estimated: Vec::new(),
                     cooperation: Vec::new(),
                     defence: None,
+                    overtaking: None,
                 })
                 .collect(),
         }),
@@ -93,6 +94,7 @@ fn plan_frame(world: &World, view: StepView<'_>) -> Option<PlanFrame> {
                         in_s: d.threat.in_s,
                         evasive: d.acted,
                     }),
+                    overtaking: s.overtaking,
                 })
                 .collect(),
         }),

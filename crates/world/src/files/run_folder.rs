@@ -268,6 +268,10 @@ pub struct VesselPlan {
     /// within the margin of a neighbour holding its velocity; absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub defence: Option<DefenceEvent>,
+    /// The slow vessel it was overtaking (`[planner.overtake]`; `goal` is then on the passing
+    /// lane); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub overtaking: Option<AgentId>,
 }
 
 /// A step at which a vessel's last line of defence fired.
