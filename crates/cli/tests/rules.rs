@@ -14,20 +14,52 @@ fn gracht(args: &[&str]) -> Output {
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 
-/// The tiny planner of CI (256 samples, `n_steps` steps), with the inland rules on or off.
-fn config(dir: &Path, rules: bool, n_steps: usize) -> String {
-    let path = dir.join(format!("config-{rules}-{n_steps}.toml"));
+/// Sails a scenario of `scenarios/rules/` with the tiny planner of CI (256 samples) and the
+/// config file's `[planner]` steps and the rest of it in `extra`: its summary and trajectory.
+fn sail_with(
+    dir: &Path,
+    scenario: &str,
+    n_steps: usize,
+    extra: &str,
+) -> (serde_json::Value, String) {
+    let out = run_dir(dir, scenario, n_steps, extra);
+    let cfg = out.with_extension("toml");
     std::fs::write(
-        &path,
-        format!(
-            "[planner]\nn_samples = 256\nn_steps = {n_steps}\n\n[cost.inland]\nenabled = {rules}\n"
-        ),
+        &cfg,
+        format!("[planner]\nn_samples = 256\nn_steps = {n_steps}\n\n{extra}"),
     )
     .unwrap();
-    path.display().to_string()
+    let o = gracht(&[
+        "run",
+        "--scenario",
+        &format!("{ROOT}/scenarios/rules/{scenario}"),
+        "--method",
+        "ia-mppi-cvm",
+        "--config",
+        &cfg.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    (summary, csv)
 }
 
-/// Sails a scenario of `scenarios/rules/` with a 6 s horizon.
+/// Where [`sail_with`] writes that run (one folder per scenario and settings).
+fn run_dir(dir: &Path, scenario: &str, n_steps: usize, extra: &str) -> std::path::PathBuf {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    (scenario, n_steps, extra).hash(&mut h);
+    dir.join(format!(
+        "run-{}-{:016x}",
+        scenario.replace(".toml", ""),
+        h.finish()
+    ))
+}
+
+/// Sails a scenario with the inland rules on or off and a 6 s horizon.
 fn sail(dir: &Path, scenario: &str, rules: bool) -> (serde_json::Value, String) {
     sail_steps(dir, scenario, rules, 60)
 }
@@ -38,23 +70,12 @@ fn sail_steps(
     rules: bool,
     n_steps: usize,
 ) -> (serde_json::Value, String) {
-    let out = dir.join(format!("run-{rules}-{n_steps}"));
-    let o = gracht(&[
-        "run",
-        "--scenario",
-        &format!("{ROOT}/scenarios/rules/{scenario}"),
-        "--method",
-        "ia-mppi-cvm",
-        "--config",
-        &config(dir, rules, n_steps),
-        "--out",
-        &out.display().to_string(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
-    (summary, csv)
+    sail_with(
+        dir,
+        scenario,
+        n_steps,
+        &format!("[cost.inland]\nenabled = {rules}\n"),
+    )
 }
 
 /// The fastest the vessel sailed with its centre inside x ∈ [lo, hi], m/s.
@@ -199,8 +220,10 @@ fn a_motor_boat_keeps_clear_of_a_rower_and_overtakes_only_where_the_canal_is_wid
     );
     // plans.json says when it was overtaking whom (the slow boat is vessel 1).
     let plans: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(dir.path().join("overtake-true-overtaking-wide/plans.json"))
-            .unwrap(),
+        &std::fs::read_to_string(
+            run_dir(dir.path(), "overtaking-wide.toml", 60, &overtaking(true)).join("plans.json"),
+        )
+        .unwrap(),
     )
     .unwrap();
     let passing = plans["frames"]
@@ -217,36 +240,14 @@ fn a_motor_boat_keeps_clear_of_a_rower_and_overtakes_only_where_the_canal_is_wid
     assert!(t_on + 40.0 < t_off, "{t_on} s against {t_off} s");
 }
 
+/// The config of [`sail_overtaking`].
+fn overtaking(overtake: bool) -> String {
+    format!("[planner.overtake]\nenabled = {overtake}\n\n[cost.inland]\nenabled = true\n")
+}
+
 /// Sails a scenario with the rules on and overtaking (`[planner.overtake]`) on or off.
 fn sail_overtaking(dir: &Path, scenario: &str, overtake: bool) -> (serde_json::Value, String) {
-    let cfg = dir.join(format!("overtake-{overtake}.toml"));
-    std::fs::write(
-        &cfg,
-        format!(
-            "[planner]\nn_samples = 256\nn_steps = 60\n\n[planner.overtake]\nenabled = {overtake}\n\n[cost.inland]\nenabled = true\n"
-        ),
-    )
-    .unwrap();
-    let out = dir.join(format!(
-        "overtake-{overtake}-{}",
-        scenario.replace(".toml", "")
-    ));
-    let o = gracht(&[
-        "run",
-        "--scenario",
-        &format!("{ROOT}/scenarios/rules/{scenario}"),
-        "--method",
-        "ia-mppi-cvm",
-        "--config",
-        &cfg.display().to_string(),
-        "--out",
-        &out.display().to_string(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
-    (summary, csv)
+    sail_with(dir, scenario, 60, &overtaking(overtake))
 }
 
 /// The x of vessels 0 and 1 at every step both were there.

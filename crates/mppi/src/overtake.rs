@@ -278,18 +278,8 @@ fn lane_is_clear(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::costs::test_support::moving as boat;
     use gracht_world::Map;
-
-    fn boat(x: f64, y: f64, heading: f64, speed: f64) -> VesselState {
-        VesselState {
-            x,
-            y,
-            heading,
-            vx: speed * heading.cos(),
-            vy: speed * heading.sin(),
-            yaw_rate: 0.0,
-        }
-    }
 
     /// A straight canal along x, its water from y = 5 to 5 + `width`.
     fn canal(width: f64) -> Map {
