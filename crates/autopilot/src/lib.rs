@@ -185,8 +185,10 @@ pub struct NeighbourPlan {
 pub struct Command {
     /// N per thruster: port surge, starboard surge, bow sway, stern sway.
     pub thrust: Thrust,
-    /// The local goal the ego steered for (on its route).
+    /// The local goal the ego steered for (on its route, or — overtaking — on the passing lane).
     pub local_goal: Vec2,
+    /// The neighbour it is overtaking (`[planner.overtake]` in its config; `gracht_mppi::overtake`).
+    pub overtaking: Option<AgentId>,
     /// The ego's planned trajectory: the current state, then one state per planner step.
     pub planned: Vec<VesselState>,
     /// The thrusts of the plan, one per planner step (`planned_thrust[0] == thrust` unless the
@@ -210,6 +212,7 @@ impl Command {
         Self {
             thrust: [0.0; 4],
             local_goal: Vec2::new(0.0, 0.0),
+            overtaking: None,
             planned: Vec::new(),
             planned_thrust: Vec::new(),
             neighbours: Vec::new(),
@@ -225,6 +228,7 @@ impl Command {
 fn fill_command(step: &NavStep, command: &mut Command) {
     command.thrust = step.command;
     command.local_goal = step.goal;
+    command.overtaking = step.overtaking;
     command.planned.clear();
     command.planned_thrust.clear();
     if let Some(a) = step.plan.agents.first() {

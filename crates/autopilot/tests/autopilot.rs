@@ -303,3 +303,54 @@ fn the_command_reports_the_plan_and_the_neighbours() {
     assert!((0.0..=1.0).contains(&prob) && !joint, "{n:?}");
     assert!(c.local_goal.x > own.x, "{c:?}");
 }
+
+#[test]
+fn with_overtaking_on_the_command_names_the_slow_boat_it_passes() {
+    let map = Map::from_toml_str(test_maps::STRAIGHT_CANAL, "straight.toml", Some(0.2)).unwrap();
+    let own = VesselState {
+        vx: 1.5,
+        ..VesselState::at_rest(Vec2::new(12.0, 16.0), 0.0)
+    };
+    let slow = VesselState {
+        vx: 0.6,
+        ..VesselState::at_rest(Vec2::new(22.0, 16.0), 0.0)
+    };
+    for enabled in [false, true] {
+        let mut planner = PlannerConfig {
+            n_samples: 32,
+            n_steps: 20,
+            ..PlannerConfig::default()
+        };
+        planner.overtake.enabled = enabled;
+        let mut p = Autopilot::new(
+            map.clone(),
+            Some(VesselParams::preset("roboat-full").unwrap()),
+            "ia-mppi-cvm",
+            AutopilotConfig {
+                planner,
+                ..AutopilotConfig::default()
+            },
+        )
+        .unwrap();
+        p.set_goal(Vec2::new(12.0, 16.0), Vec2::new(110.0, 16.0))
+            .unwrap();
+        let c = p
+            .step(&Observation {
+                time_s: 0.0,
+                own,
+                neighbours: vec![Neighbour::seen(3, slow)],
+            })
+            .unwrap();
+        if enabled {
+            assert_eq!(c.overtaking, Some(3));
+            // The passing goal: to port (north) of the slow boat, ahead of its bow.
+            assert!(
+                c.local_goal.y > 18.0 && c.local_goal.x > 24.0,
+                "{:?}",
+                c.local_goal
+            );
+        } else {
+            assert_eq!(c.overtaking, None);
+        }
+    }
+}

@@ -339,8 +339,9 @@ impl PyAutopilot {
 
     /// One control step. `own`: the boat's state (six numbers); `neighbours`: the tracked
     /// vessels' states (an `(n, 6)` array) with their `ids`. Returns a dict: `thrust` (4),
-    /// `planned` (`(T + 1, 6)`), `local_goal`, `neighbours` (each `id`, `estimated_goal`,
-    /// `planned`, `cooperation`), `defence`, `arrived`, `step_ms` and `failure`.
+    /// `planned` (`(T + 1, 6)`), `local_goal`, `overtaking` (the id of the boat it is
+    /// overtaking, or `None`), `neighbours` (each `id`, `estimated_goal`, `planned`,
+    /// `cooperation`), `defence`, `arrived`, `step_ms` and `failure`.
     #[pyo3(signature = (time_s, own, neighbours = None, ids = None))]
     fn step<'py>(
         &mut self,
@@ -391,6 +392,7 @@ fn command_dict<'py>(py: Python<'py>, c: &Command) -> PyResult<Bound<'py, PyDict
         PyArray2::from_vec2(py, &rows).map_err(err)?,
     )?;
     d.set_item("local_goal", (c.local_goal.x, c.local_goal.y))?;
+    d.set_item("overtaking", c.overtaking)?;
     let neighbours = PyList::empty(py);
     for n in &c.neighbours {
         let e = PyDict::new(py);

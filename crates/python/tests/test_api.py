@@ -46,6 +46,7 @@ def test_the_autopilot_plans_the_same_as_the_rust_crate_with_the_same_seed():
         assert c["planned"].shape == (41, 6)
         assert c["neighbours"][0]["id"] == 7
         assert c["step_ms"] > 0
+        assert c["overtaking"] is None  # [planner.overtake] is off by default
     assert np.array_equal(runs[0], runs[1])
     assert not np.array_equal(runs[0], runs[2])
 
