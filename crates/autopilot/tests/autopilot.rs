@@ -307,13 +307,15 @@ fn the_command_reports_the_plan_and_the_neighbours() {
 #[test]
 fn with_overtaking_on_the_command_names_the_slow_boat_it_passes() {
     let map = Map::from_toml_str(test_maps::STRAIGHT_CANAL, "straight.toml", Some(0.2)).unwrap();
-    let own = VesselState {
-        vx: 1.5,
-        ..VesselState::at_rest(Vec2::new(12.0, 16.0), 0.0)
-    };
-    let slow = VesselState {
+    // Both sail east at 0.6 m/s, the Roboat 10 m behind: a slow boat, passed once it has been
+    // slow for `slow_for_s` (5 s).
+    let own = |t: f64| VesselState {
         vx: 0.6,
-        ..VesselState::at_rest(Vec2::new(22.0, 16.0), 0.0)
+        ..VesselState::at_rest(Vec2::new(12.0 + 0.6 * t, 16.0), 0.0)
+    };
+    let slow = |t: f64| VesselState {
+        vx: 0.6,
+        ..VesselState::at_rest(Vec2::new(22.0 + 0.6 * t, 16.0), 0.0)
     };
     for enabled in [false, true] {
         let mut planner = PlannerConfig {
@@ -334,18 +336,23 @@ fn with_overtaking_on_the_command_names_the_slow_boat_it_passes() {
         .unwrap();
         p.set_goal(Vec2::new(12.0, 16.0), Vec2::new(110.0, 16.0))
             .unwrap();
-        let c = p
-            .step(&Observation {
-                time_s: 0.0,
-                own,
-                neighbours: vec![Neighbour::seen(3, slow)],
+        let mut step = |t: f64| {
+            p.step(&Observation {
+                time_s: t,
+                own: own(t),
+                neighbours: vec![Neighbour::seen(3, slow(t))],
             })
-            .unwrap();
+            .unwrap()
+        };
+        for t in [0.0, 2.0, 4.0] {
+            assert_eq!(step(t).overtaking, None, "{t} s");
+        }
+        let c = step(5.5);
         if enabled {
             assert_eq!(c.overtaking, Some(3));
             // The passing goal: to port (north) of the slow boat, ahead of its bow.
             assert!(
-                c.local_goal.y > 18.0 && c.local_goal.x > 24.0,
+                c.local_goal.y > 18.0 && c.local_goal.x > 24.0 + 0.6 * 5.5,
                 "{:?}",
                 c.local_goal
             );

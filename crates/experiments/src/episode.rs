@@ -287,7 +287,7 @@ pub fn navigator_for(
         cooperation,
         probe,
         defence: spec.defence.cloned(),
-        overtaking: None,
+        overtake: Default::default(),
         scratch: Default::default(),
     })
 }

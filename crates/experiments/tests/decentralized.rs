@@ -389,7 +389,7 @@ fn the_last_line_of_defence_fires_when_the_plan_counts_on_a_vessel_that_holds_it
         cooperation: None,
         probe: None,
         defence: Some(DefenceConfig::default()),
-        overtaking: None,
+        overtake: Default::default(),
         scratch: Default::default(),
     };
     let at = |gap_x: f64| {

@@ -13,7 +13,7 @@ use crate::defence::{
 use crate::error::PlanError;
 use crate::goals::{ExtractionConfig, extract_local_goal, forecast_states_into, route_goal};
 use crate::optimizer::{Planner, select_system_into};
-use crate::overtake::{Other, passing_goal};
+use crate::overtake::{Other, OvertakeState};
 use crate::plan::{MovingObstacle, Plan};
 use crate::system::PlanAgent;
 use gracht_world::predict::{AgentHistory, Forecast, PredictionScene, Predictor};
@@ -244,8 +244,9 @@ pub struct Navigator {
     /// The last line of defence ([`crate::defence`]): every plan checked against the
     /// neighbours' constant-velocity tracks, an evasive plan when it would come too close.
     pub defence: Option<DefenceConfig>,
-    /// The slow vessel it was overtaking at its last step ([`crate::overtake`]).
-    pub overtaking: Option<AgentId>,
+    /// Overtaking ([`crate::overtake`]): how long its neighbours have been slow, the pass under
+    /// way.
+    pub overtake: OvertakeState,
     /// The buffers its steps reuse.
     pub scratch: NavScratch,
 }
@@ -327,19 +328,18 @@ impl Navigator {
                     params: v.params,
                 })
                 .collect();
-            passing_goal(
+            self.overtake.step(
                 scene.map,
+                scene.time_s,
                 &ego_v.state,
                 ego_v.params,
                 ego_goal,
                 &others,
-                self.overtaking,
                 overtake,
             )
         } else {
             None
         };
-        self.overtaking = pass.map(|p| p.overtaken);
         let ego = PlanAgent {
             id: ego_v.id,
             state: ego_v.state,
@@ -350,7 +350,7 @@ impl Navigator {
         };
         let mut sc = std::mem::take(&mut self.scratch);
         let result = self.plan_step(scene, k, &ego, shared, &mut sc, out);
-        out.overtaking = self.overtaking;
+        out.overtaking = pass.map(|p| p.overtaken);
         self.scratch = sc;
         result.map(|()| true)
     }

@@ -50,6 +50,12 @@ pub struct OvertakeConfig {
     /// No vessel that is not sailing the same way on or near the passing lane this far ahead of
     /// the slow vessel's bow.
     pub oncoming_clear_m: f64,
+    /// A vessel is passed only once it has been slow this long (not one accelerating from rest
+    /// or slowed for a moment), s.
+    pub slow_for_s: f64,
+    /// A pass not finished in this long is given up, and that vessel not passed again for as
+    /// long, s.
+    pub max_pass_s: f64,
 }
 
 impl Default for OvertakeConfig {
@@ -65,6 +71,8 @@ impl Default for OvertakeConfig {
             clear_ahead_m: 3.0,
             quay_margin_m: 0.5,
             oncoming_clear_m: 50.0,
+            slow_for_s: 5.0,
+            max_pass_s: 60.0,
         }
     }
 }
@@ -77,6 +85,7 @@ impl OvertakeConfig {
             ("look_m", self.look_m),
             ("clearance_m", self.clearance_m),
             ("ahead_m", self.ahead_m),
+            ("max_pass_s", self.max_pass_s),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("overtake.{k} must be > 0, got {v}"));
@@ -87,6 +96,7 @@ impl OvertakeConfig {
             ("clear_ahead_m", self.clear_ahead_m),
             ("quay_margin_m", self.quay_margin_m),
             ("oncoming_clear_m", self.oncoming_clear_m),
+            ("slow_for_s", self.slow_for_s),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("overtake.{k} must be ≥ 0, got {v}"));
@@ -149,7 +159,10 @@ pub struct Pass {
 }
 
 /// The ego's local goal for this step: a passing goal while it overtakes (`current`: the vessel
-/// it was overtaking at the last step), or `None` to keep its route goal `route_goal`.
+/// it was overtaking at the last step), or `None` to keep its route goal `route_goal`. A pass
+/// starts only of a vessel `eligible` says may be passed ([`OvertakeState`] asks how long it has
+/// been slow).
+#[allow(clippy::too_many_arguments)]
 pub fn passing_goal(
     map: &Map,
     ego: &VesselState,
@@ -157,6 +170,7 @@ pub fn passing_goal(
     route_goal: Vec2,
     others: &[Other<'_>],
     current: Option<AgentId>,
+    eligible: &dyn Fn(AgentId) -> bool,
     cfg: &OvertakeConfig,
 ) -> Option<Pass> {
     if !cfg.enabled {
@@ -196,15 +210,11 @@ pub fn passing_goal(
     // A new one: the nearest slow vessel ahead on the ego's line.
     let v_ref = ego_params.v_ref_mps;
     let mut best: Option<(f64, &Other<'_>, Frame)> = None;
-    for o in others {
+    for o in others.iter().filter(|o| eligible(o.id)) {
         let Some(f) = Frame::of(&o.state) else {
             continue;
         };
-        let speed = o.state.velocity().dot(f.h);
-        if f.h.dot(route_dir) < cos_max
-            || speed < cfg.min_speed_mps.max(1e-6)
-            || speed > v_ref - cfg.speed_gain_mps
-        {
+        if f.h.dot(route_dir) < cos_max || !is_slow(&o.state, v_ref, cfg) {
             continue;
         }
         let (half_lo, half_bo) = (0.5 * o.params.length_m, 0.5 * o.params.beam_m);
@@ -223,6 +233,82 @@ pub fn passing_goal(
         overtaken: o.id,
         goal: goal_of(&f, o, half_le, half_be, cfg),
     })
+}
+
+/// Slow: sailing at least `min_speed_mps` along its velocity, and at least `speed_gain_mps` below
+/// the ego's reference speed `v_ref`.
+fn is_slow(state: &VesselState, v_ref: f64, cfg: &OvertakeConfig) -> bool {
+    let speed = state.speed();
+    speed >= cfg.min_speed_mps.max(1e-6) && speed <= v_ref - cfg.speed_gain_mps
+}
+
+/// What a navigator keeps between steps: since when each neighbour has been slow, the pass under
+/// way (whom, since when) and the passes given up (whom, until when).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OvertakeState {
+    slow_since: Vec<(AgentId, f64)>,
+    passing: Option<(AgentId, f64)>,
+    given_up: Vec<(AgentId, f64)>,
+}
+
+impl OvertakeState {
+    /// The vessel being overtaken now.
+    pub fn overtaking(&self) -> Option<AgentId> {
+        self.passing.map(|(id, _)| id)
+    }
+
+    /// [`passing_goal`] at `time_s`, with the neighbours slow for `slow_for_s` eligible and a
+    /// pass given up after `max_pass_s`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        map: &Map,
+        time_s: f64,
+        ego: &VesselState,
+        ego_params: &VesselParams,
+        route_goal: Vec2,
+        others: &[Other<'_>],
+        cfg: &OvertakeConfig,
+    ) -> Option<Pass> {
+        let v_ref = ego_params.v_ref_mps;
+        let was: Vec<(AgentId, f64)> = std::mem::take(&mut self.slow_since);
+        self.slow_since.extend(
+            others
+                .iter()
+                .filter(|o| is_slow(&o.state, v_ref, cfg))
+                .map(|o| {
+                    let since = was
+                        .iter()
+                        .find(|(id, _)| *id == o.id)
+                        .map_or(time_s, |&(_, t)| t);
+                    (o.id, since)
+                }),
+        );
+        self.given_up.retain(|&(_, until)| until > time_s);
+        let (slow, given_up) = (&self.slow_since, &self.given_up);
+        let eligible = |id: AgentId| {
+            slow.iter()
+                .any(|&(s, since)| s == id && time_s - since >= cfg.slow_for_s)
+                && !given_up.iter().any(|&(g, _)| g == id)
+        };
+        let current = self.overtaking();
+        let pass = passing_goal(
+            map, ego, ego_params, route_goal, others, current, &eligible, cfg,
+        );
+        self.passing = match (pass, self.passing) {
+            (Some(p), Some((id, since))) if p.overtaken == id => {
+                if time_s - since > cfg.max_pass_s {
+                    self.given_up.push((id, time_s + cfg.max_pass_s));
+                    self.passing = None;
+                    return None;
+                }
+                Some((id, since))
+            }
+            (Some(p), _) => Some((p.overtaken, time_s)),
+            (None, _) => None,
+        };
+        pass
+    }
 }
 
 /// How far to port of the overtaken vessel's centre the passing lane runs.
@@ -309,22 +395,25 @@ mod tests {
         };
         let ego = boat(30.0, 9.0, 0.0, 1.5);
         let route = Vec2::new(45.0, 9.0);
-        let pass = passing_goal(&map, &ego, &p, route, &[slow], None, &on()).expect("it passes");
+        let pass = passing_goal(&map, &ego, &p, route, &[slow], None, &|_| true, &on())
+            .expect("it passes");
         assert_eq!(pass.overtaken, 7);
         // 2 + 2 + 6 m ahead of its centre, 1 + 1 + 2 m to port (north, heading east).
         assert!((pass.goal.x - 50.0).abs() < 1e-9 && (pass.goal.y - 13.0).abs() < 1e-9);
         // Off: never.
         let off = OvertakeConfig::default();
         assert_eq!(
-            passing_goal(&map, &ego, &p, route, &[slow], None, &off),
+            passing_goal(&map, &ego, &p, route, &[slow], None, &|_| true, &off),
             None
         );
         // Alongside, it goes on; once its stern is 3 m ahead of the other's bow, it is done.
         let beside = boat(41.0, 13.0, 0.0, 1.5);
-        assert!(passing_goal(&map, &beside, &p, route, &[slow], Some(7), &on()).is_some());
+        assert!(
+            passing_goal(&map, &beside, &p, route, &[slow], Some(7), &|_| true, &on()).is_some()
+        );
         let past = boat(40.0 + 2.0 + 3.0 + 2.0 + 0.1, 13.0, 0.0, 1.5);
         assert_eq!(
-            passing_goal(&map, &past, &p, route, &[slow], Some(7), &on()),
+            passing_goal(&map, &past, &p, route, &[slow], Some(7), &|_| true, &on()),
             None
         );
     }
@@ -342,7 +431,16 @@ mod tests {
         // 9 m: the lane 4 m to port of a boat in the middle is 0.5 m from the quay.
         let narrow = canal(9.0);
         assert_eq!(
-            passing_goal(&narrow, &ego, &p, route, &[slow(9.5, 0.6)], None, &on()),
+            passing_goal(
+                &narrow,
+                &ego,
+                &p,
+                route,
+                &[slow(9.5, 0.6)],
+                None,
+                &|_| true,
+                &on()
+            ),
             None
         );
         let wide = canal(24.0);
@@ -351,14 +449,32 @@ mod tests {
         // Too fast (1.3 > 1.5 − 0.3) or stopped.
         for speed in [1.3, 0.0] {
             assert_eq!(
-                passing_goal(&wide, &ego, &p, route, &[slow(9.0, speed)], None, &on()),
+                passing_goal(
+                    &wide,
+                    &ego,
+                    &p,
+                    route,
+                    &[slow(9.0, speed)],
+                    None,
+                    &|_| true,
+                    &on()
+                ),
                 None,
                 "{speed}"
             );
         }
         // Beside the line, not on it: nothing to overtake.
         assert_eq!(
-            passing_goal(&wide, &ego, &p, route, &[slow(15.0, 0.6)], None, &on()),
+            passing_goal(
+                &wide,
+                &ego,
+                &p,
+                route,
+                &[slow(15.0, 0.6)],
+                None,
+                &|_| true,
+                &on()
+            ),
             None
         );
         // A boat coming the other way on the passing lane, 30 m ahead.
@@ -375,6 +491,7 @@ mod tests {
                 route,
                 &[slow(9.0, 0.6), oncoming],
                 None,
+                &|_| true,
                 &on()
             ),
             None
@@ -392,10 +509,47 @@ mod tests {
                 route,
                 &[slow(9.0, 0.6), other_lane],
                 None,
+                &|_| true,
                 &on()
             )
             .is_some()
         );
+    }
+
+    #[test]
+    fn a_boat_is_passed_once_it_has_been_slow_for_a_while_and_a_pass_is_given_up_after_a_time() {
+        let p = VesselParams::preset("roboat-full").expect("preset");
+        let map = canal(24.0);
+        let route = Vec2::new(45.0, 9.0);
+        let ego = boat(30.0, 9.0, 0.0, 1.5);
+        let slow = [Other {
+            id: 7,
+            state: boat(40.0, 9.0, 0.0, 0.6),
+            params: &p,
+        }];
+        let mut st = OvertakeState::default();
+        let at = |st: &mut OvertakeState, t: f64| st.step(&map, t, &ego, &p, route, &slow, &on());
+        // Slow since 0 s: not before 5 s.
+        assert_eq!(at(&mut st, 0.0), None);
+        assert_eq!(at(&mut st, 4.9), None);
+        assert!(at(&mut st, 5.0).is_some());
+        assert_eq!(st.overtaking(), Some(7));
+        // Still passing at 64.9 s (59.9 s in); at 65.1 s given up, and not tried again for 60 s.
+        assert!(at(&mut st, 64.9).is_some());
+        assert_eq!(at(&mut st, 65.1), None);
+        assert_eq!(st.overtaking(), None);
+        assert_eq!(at(&mut st, 100.0), None);
+        assert!(at(&mut st, 125.2).is_some());
+        // A boat that speeds up is no longer slow: its clock starts again.
+        let fast = [Other {
+            state: boat(40.0, 9.0, 0.0, 1.4),
+            ..slow[0]
+        }];
+        let mut st = OvertakeState::default();
+        assert_eq!(st.step(&map, 0.0, &ego, &p, route, &slow, &on()), None);
+        assert_eq!(st.step(&map, 3.0, &ego, &p, route, &fast, &on()), None);
+        assert_eq!(st.step(&map, 6.0, &ego, &p, route, &slow, &on()), None);
+        assert!(st.step(&map, 11.0, &ego, &p, route, &slow, &on()).is_some());
     }
 
     #[test]
