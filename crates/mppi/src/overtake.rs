@@ -80,26 +80,22 @@ impl Default for OvertakeConfig {
 impl OvertakeConfig {
     /// Checks every number (a message naming the key).
     pub fn validate(&self) -> Result<(), String> {
-        for (k, v) in [
-            ("speed_gain_mps", self.speed_gain_mps),
-            ("look_m", self.look_m),
-            ("clearance_m", self.clearance_m),
-            ("ahead_m", self.ahead_m),
-            ("max_pass_s", self.max_pass_s),
+        // (key, value, whether 0 is allowed)
+        for (k, v, zero_ok) in [
+            ("speed_gain_mps", self.speed_gain_mps, false),
+            ("look_m", self.look_m, false),
+            ("clearance_m", self.clearance_m, false),
+            ("ahead_m", self.ahead_m, false),
+            ("max_pass_s", self.max_pass_s, false),
+            ("min_speed_mps", self.min_speed_mps, true),
+            ("clear_ahead_m", self.clear_ahead_m, true),
+            ("quay_margin_m", self.quay_margin_m, true),
+            ("oncoming_clear_m", self.oncoming_clear_m, true),
+            ("slow_for_s", self.slow_for_s, true),
         ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("overtake.{k} must be > 0, got {v}"));
-            }
-        }
-        for (k, v) in [
-            ("min_speed_mps", self.min_speed_mps),
-            ("clear_ahead_m", self.clear_ahead_m),
-            ("quay_margin_m", self.quay_margin_m),
-            ("oncoming_clear_m", self.oncoming_clear_m),
-            ("slow_for_s", self.slow_for_s),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("overtake.{k} must be ≥ 0, got {v}"));
+            if !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0))) {
+                let bound = if zero_ok { "≥ 0" } else { "> 0" };
+                return Err(format!("overtake.{k} must be {bound}, got {v}"));
             }
         }
         if !(self.max_course_deg > 0.0 && self.max_course_deg < 90.0) {
@@ -295,18 +291,18 @@ impl OvertakeState {
         let pass = passing_goal(
             map, ego, ego_params, route_goal, others, current, &eligible, cfg,
         );
-        self.passing = match (pass, self.passing) {
+        match (pass, self.passing) {
+            // The same pass, on too long: given up, and that vessel not passed for as long.
             (Some(p), Some((id, since))) if p.overtaken == id => {
                 if time_s - since > cfg.max_pass_s {
                     self.given_up.push((id, time_s + cfg.max_pass_s));
                     self.passing = None;
                     return None;
                 }
-                Some((id, since))
             }
-            (Some(p), _) => Some((p.overtaken, time_s)),
-            (None, _) => None,
-        };
+            (Some(p), _) => self.passing = Some((p.overtaken, time_s)),
+            (None, _) => self.passing = None,
+        }
         pass
     }
 }
