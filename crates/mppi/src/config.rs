@@ -61,6 +61,11 @@ pub struct PlannerConfig {
     pub goal_sight_margin_m: f64,
     /// Arc-length step of the search for the local goal in sight, m (default: 0.5).
     pub goal_sight_step_m: f64,
+    /// A vessel that sees no point of its route (pushed off it, behind a bridge pier) heads for a
+    /// waypoint in sight from which the route is in sight (`RouteFollower::rejoin_waypoint`);
+    /// `false`: for the route point nearest to it, as before 2026-12-22 (the committed tables
+    /// sailed before then reproduce with it) (default: true).
+    pub goal_rejoin: bool,
     /// The cooperation estimator of cooperation-aware planning (`ia-mppi-*`, `ca-mppi-*`):
     /// `[planner.cooperation]` in a config file (crate::cooperation; defaults there).
     pub cooperation: crate::cooperation::CooperationConfig,
@@ -85,6 +90,7 @@ impl Default for PlannerConfig {
             field_resolution_m: 0.2,
             goal_sight_margin_m: 2.0,
             goal_sight_step_m: 0.5,
+            goal_rejoin: true,
             cooperation: crate::cooperation::CooperationConfig::default(),
             overtake: crate::overtake::OvertakeConfig::default(),
         }

@@ -34,6 +34,7 @@ pub fn follower_goal(
         params.local_goal_radius_m,
         0.5 * params.beam_m + config.goal_sight_margin_m,
         config.goal_sight_step_m,
+        config.goal_rejoin,
     )
 }
 

@@ -1,4 +1,5 @@
-//! Simulator step with 4 vessels, loading + rasterising the largest map (BG), and its routes.
+//! Simulator step with 4 vessels, loading + rasterising the largest map (BG), its routes, and the
+//! local goal along a route.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 use criterion::{Criterion, criterion_group, criterion_main};
 use gracht_world::*;
@@ -67,5 +68,36 @@ fn routes(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, sim_step, map_load, routes);
+/// The local goal in sight along a route (every vessel, every planning step) and, for a vessel
+/// that sees none of its route, the rejoin waypoint: Bloemgracht experiment 14 of Table I, vessel 2
+/// westbound with its route through the north arch of the east mouth bridge, pushed into the south
+/// arch (where it stood for 20 s before the rejoin).
+fn local_goal(c: &mut Criterion) {
+    let map = load_shipped("bloemgracht", None).expect("map");
+    let p = VesselParams::preset("roboat-full").expect("preset");
+    let rp = RoutePlanner::new(&map, RouteConfig::for_beam(p.beam_m));
+    let route = rp
+        .plan(Vec2::new(301.43, 130.01), Vec2::new(267.67, 98.17))
+        .expect("route");
+    let mut f = RouteFollower::new(route);
+    let (r, clearance, step) = (p.local_goal_radius_m, 0.5 * p.beam_m + 2.0, 0.5);
+    let mut g = c.benchmark_group("local_goal");
+    let on_route = f.route.point_at(5.0);
+    f.update(on_route);
+    g.bench_function("in_sight_on_the_route", |b| {
+        b.iter(|| black_box(f.goal_in_sight(&map, black_box(on_route), r, clearance, step, true)))
+    });
+    let mut f = RouteFollower::new(f.route.clone());
+    let arch = Vec2::new(282.3, 100.1);
+    f.update(arch);
+    g.bench_function("rejoin_from_the_other_arch", |b| {
+        b.iter(|| black_box(f.goal_in_sight(&map, black_box(arch), r, clearance, step, true)))
+    });
+    g.bench_function("nearest_route_point_from_the_other_arch", |b| {
+        b.iter(|| black_box(f.goal_in_sight(&map, black_box(arch), r, clearance, step, false)))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, sim_step, map_load, routes, local_goal);
 criterion_main!(benches);

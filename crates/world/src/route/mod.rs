@@ -131,7 +131,9 @@ impl RouteFollower {
     /// sight is one the tracking term can reach without crossing land. The search goes back to
     /// `radius_m` behind the progress because progress can jump ahead of the vessel (it follows
     /// the nearest route point within 30 m ahead) and never decreases. Without any point in sight
-    /// (a vessel pushed off its route), the route point nearest to the vessel is the goal.
+    /// (a vessel pushed off its route) the goal is [`Self::rejoin_waypoint`] when `rejoin` is set,
+    /// and otherwise (the behaviour before 2026-12-22) the route point nearest to the vessel —
+    /// which, with a bridge pier between the two, holds the vessel in the other arch for good.
     pub fn goal_in_sight(
         &self,
         map: &Map,
@@ -139,6 +141,7 @@ impl RouteFollower {
         radius_m: f64,
         clearance_m: f64,
         step_m: f64,
+        rejoin: bool,
     ) -> Vec2 {
         let end = self.route.length();
         let hi = (self.progress_m + radius_m).min(end);
@@ -157,8 +160,70 @@ impl RouteFollower {
                 return g;
             }
         }
+        if rejoin && let Some(q) = self.rejoin_waypoint(map, p, radius_m, clearance_m, step_m) {
+            return q;
+        }
         let s = self.route.project(p, lo, hi);
         self.route.point_at(s)
+    }
+
+    /// Where a vessel at `p` that sees no point of its route heads to rejoin it: a waypoint `q`
+    /// within `radius_m` (on rings of `radius_m`, ⅔ and ⅓ of it, every 10°) that is in sight of
+    /// `p` and from which a route point is in sight, by the rule of [`Self::goal_in_sight`] —
+    /// the waypoint that sees the point farthest along the route (searched from `radius_m` behind
+    /// the progress to `2 · radius_m` ahead of it, every `max(step_m, 1 m)`), the shorter way
+    /// through it on a tie. A vessel in one arch of a bridge whose route runs through the other
+    /// heads through its own arch and back, instead of for the route point behind the pier.
+    /// `None` when no waypoint sees the route.
+    pub fn rejoin_waypoint(
+        &self,
+        map: &Map,
+        p: Vec2,
+        radius_m: f64,
+        clearance_m: f64,
+        step_m: f64,
+    ) -> Option<Vec2> {
+        let end = self.route.length();
+        let hi = (self.progress_m + 2.0 * radius_m).min(end);
+        let lo = (self.progress_m - radius_m).max(0.0);
+        let step = step_m.max(1.0);
+        let own = map.clearance(p);
+        let n = ((hi - lo) / step).ceil() as usize;
+        // (arc length seen, length of the way through q, q)
+        let mut best: Option<(f64, f64, Vec2)> = None;
+        for ring in [1.0, 2.0 / 3.0, 1.0 / 3.0] {
+            for k in 0..36 {
+                let q = p + Vec2::from_angle(k as f64 * 10f64.to_radians()) * (radius_m * ring);
+                let cq = map.clearance(q);
+                if cq < clearance_m.min(own)
+                    || !segment_clear(map, p, q, clearance_m.min(own).min(cq))
+                {
+                    continue;
+                }
+                for i in 0..=n {
+                    let s = (hi - i as f64 * step).max(lo);
+                    if best.is_some_and(|(bs, _, _)| s < bs - 1e-9) {
+                        break;
+                    }
+                    let g = self.route.point_at(s);
+                    if g.distance(q) > 2.0 * radius_m + 1e-9 {
+                        continue;
+                    }
+                    if segment_clear(map, q, g, clearance_m.min(cq).min(map.clearance(g))) {
+                        let way = p.distance(q) + q.distance(g);
+                        let better = match best {
+                            None => true,
+                            Some((bs, bw, _)) => s > bs + 1e-9 || way < bw,
+                        };
+                        if better {
+                            best = Some((s, way, q));
+                        }
+                        break;
+                    }
+                }
+            }
+        }
+        best.map(|(_, _, q)| q)
     }
 
     /// Route length still to go, m.

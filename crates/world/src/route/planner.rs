@@ -679,7 +679,7 @@ points = [[0.0, 0.0], [40.0, 0.0], [40.0, 45.0], [30.0, 45.0], [30.0, 10.0], [0.
         assert!(m.segment_clearance(p, ahead) < 0.0, "{ahead:?}");
         // The goal in sight is within 15 m, and the straight line to it stays 2 m from the quays
         // (or as close as its ends are).
-        let g = f.goal_in_sight(&m, p, 15.0, 2.0, 0.5);
+        let g = f.goal_in_sight(&m, p, 15.0, 2.0, 0.5, true);
         assert!(g.distance(p) <= 15.0 + 1e-9, "{g:?}");
         let need = 2.0f64.min(m.clearance(p)).min(m.clearance(g));
         assert!(m.segment_clearance(p, g) >= need - 0.05, "{g:?}");
@@ -695,8 +695,58 @@ points = [[0.0, 0.0], [40.0, 0.0], [40.0, 45.0], [30.0, 45.0], [30.0, 10.0], [0.
         ]));
         let p = Vec2::new(10.0, 5.0);
         f.update(p);
-        let g = f.goal_in_sight(&m, p, 15.0, 2.0, 0.5);
+        let g = f.goal_in_sight(&m, p, 15.0, 2.0, 0.5, true);
         assert!(g.distance(Vec2::new(25.0, 5.0)) < 1e-6, "{g:?}");
+    }
+
+    const BRIDGE: &str = r#"
+code = "BR"
+name = "bridge"
+description = "A 17 m canal under a bridge of two 7.5 m arches (test fixture)"
+width_m = 60.0
+height_m = 17.0
+[[water]]
+name = "canal"
+points = [[0.0, 0.0], [60.0, 0.0], [60.0, 17.0], [0.0, 17.0], [0.0, 0.0]]
+[[obstacle]]
+name = "pier"
+kind = "pier"
+points = [[27.0, 7.5], [33.0, 7.5], [33.0, 9.5], [27.0, 9.5], [27.0, 7.5]]
+"#;
+
+    #[test]
+    fn a_vessel_in_the_other_arch_rejoins_its_route_through_its_own() {
+        let m = Map::from_toml_str(BRIDGE, "bridge.toml", Some(0.1)).unwrap();
+        // Westbound through the north arch (y = 13); the vessel was pushed into the south arch.
+        let route = Route::from_points(vec![Vec2::new(55.0, 13.0), Vec2::new(5.0, 13.0)]);
+        let mut f = RouteFollower::new(route);
+        let p = Vec2::new(30.0, 4.0);
+        f.update(p);
+        let (radius, clearance, step) = (15.0, 2.0, 0.5);
+        // No route point within 15 m is in sight past the pier: the old fallback is the route
+        // point nearest to the vessel, behind the pier.
+        let old = f.goal_in_sight(&m, p, radius, clearance, step, false);
+        assert!(old.distance(Vec2::new(30.0, 13.0)) < 1e-6, "{old:?}");
+        assert!(m.segment_clearance(p, old) < 0.0, "{old:?}");
+        // The rejoin waypoint: in sight, west of the bridge through the south arch, and a route
+        // point farther along than the progress is in sight from it.
+        let q = f.goal_in_sight(&m, p, radius, clearance, step, true);
+        assert_eq!(Some(q), f.rejoin_waypoint(&m, p, radius, clearance, step));
+        assert!(q.distance(p) <= radius + 1e-9, "{q:?}");
+        assert!(q.x < 27.0, "{q:?}");
+        let need = clearance.min(m.clearance(p)).min(m.clearance(q));
+        assert!(m.segment_clearance(p, q) >= need - 0.05, "{q:?}");
+        let sees = (0..=50).any(|i| {
+            let g = f.route.point_at(f.progress_m + i as f64);
+            let need = clearance.min(m.clearance(q)).min(m.clearance(g));
+            i > 0 && m.segment_clearance(q, g) >= need - 0.05
+        });
+        assert!(sees, "{q:?}");
+        // With the route in sight the rejoin changes nothing: the farthest point in sight.
+        let p = Vec2::new(40.0, 13.0);
+        f.update(p);
+        let g = f.goal_in_sight(&m, p, radius, clearance, step, true);
+        assert!(g.distance(Vec2::new(25.0, 13.0)) < 1e-6, "{g:?}");
     }
 
     #[test]
