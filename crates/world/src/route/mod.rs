@@ -155,8 +155,7 @@ impl RouteFollower {
             if g.distance(p) > radius_m + 1e-9 {
                 continue;
             }
-            let need = clearance_m.min(own).min(map.clearance(g));
-            if segment_clear(map, p, g, need) {
+            if in_sight(map, p, own, g, clearance_m) {
                 return g;
             }
         }
@@ -195,9 +194,7 @@ impl RouteFollower {
             for k in 0..36 {
                 let q = p + Vec2::from_angle(k as f64 * 10f64.to_radians()) * (radius_m * ring);
                 let cq = map.clearance(q);
-                if cq < clearance_m.min(own)
-                    || !segment_clear(map, p, q, clearance_m.min(own).min(cq))
-                {
+                if cq < clearance_m.min(own) || !in_sight(map, p, own, q, clearance_m) {
                     continue;
                 }
                 for i in 0..=n {
@@ -209,7 +206,7 @@ impl RouteFollower {
                     if g.distance(q) > 2.0 * radius_m + 1e-9 {
                         continue;
                     }
-                    if segment_clear(map, q, g, clearance_m.min(cq).min(map.clearance(g))) {
+                    if in_sight(map, q, cq, g, clearance_m) {
                         let way = p.distance(q) + q.distance(g);
                         let better = match best {
                             None => true,
@@ -230,6 +227,13 @@ impl RouteFollower {
     pub fn remaining_m(&self) -> f64 {
         (self.route.length() - self.progress_m).max(0.0)
     }
+}
+
+/// Whether `b` is in sight from `a` (whose clearance is `clear_a`) by the rule of
+/// [`RouteFollower::goal_in_sight`]: the segment keeps `clearance_m` from every obstacle, or as
+/// much as the nearer of its two ends has.
+fn in_sight(map: &Map, a: Vec2, clear_a: f64, b: Vec2, clearance_m: f64) -> bool {
+    segment_clear(map, a, b, clearance_m.min(clear_a).min(map.clearance(b)))
 }
 
 /// Whether the segment `a`–`b` keeps at least `need` from every obstacle. Walks it by sphere
