@@ -162,7 +162,10 @@ fn a_small_craft_gives_way_to_a_passenger_boat_and_a_side_canal_to_the_main_cana
     // no-progress check calls a deadlock.
     let dir = tempfile::tempdir().unwrap();
     let (on, _) = sail(dir.path(), "passenger-boat.toml", true);
-    let (off, csv_off) = sail_steps(dir.path(), "passenger-boat.toml", false, 100);
+    // Without the rules the Roboat is COLREG's stand-on vessel; counting the cruiser over the
+    // whole horizon (`stand_on_react_s = 0`) shows what the collision terms alone keep clear.
+    let whole = "[cost]\nstand_on_react_s = 0.0\n\n[cost.inland]\nenabled = false\n";
+    let (off, csv_off) = sail_with(dir.path(), "passenger-boat.toml", 100, whole);
     assert_eq!(outcome(&on), "success", "{}", on["outcome"]);
     assert_eq!(inland(&on, "give_way"), 0, "{}", on["rule_violations"]);
     assert_eq!(outcome(&off), "success", "{}", off["outcome"]);
@@ -170,6 +173,13 @@ fn a_small_craft_gives_way_to_a_passenger_boat_and_a_side_canal_to_the_main_cana
     // Centre to centre at least half the cruiser's length and half the Roboat's: never alongside
     // its bow or stern as a 4 m boat would be.
     assert!(closest > 6.0 + 2.0, "closest centres {closest:.2} m");
+    // With the default the stand-on Roboat keeps its course and speed until the cruiser, which
+    // never gives way, is 4 s off, and passes closer (7.7 m between centres when written), still
+    // more than a metre clear of the hull: the cruiser's half-beam and the Roboat's half-length.
+    let (late, csv_late) = sail_steps(dir.path(), "passenger-boat.toml", false, 100);
+    assert_eq!(outcome(&late), "success", "{}", late["outcome"]);
+    let closest = closest_centres(&csv_late);
+    assert!(closest > 1.75 + 2.0 + 1.0, "closest centres {closest:.2} m");
     // Two motor boats: only the fairway rule says who gives way.
     let dir = tempfile::tempdir().unwrap();
     let (on, _) = sail(dir.path(), "side-canal-exit.toml", true);

@@ -301,6 +301,20 @@ pub struct CostConfig {
     pub crossing_lane_m: f64,
     /// Weight of the stand-on vessel's course change `2·(1 − cos Δψ)` ≈ Δψ² per step (default: 5).
     pub stand_on: f64,
+    /// How far ahead a stand-on vessel that is planned (the ego, or a neighbour planned jointly
+    /// with it) counts collision and proximity with a give-way vessel that is a fixed obstacle on
+    /// its forecast, s (default: 4, the last line of defence's horizon; 0 counts the whole
+    /// horizon, as before 2026-12-24). A stand-on vessel keeps its course and speed, and acts
+    /// once it becomes apparent that the give-way vessel does not (COLREG rule 17 (a)): counting
+    /// the whole horizon, the ego slowed for the give-way vessel's
+    /// forecast 25 m out, the give-way vessel saw the way clear and crossed ahead (Table I,
+    /// IA-MPPI-LBM, 17 crossing violations; 8 with 4 s). Within 4 s everything counts; a
+    /// stand-on vessel slower than half the reference speed (crawling at a bridge, say) counts
+    /// the whole horizon, as it does a give-way vessel more than 22.5° abaft its beam by its
+    /// course over the ground (coming up from astern: overtaking it), and so do the last line of defence's trial plan and every vessel with
+    /// the inland rules on (`[cost.inland]`: class and fairway decide who gives way there, and a
+    /// vessel leaving a side canal would stand on as it entered the main canal).
+    pub stand_on_react_s: f64,
     /// Vessels slower than this have no course for the rules, m/s (default: 0.2).
     pub rule_min_speed_mps: f64,
     /// Hold a head-on encounter open at t0 for the whole horizon, whatever a sample does with
@@ -443,6 +457,7 @@ impl Default for CostConfig {
             crossing_ahead_m: 30.0,
             crossing_lane_m: 5.0,
             stand_on: 5.0,
+            stand_on_react_s: 4.0,
             rule_min_speed_mps: 0.2,
             head_on_from_t0: false,
             inland: InlandConfig::default(),
@@ -472,11 +487,12 @@ impl CostConfig {
             ("crossing", self.crossing),
             ("stand_on", self.stand_on),
             ("rule_min_speed_mps", self.rule_min_speed_mps),
+            ("stand_on_react_s", self.stand_on_react_s),
         ];
         // Upper bounds keep the f32 sums of 100 steps and several terms finite (a weight of 1e30
         // would make every sample's cost infinite) and distances within a canal's scale.
         for (k, v) in fields {
-            let hi = if k.ends_with("_m") || k.ends_with("_mps") {
+            let hi = if k.ends_with("_m") || k.ends_with("_mps") || k.ends_with("_s") {
                 100.0
             } else {
                 1e6

@@ -537,7 +537,7 @@ impl Navigator {
                 class: scene.vessels[*i].params.vessel_class(),
             })
             .collect();
-        let mut evasive = self.planner.plan_among(ego, &obstacles);
+        let mut evasive = self.planner.plan_among_full_horizon(ego, &obstacles);
         let evasive_threat = match (&evasive.failure, evasive.agents.first()) {
             (None, Some(e)) => {
                 closest_approach_among(&e.trajectory, ego_params, view(), dt, config.horizon_s)

@@ -84,6 +84,9 @@ pub struct Planner {
     /// Warm-start prior per vessel: T inputs, already shifted for the next call.
     priors: Vec<(AgentId, Vec<[f32; 4]>)>,
     iteration: u64,
+    /// Set while a plan counts every obstacle over the whole horizon
+    /// ([`Planner::plan_among_full_horizon`]).
+    full_horizon: bool,
     // Buffers, sized for `n_agents` and reused across calls.
     n_agents: usize,
     costs: Vec<f32>,
@@ -148,6 +151,7 @@ impl Planner {
             inland: None,
             pool,
             priors: Vec::new(),
+            full_horizon: false,
             iteration: 0,
             n_agents: 0,
             costs: Vec::new(),
@@ -250,6 +254,19 @@ impl Planner {
     /// then the obstacles with their given trajectories.
     pub fn plan_among(&mut self, ego: &PlanAgent, obstacles: &[MovingObstacle]) -> Plan {
         self.plan_mixed(std::slice::from_ref(ego), obstacles)
+    }
+
+    /// [`Planner::plan_among`] counting every obstacle over the whole horizon, whatever
+    /// [`CostConfig::stand_on_react_s`] says (the last line of defence's trial plan).
+    pub fn plan_among_full_horizon(
+        &mut self,
+        ego: &PlanAgent,
+        obstacles: &[MovingObstacle],
+    ) -> Plan {
+        self.full_horizon = true;
+        let plan = self.plan_among(ego, obstacles);
+        self.full_horizon = false;
+        plan
     }
 
     /// IA-MPPI among some fixed vessels: `free` (the ego first, then the neighbours that react)
@@ -362,6 +379,7 @@ impl Planner {
             }
         }
         system.n_free = n_free;
+        self.stand_on_until(&mut system);
         // Each fixed track rewritten in place (the buffers are reused call after call).
         system.fixed.resize_with(n - n_free, Vec::new);
         for (lanes, o) in system.fixed.iter_mut().zip(tracks) {
@@ -418,6 +436,51 @@ impl Planner {
         out.timings = timings;
         out.failure = None;
         Ok(())
+    }
+
+    /// Fills `system.pair_until`: a planned stand-on vessel under way (at half the reference
+    /// speed or more) counts a fixed give-way vessel that is not coming up from astern only
+    /// `stand_on_react_s` ahead ([`CostConfig::stand_on_react_s`]; not in a full-horizon plan,
+    /// nor with the inland rules).
+    fn stand_on_until(&self, system: &mut SystemInfo) {
+        system.pair_until.clear();
+        let react = self.cost_config.stand_on_react_s;
+        // With the inland rules on, who gives way follows class and fairway, and a vessel
+        // leaving a side canal would become COLREG's stand-on vessel as it enters the main canal:
+        // it counts the whole horizon there.
+        if react <= 0.0
+            || self.full_horizon
+            || self.cost_config.inland.enabled
+            || system.n_free == system.agents.len()
+        {
+            return;
+        }
+        let cut = (react / self.config.dt_s).round() as usize;
+        system.pair_until.resize(system.pairs.len(), usize::MAX);
+        // Only a stand-on vessel under way, at half the reference speed or more (one crawling,
+        // at a bridge say, has to see the whole horizon to get out of the way in time), and a
+        // give-way vessel not more than 22.5° abaft its beam by its course over the ground: one
+        // coming up from astern is overtaking it (COLREG rule 13) — a hull moving sideways or a
+        // turn can make that look like a crossing by headings, and astern is where a vessel
+        // that does not give way runs into it (mixed traffic, seed 2: BG-000, BG-002).
+        let sin_abaft = 22.5f32.to_radians().sin();
+        let clear_astern = |j: &AgentInfo, i: &AgentInfo| {
+            let [vx, vy] = j.start_velocity;
+            let v = vx.hypot(vy);
+            let (rx, ry) = (i.start[0] - j.start[0], i.start[1] - j.start[1]);
+            v >= 0.5 * system.v_ref && vx * rx + vy * ry > -sin_abaft * v * rx.hypot(ry)
+        };
+        for c in &system.crossings {
+            if c.stand_on < system.n_free
+                && c.give_way >= system.n_free
+                && clear_astern(&system.agents[c.stand_on], &system.agents[c.give_way])
+            {
+                let key = (c.stand_on.min(c.give_way), c.stand_on.max(c.give_way));
+                if let Some(p) = system.pairs.iter().position(|&q| q == key) {
+                    system.pair_until[p] = cut;
+                }
+            }
+        }
     }
 
     /// The planned system's description, rewritten in `system` (its buffers reused).

@@ -161,6 +161,10 @@ pub struct SystemInfo {
     /// lane holds it. Interaction-aware planning has `n_free = n_agents` and no fixed tracks.
     pub n_free: usize,
     pub fixed: Vec<Vec<LaneState>>,
+    /// Per pair of `pairs`: collision and proximity count only before this step (empty, or
+    /// `usize::MAX`: the whole horizon) — a stand-on vessel and a fixed give-way vessel
+    /// ([`crate::config::CostConfig::stand_on_react_s`]).
+    pub pair_until: Vec<usize>,
 }
 
 impl SystemInfo {

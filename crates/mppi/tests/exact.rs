@@ -54,7 +54,13 @@ fn plans(n: usize, decoupled: bool, block_size: usize, n_steps: usize) -> Vec<Pl
         block_size,
         ..PlannerConfig::default()
     };
-    let mut planner = Planner::for_map(cfg, CostConfig::default(), &params, &map).unwrap();
+    // The bits were recorded before a stand-on vessel counted a fixed give-way vessel only 4 s
+    // ahead (`stand_on_react_s`, 2026-12-24): the decoupled cases have such a pair.
+    let cost = CostConfig {
+        stand_on_react_s: 0.0,
+        ..CostConfig::default()
+    };
+    let mut planner = Planner::for_map(cfg, cost, &params, &map).unwrap();
     let agents = fixtures::pg_junction(n);
     (0..4)
         .map(|_| {

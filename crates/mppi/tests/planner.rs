@@ -191,6 +191,13 @@ fn bad_config_is_rejected_with_its_key() {
             },
             "cost.collision_margin_m",
         ),
+        (
+            CostConfig {
+                stand_on_react_s: -1.0,
+                ..Default::default()
+            },
+            "cost.stand_on_react_s",
+        ),
     ] {
         let e = c.validate().unwrap_err().to_string();
         assert!(e.contains(key) && e.contains("must be in"), "{e}");
@@ -355,4 +362,114 @@ fn mixed_planning_is_joint_with_the_free_vessels_and_decoupled_from_the_fixed() 
         f.plan_mixed(&[], &obstacles).failure,
         Some(PlanError::NoAgents)
     );
+}
+
+#[test]
+fn a_stand_on_ego_counts_a_fixed_give_way_vessel_only_as_far_ahead_as_it_is_told() {
+    let map = load_shipped("prinsengracht", Some(0.2)).unwrap();
+    let make = |react_s: f64| {
+        let cfg = PlannerConfig {
+            n_samples: 500,
+            n_steps: 100,
+            n_threads: 1,
+            seed: 42,
+            ..Default::default()
+        };
+        let cost = CostConfig {
+            stand_on_react_s: react_s,
+            ..Default::default()
+        };
+        Planner::for_map(
+            cfg,
+            cost,
+            &VesselParams::preset("roboat-full").unwrap(),
+            &map,
+        )
+        .unwrap()
+    };
+    let ego = fixtures::pg_junction(3)[2]; // (23, 34) heading east at 1.2 m/s
+    let crossing = |y: f64, heading: f64| {
+        let mut v = fixtures::pg_junction(4)[3];
+        v.state = VesselState {
+            x: 33.5,
+            y,
+            heading,
+            vx: 0.0,
+            vy: 1.2 * heading.sin(),
+            yaw_rate: 0.0,
+        };
+        fixtures::cvm_obstacles(&map, &[ego, v], 0.1, 100).unwrap()
+    };
+    let sail = |react_s: f64, full: bool, obstacles: &[MovingObstacle]| {
+        let mut p = make(react_s);
+        let mut plan = Plan::default();
+        for _ in 0..11 {
+            plan = if full {
+                p.plan_among_full_horizon(&ego, obstacles)
+            } else {
+                p.plan_among(&ego, obstacles)
+            };
+        }
+        assert!(plan.failure.is_none());
+        plan.agents[0].trajectory.clone()
+    };
+    use std::f64::consts::FRAC_PI_2;
+    // From the north arm, heading south: the ego is on its starboard bow, it gives way, and on
+    // their constant velocities the two would meet in about 8.5 s.
+    let give_way = crossing(44.0, -FRAC_PI_2);
+    let (whole, late) = (sail(0.0, false, &give_way), sail(4.0, false, &give_way));
+    // Counting the whole horizon the ego slows for it; counting 4 s it holds its speed for now.
+    assert!(
+        late[50].x > whole[50].x + 0.5,
+        "at 5 s: {:.2} against {:.2}",
+        late[50].x,
+        whole[50].x
+    );
+    // The defence's trial plan counts the whole horizon whatever the setting.
+    assert_eq!(sail(4.0, true, &give_way), whole);
+    // From the south arm, heading north, the other is on the ego's starboard bow: the ego gives
+    // way and counts it over the whole horizon either way.
+    let stand_on = crossing(24.0, FRAC_PI_2);
+    assert_eq!(sail(4.0, false, &stand_on), sail(0.0, false, &stand_on));
+}
+
+#[test]
+fn a_crawling_stand_on_ego_counts_the_whole_horizon() {
+    // As above, the ego at 0.5 m/s, under half the reference speed (1.5 m/s), the give-way vessel
+    // 3.5 m closer: no longer under way enough to stand on, it counts the whole horizon.
+    let map = load_shipped("prinsengracht", Some(0.2)).unwrap();
+    let mut ego = fixtures::pg_junction(3)[2];
+    ego.state.vx = 0.5;
+    let mut other = fixtures::pg_junction(4)[3];
+    other.state = VesselState {
+        x: 33.5,
+        y: 40.5,
+        heading: -std::f64::consts::FRAC_PI_2,
+        vx: 0.0,
+        vy: -1.2,
+        yaw_rate: 0.0,
+    };
+    let obstacles = fixtures::cvm_obstacles(&map, &[ego, other], 0.1, 100).unwrap();
+    let sail = |react_s: f64| {
+        let cfg = PlannerConfig {
+            n_samples: 500,
+            n_steps: 100,
+            n_threads: 1,
+            seed: 42,
+            ..Default::default()
+        };
+        let cost = CostConfig {
+            stand_on_react_s: react_s,
+            ..Default::default()
+        };
+        let params = VesselParams::preset("roboat-full").unwrap();
+        let mut p = Planner::for_map(cfg, cost, &params, &map).unwrap();
+        let mut plan = Plan::default();
+        for _ in 0..11 {
+            plan = p.plan_among(&ego, &obstacles);
+        }
+        assert!(plan.failure.is_none());
+        plan.agents[0].trajectory.clone()
+    };
+    assert_eq!(sail(4.0), sail(0.0));
 }

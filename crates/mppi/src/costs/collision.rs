@@ -11,6 +11,9 @@ super::cost_term! {
         let w = ctx.config.proximity as f32;
         let reach = ctx.config.proximity_m as f32;
         for p in 0..ctx.system.pairs.len() {
+            if ctx.system.pair_until.get(p).is_some_and(|&u| ctx.t >= u) {
+                continue;
+            }
             let gap = &ctx.pairs.gap[ctx.pair(p)];
             // Same length as `cost`, so the loop has no bounds checks and vectorises.
             let gap = &gap[..cost.len()];
@@ -87,6 +90,26 @@ mod tests {
             &[[9.0, 0.0], [50.0, 0.0]],
         );
         assert_eq!(f.eval(&CollisionCost, 0), 0.0);
+    }
+
+    #[test]
+    fn a_pair_counts_only_before_its_step() {
+        // Bow to bow as above; the pair counted before step 40 (a stand-on vessel and a fixed
+        // give-way vessel, `stand_on_react_s` = 4 at 0.1 s).
+        let mut f = Fixture::new(
+            &[
+                moving(0.0, 0.0, 0.0, 1.0),
+                moving(4.5, 0.0, std::f64::consts::PI, 1.0),
+            ],
+            &[[9.0, 0.0], [0.0, 0.0]],
+        );
+        let whole = f.eval(&CollisionCost, 39);
+        assert!(whole > 1000.0);
+        f.system.pair_until = vec![40];
+        assert_eq!(f.eval(&CollisionCost, 39), whole);
+        assert_eq!(f.eval(&CollisionCost, 40), 0.0);
+        f.system.pair_until = vec![usize::MAX];
+        assert_eq!(f.eval(&CollisionCost, 99), whole);
     }
 
     /// Each vessel is planned with its own hull: a 12 m × 3.5 m cruiser 10.5 m ahead on the

@@ -342,6 +342,7 @@ pub(crate) mod test_support {
                 dt: 0.1,
                 n_free: n,
                 fixed: Vec::new(),
+                pair_until: Vec::new(),
             };
             let mut state = Lanes::new(n, 1);
             state.reset(states);
