@@ -364,29 +364,32 @@ fn mixed_planning_is_joint_with_the_free_vessels_and_decoupled_from_the_fixed() 
     );
 }
 
+/// A planner with the default 10 s horizon (500 samples, one thread) counting a fixed give-way
+/// vessel `react_s` ahead when it stands on.
+fn standing_on(map: &Map, react_s: f64) -> Planner {
+    let cfg = PlannerConfig {
+        n_samples: 500,
+        n_steps: 100,
+        n_threads: 1,
+        seed: 42,
+        ..Default::default()
+    };
+    let cost = CostConfig {
+        stand_on_react_s: react_s,
+        ..Default::default()
+    };
+    Planner::for_map(
+        cfg,
+        cost,
+        &VesselParams::preset("roboat-full").unwrap(),
+        map,
+    )
+    .unwrap()
+}
+
 #[test]
 fn a_stand_on_ego_counts_a_fixed_give_way_vessel_only_as_far_ahead_as_it_is_told() {
     let map = load_shipped("prinsengracht", Some(0.2)).unwrap();
-    let make = |react_s: f64| {
-        let cfg = PlannerConfig {
-            n_samples: 500,
-            n_steps: 100,
-            n_threads: 1,
-            seed: 42,
-            ..Default::default()
-        };
-        let cost = CostConfig {
-            stand_on_react_s: react_s,
-            ..Default::default()
-        };
-        Planner::for_map(
-            cfg,
-            cost,
-            &VesselParams::preset("roboat-full").unwrap(),
-            &map,
-        )
-        .unwrap()
-    };
     let ego = fixtures::pg_junction(3)[2]; // (23, 34) heading east at 1.2 m/s
     let crossing = |y: f64, heading: f64| {
         let mut v = fixtures::pg_junction(4)[3];
@@ -401,7 +404,7 @@ fn a_stand_on_ego_counts_a_fixed_give_way_vessel_only_as_far_ahead_as_it_is_told
         fixtures::cvm_obstacles(&map, &[ego, v], 0.1, 100).unwrap()
     };
     let sail = |react_s: f64, full: bool, obstacles: &[MovingObstacle]| {
-        let mut p = make(react_s);
+        let mut p = standing_on(&map, react_s);
         let mut plan = Plan::default();
         for _ in 0..11 {
             plan = if full {
@@ -451,19 +454,7 @@ fn a_crawling_stand_on_ego_counts_the_whole_horizon() {
     };
     let obstacles = fixtures::cvm_obstacles(&map, &[ego, other], 0.1, 100).unwrap();
     let sail = |react_s: f64| {
-        let cfg = PlannerConfig {
-            n_samples: 500,
-            n_steps: 100,
-            n_threads: 1,
-            seed: 42,
-            ..Default::default()
-        };
-        let cost = CostConfig {
-            stand_on_react_s: react_s,
-            ..Default::default()
-        };
-        let params = VesselParams::preset("roboat-full").unwrap();
-        let mut p = Planner::for_map(cfg, cost, &params, &map).unwrap();
+        let mut p = standing_on(&map, react_s);
         let mut plan = Plan::default();
         for _ in 0..11 {
             plan = p.plan_among(&ego, &obstacles);
