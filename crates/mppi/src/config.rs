@@ -306,14 +306,14 @@ pub struct CostConfig {
     /// its forecast, s (default: 4, the last line of defence's horizon; 0 counts the whole
     /// horizon, as before 2026-12-24). A stand-on vessel keeps its course and speed, and acts
     /// once it becomes apparent that the give-way vessel does not (COLREG rule 17 (a)): counting
-    /// the whole horizon, the ego slowed for the give-way vessel's
-    /// forecast 25 m out, the give-way vessel saw the way clear and crossed ahead (Table I,
-    /// IA-MPPI-LBM, 17 crossing violations; 8 with 4 s). Within 4 s everything counts; a
-    /// stand-on vessel slower than half the reference speed (crawling at a bridge, say) counts
-    /// the whole horizon, as it does a give-way vessel more than 22.5° abaft its beam by its
-    /// course over the ground (coming up from astern: overtaking it), and so do the last line of defence's trial plan and every vessel with
-    /// the inland rules on (`[cost.inland]`: class and fairway decide who gives way there, and a
-    /// vessel leaving a side canal would stand on as it entered the main canal).
+    /// the whole horizon, it slowed and stopped 8–10 m from the give-way vessel's forecast, which
+    /// then saw the way clear and crossed ahead (Table I, IA-MPPI-LBM: 17 crossing violations,
+    /// 8 with 4 s). The whole horizon still counts for a stand-on vessel slower than half the
+    /// reference speed (crawling at a bridge, say), for a give-way vessel more than 22.5° abaft
+    /// its beam by its course over the ground (coming up from astern: overtaking it), in the last
+    /// line of defence's trial plan, and with the inland rules on (`[cost.inland]`: class and
+    /// fairway decide who gives way there, and a vessel leaving a side canal would stand on as it
+    /// entered the main canal).
     pub stand_on_react_s: f64,
     /// Vessels slower than this have no course for the rules, m/s (default: 0.2).
     pub rule_min_speed_mps: f64,
