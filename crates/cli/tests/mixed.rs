@@ -581,3 +581,38 @@ fn the_dense_suite_counts_encounters_between_autonomous_vessels_and_sails_centra
     assert!(!o.status.success());
     assert!(stderr(&o).contains("centralized"), "{}", stderr(&o));
 }
+
+/// `scenarios/arch/astern.toml` keeps issue 29's last mixed-traffic collision to be sailed again
+/// (RESULTS.md, "The arch crawl's cause"): with the default planner IA-MPPI-CVM is run down from
+/// astern in the bridge arch (64.4 s when recorded), IA-MPPI-LBM arrives. A change that cures it
+/// fails here on purpose: then say so in RESULTS.md and the scenario's comment.
+#[test]
+fn the_arch_scenario_sails_as_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/arch/astern.toml"
+    );
+    let sail = |method: &str| {
+        let out = dir.path().join(method);
+        let o = gracht(&[
+            "run",
+            "--scenario",
+            scenario,
+            "--method",
+            method,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        json(&out.join("summary.json"))["outcome"].clone()
+    };
+    let cvm = sail("ia-mppi-cvm");
+    assert_eq!(cvm["outcome"], "collision", "{cvm}");
+    assert_eq!(cvm["contact"]["other"], 1, "{cvm}");
+    let t = cvm["time_s"].as_f64().unwrap();
+    assert!((60.0..70.0).contains(&t), "{cvm}");
+    let lbm = sail("ia-mppi-lbm");
+    assert_eq!(lbm["outcome"], "success", "{lbm}");
+}
