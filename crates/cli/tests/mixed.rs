@@ -616,3 +616,33 @@ fn the_arch_scenario_sails_as_recorded() {
     let lbm = sail("ia-mppi-lbm");
     assert_eq!(lbm["outcome"], "success", "{lbm}");
 }
+
+/// `scenarios/arch/stern-first.toml` keeps Table II's PG-019 pathology to be sailed again
+/// (RESULTS.md, "Why a crawl is that slow"): one vessel alone enters a bridge arch stern first and
+/// creeps through it until the timeout. A change that cures it fails here on purpose: then say
+/// so in RESULTS.md and the scenario's comment.
+#[test]
+fn the_stern_first_arch_scenario_sails_as_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = gracht(&[
+        "run",
+        "--scenario",
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/arch/stern-first.toml"
+        ),
+        "--method",
+        "ia-mppi-lbm",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = json(&out.join("summary.json"));
+    assert_eq!(s["outcome"]["outcome"], "deadlock", "{s}");
+    // Through the arch stern first: at the end the hull points south while the way is north.
+    let log = gracht_world::log::read_csv(&out.join("trajectory.csv")).unwrap();
+    let last = log.last().unwrap();
+    assert!(last.y > 52.0 && last.heading.sin() < -0.5, "{last:?}");
+}
