@@ -593,9 +593,9 @@ fn the_arch_scenario_sails_as_recorded() {
         env!("CARGO_MANIFEST_DIR"),
         "/../../scenarios/arch/astern.toml"
     );
-    let sail = |method: &str| {
-        let out = dir.path().join(method);
-        let o = gracht(&[
+    let sail = |method: &str, config: Option<&Path>| {
+        let out = dir.path().join(format!("{method}-{}", config.is_some()));
+        let mut args = vec![
             "run",
             "--scenario",
             scenario,
@@ -604,45 +604,67 @@ fn the_arch_scenario_sails_as_recorded() {
             "--out",
             out.to_str().unwrap(),
             "--quiet",
-        ]);
+        ];
+        if let Some(c) = config {
+            args.extend(["--config", c.to_str().unwrap()]);
+        }
+        let o = gracht(&args);
         assert!(o.status.success(), "{}", stderr(&o));
         json(&out.join("summary.json"))["outcome"].clone()
     };
-    let cvm = sail("ia-mppi-cvm");
+    let cvm = sail("ia-mppi-cvm", None);
     assert_eq!(cvm["outcome"], "collision", "{cvm}");
     assert_eq!(cvm["contact"]["other"], 1, "{cvm}");
     let t = cvm["time_s"].as_f64().unwrap();
     assert!((60.0..70.0).contains(&t), "{cvm}");
-    let lbm = sail("ia-mppi-lbm");
+    let lbm = sail("ia-mppi-lbm", None);
     assert_eq!(lbm["outcome"], "success", "{lbm}");
+    // Backing through the arch at `reversing_narrow = 2` (off by default), CVM arrives too.
+    let narrow = dir.path().join("narrow.toml");
+    std::fs::write(&narrow, "[cost]\nreversing_narrow = 2.0\n").unwrap();
+    let cvm = sail("ia-mppi-cvm", Some(&narrow));
+    assert_eq!(cvm["outcome"], "success", "{cvm}");
 }
 
 /// `scenarios/arch/stern-first.toml` keeps Table II's PG-019 pathology to be sailed again
 /// (RESULTS.md, "Why a crawl is that slow"): one vessel alone enters a bridge arch stern first and
-/// creeps through it until the timeout. A change that cures it fails here on purpose: then say
-/// so in RESULTS.md and the scenario's comment.
+/// creeps through it until the timeout; `reversing_narrow` cures it. A change to the default
+/// that cures it fails here on purpose: then say so in RESULTS.md and the scenario's comment.
 #[test]
 fn the_stern_first_arch_scenario_sails_as_recorded() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run");
-    let o = gracht(&[
-        "run",
-        "--scenario",
-        concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../scenarios/arch/stern-first.toml"
-        ),
-        "--method",
-        "ia-mppi-lbm",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let s = json(&out.join("summary.json"));
+    let narrow = dir.path().join("narrow.toml");
+    std::fs::write(&narrow, "[cost]\nreversing_narrow = 2.0\n").unwrap();
+    let sail = |config: Option<&Path>| {
+        let out = dir.path().join(format!("run-{}", config.is_some()));
+        let mut args = vec![
+            "run",
+            "--scenario",
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../scenarios/arch/stern-first.toml"
+            ),
+            "--method",
+            "ia-mppi-lbm",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ];
+        if let Some(c) = config {
+            args.extend(["--config", c.to_str().unwrap()]);
+        }
+        let o = gracht(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let log = gracht_world::log::read_csv(&out.join("trajectory.csv")).unwrap();
+        (json(&out.join("summary.json")), log)
+    };
+    let (s, log) = sail(None);
     assert_eq!(s["outcome"]["outcome"], "deadlock", "{s}");
     // Through the arch stern first: at the end the hull points south while the way is north.
-    let log = gracht_world::log::read_csv(&out.join("trajectory.csv")).unwrap();
     let last = log.last().unwrap();
     assert!(last.y > 52.0 && last.heading.sin() < -0.5, "{last:?}");
+    // Astern where it cannot turn at `reversing_narrow = 2` (off by default), it backs through
+    // and arrives.
+    let (s, _) = sail(Some(&narrow));
+    assert_eq!(s["outcome"]["outcome"], "success", "{s}");
 }

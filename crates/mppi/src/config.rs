@@ -255,6 +255,17 @@ pub struct CostConfig {
     pub speed_margin_mps: f64,
     /// Weight of `max(0, −surge)²` (sailing backwards), per (m/s)² (default: 10).
     pub reversing: f64,
+    /// `reversing` for a vessel that is moving astern at the start of the horizon where it has
+    /// no room to turn — its clearance less than its footprint's reach plus `static_margin_m`,
+    /// a bridge arch, say (default: unset, `reversing` everywhere). Stern first in a 7 m arch a
+    /// vessel can neither turn nor, with the full weight, go on faster than where reversing
+    /// balances tracking: about 0.08 m/s over a 10 s horizon with its local goal 9 m out, to the
+    /// timeout (Table II's PG-019, the dense suite's PG crossroads, mixed seed 2's BG-002:
+    /// `scenarios/arch/`). With 2 it backs through at 0.3–0.5 m/s and those arrive, but over
+    /// the mixed suite's second seed set it loses BG-008 to a stubborn vessel (RESULTS.md,
+    /// "Why a crawl is that slow"), so it is off by default.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reversing_narrow: Option<f64>,
     /// Weight of the squared sway speed, per (m/s)² (default: 2).
     pub lateral: f64,
     /// Weight of the squared yaw rate, per (rad/s)² (default: 2).
@@ -436,6 +447,7 @@ impl Default for CostConfig {
             speed: 20.0,
             speed_margin_mps: 0.1,
             reversing: 10.0,
+            reversing_narrow: None,
             lateral: 2.0,
             yaw_rate: 2.0,
             heading: 0.3,
@@ -472,6 +484,10 @@ impl CostConfig {
             ("speed", self.speed),
             ("speed_margin_mps", self.speed_margin_mps),
             ("reversing", self.reversing),
+            (
+                "reversing_narrow",
+                self.reversing_narrow.unwrap_or(self.reversing),
+            ),
             ("lateral", self.lateral),
             ("yaw_rate", self.yaw_rate),
             ("heading", self.heading),

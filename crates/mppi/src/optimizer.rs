@@ -483,6 +483,24 @@ impl Planner {
         }
     }
 
+    /// The weight of sailing backwards of `a` in state `q`: `reversing_narrow` when it is moving
+    /// astern (by more than 0.05 m/s) where its clearance is less than its footprint's reach
+    /// plus the static margin, so that it cannot turn; `reversing` otherwise.
+    fn reversing_of(&self, q: &VesselState, a: &PlanAgent) -> f32 {
+        let c = &self.cost_config;
+        let Some(narrow) = c.reversing_narrow else {
+            return c.reversing as f32;
+        };
+        let surge = q.vx * q.heading.cos() + q.vy * q.heading.sin();
+        let room =
+            Footprint::of_hull(a.class.length_m, a.class.beam_m).reach() + c.static_margin_m as f32;
+        if surge < -0.05 && self.field.at(q.x as f32, q.y as f32) < room {
+            narrow as f32
+        } else {
+            c.reversing as f32
+        }
+    }
+
     /// The planned system's description, rewritten in `system` (its buffers reused).
     fn system_info(&self, agents: &[PlanAgent], system: &mut SystemInfo) {
         system.agents.clear();
@@ -512,6 +530,7 @@ impl Planner {
                     .inland
                     .as_ref()
                     .and_then(|f| f.fairway(start[0], start[1])),
+                reversing: self.reversing_of(&q, a),
             }
         }));
         let n = agents.len();

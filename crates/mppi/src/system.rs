@@ -111,6 +111,9 @@ pub struct AgentInfo {
     pub passing: bool,
     /// The fairway it is on at t0 (the inland rules; `None` without them or untagged water).
     pub fairway: Option<Fairway>,
+    /// The weight of its sailing backwards: `reversing`, or `reversing_narrow` when it is moving
+    /// astern at t0 with no room to turn ([`crate::config::CostConfig::reversing_narrow`]).
+    pub reversing: f32,
 }
 
 /// An inland-rules encounter decided at t0 ([`crate::inland::find_yields`]): `give_way` keeps

@@ -198,6 +198,13 @@ fn bad_config_is_rejected_with_its_key() {
             },
             "cost.stand_on_react_s",
         ),
+        (
+            CostConfig {
+                reversing_narrow: Some(f64::NAN),
+                ..Default::default()
+            },
+            "cost.reversing_narrow",
+        ),
     ] {
         let e = c.validate().unwrap_err().to_string();
         assert!(e.contains(key) && e.contains("must be in"), "{e}");
@@ -463,4 +470,59 @@ fn a_crawling_stand_on_ego_counts_the_whole_horizon() {
         plan.agents[0].trajectory.clone()
     };
     assert_eq!(sail(4.0), sail(0.0));
+}
+
+#[test]
+fn a_vessel_astern_where_it_cannot_turn_backs_through_at_its_own_weight() {
+    // Table II's PG-019 (`scenarios/arch/stern-first.toml` at 20 s): stern first in the
+    // Leidsegracht north bridge's 7 m east arch, creeping north at 0.19 m/s, its local goal 10 m
+    // beyond the arch.
+    let map = load_shipped("prinsengracht", Some(0.2)).unwrap();
+    let mut ego = fixtures::pg_junction(1)[0];
+    ego.state = VesselState {
+        x: 41.516,
+        y: 50.516,
+        heading: -1.083,
+        vx: 0.042,
+        vy: 0.181,
+        yaw_rate: 0.048,
+    };
+    ego.goal = gracht_world::Vec2::new(40.709, 60.291);
+    let sail = |narrow: Option<f64>, ego: &PlanAgent| {
+        let cfg = PlannerConfig {
+            n_samples: 500,
+            n_steps: 100,
+            n_threads: 1,
+            seed: 42,
+            ..Default::default()
+        };
+        let cost = CostConfig {
+            reversing_narrow: narrow,
+            ..Default::default()
+        };
+        let params = VesselParams::preset("roboat-full").unwrap();
+        let mut p = Planner::for_map(cfg, cost, &params, &map).unwrap();
+        let mut plan = Plan::default();
+        for _ in 0..11 {
+            plan = p.plan_among(ego, &[]);
+        }
+        assert!(plan.failure.is_none());
+        plan.agents[0].trajectory.clone()
+    };
+    let (full, narrow) = (sail(None, &ego), sail(Some(2.0), &ego));
+    // With the full weight it plans to creep on; with 2 it backs through faster.
+    let (crept, backed) = (full[50].y - ego.state.y, narrow[50].y - ego.state.y);
+    assert!(
+        backed > crept + 0.5,
+        "in 5 s: {backed:.2} m against {crept:.2} m"
+    );
+    // Moving ahead there, or astern in open water, it plans the same either way.
+    let mut ahead = ego;
+    ahead.state.heading = 1.5;
+    assert_eq!(sail(None, &ahead), sail(Some(2.0), &ahead));
+    let mut open = ego;
+    open.state.x = 40.5;
+    open.state.y = 36.0;
+    open.goal = gracht_world::Vec2::new(40.5, 44.0);
+    assert_eq!(sail(None, &open), sail(Some(2.0), &open));
 }

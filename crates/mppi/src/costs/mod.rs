@@ -144,7 +144,10 @@ pub fn all_terms(config: &CostConfig) -> Vec<Box<dyn CostTerm>> {
     };
     push(config.tracking, Box::new(TrackingCost));
     push(config.speed, Box::new(SpeedCost));
-    push(config.reversing, Box::new(ReversingCost));
+    push(
+        config.reversing.max(config.reversing_narrow.unwrap_or(0.0)),
+        Box::new(ReversingCost),
+    );
     push(config.lateral, Box::new(LateralCost));
     push(config.yaw_rate, Box::new(YawRateCost));
     push(config.heading, Box::new(HeadingCost));
@@ -325,6 +328,7 @@ pub(crate) mod test_support {
                     footprint: Footprint::new(&p),
                     passing: false,
                     fairway: None,
+                    reversing: CostConfig::default().reversing as f32,
                 })
                 .collect();
             let n = states.len();

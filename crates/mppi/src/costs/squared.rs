@@ -16,7 +16,8 @@ super::cost_term! {
 }
 
 super::cost_term! {
-    /// `reversing · max(0, −surge)²`: sailing backwards.
+    /// `reversing · max(0, −surge)²`: sailing backwards, with each vessel's own weight
+    /// ([`crate::system::AgentInfo::reversing`]: `reversing_narrow` astern where it cannot turn).
     ReversingCost, "reversing", |ctx, cost| add_squares(ctx, cost, ctx.config.reversing as f32, Squared::Backwards)
 }
 
@@ -42,6 +43,7 @@ crate::simd::simd_fn! {
             // Same length as `cost`, so the loops have no bounds checks and vectorise.
             let x = &lanes[ctx.agent(a)][..cost.len()];
             if let Squared::Backwards = which {
+                let w = ctx.system.agents.get(a).map_or(w, |i| i.reversing);
                 for l in 0..cost.len() {
                     let back = at_least(-x[l], 0.0);
                     cost[l] += w * back * back;
@@ -104,5 +106,17 @@ mod tests {
         assert!((f.eval(&ReversingCost, 0) - 2.5).abs() < 1e-5);
         let f = Fixture::new(&[moving(0.0, 0.0, 0.0, 0.5)], &[[9.0, 9.0]]);
         assert_eq!(f.eval(&ReversingCost, 0), 0.0);
+    }
+
+    #[test]
+    fn each_vessel_reverses_at_its_own_weight() {
+        // Both moving west at 0.5 m/s heading east; vessel 1 astern where it cannot turn, with
+        // `reversing_narrow` = 2: 10 · 0.25 + 2 · 0.25 = 3.
+        let mut f = Fixture::new(
+            &[moving(0.0, 0.0, 0.0, -0.5), moving(30.0, 0.0, 0.0, -0.5)],
+            &[[9.0, 9.0], [40.0, 9.0]],
+        );
+        f.system.agents[1].reversing = 2.0;
+        assert!((f.eval(&ReversingCost, 0) - 3.0).abs() < 1e-5);
     }
 }
