@@ -582,6 +582,37 @@ fn the_dense_suite_counts_encounters_between_autonomous_vessels_and_sails_centra
     assert!(stderr(&o).contains("centralized"), "{}", stderr(&o));
 }
 
+/// Sails `scenarios/arch/<file>` with `method` into `dir` (with `[cost] reversing_narrow = 2` when
+/// `narrow`): its `summary.json` and trajectory log.
+fn sail_arch(
+    dir: &Path,
+    file: &str,
+    method: &str,
+    narrow: bool,
+) -> (serde_json::Value, Vec<gracht_world::log::TrajectoryRecord>) {
+    let scenario = format!("{}/../../scenarios/arch/{file}", env!("CARGO_MANIFEST_DIR"));
+    let out = dir.join(format!("{file}-{method}-{narrow}"));
+    let config = dir.join("narrow.toml");
+    std::fs::write(&config, "[cost]\nreversing_narrow = 2.0\n").unwrap();
+    let mut args = vec![
+        "run",
+        "--scenario",
+        &scenario,
+        "--method",
+        method,
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    if narrow {
+        args.extend(["--config", config.to_str().unwrap()]);
+    }
+    let o = gracht(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let log = gracht_world::log::read_csv(&out.join("trajectory.csv")).unwrap();
+    (json(&out.join("summary.json")), log)
+}
+
 /// `scenarios/arch/astern.toml` keeps issue 29's last mixed-traffic collision to be sailed again
 /// (RESULTS.md, "The arch crawl's cause"): with the default planner IA-MPPI-CVM is run down from
 /// astern in the bridge arch (64.4 s when recorded), IA-MPPI-LBM arrives. A change that cures it
@@ -589,40 +620,16 @@ fn the_dense_suite_counts_encounters_between_autonomous_vessels_and_sails_centra
 #[test]
 fn the_arch_scenario_sails_as_recorded() {
     let dir = tempfile::tempdir().unwrap();
-    let scenario = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/arch/astern.toml"
-    );
-    let sail = |method: &str, config: Option<&Path>| {
-        let out = dir.path().join(format!("{method}-{}", config.is_some()));
-        let mut args = vec![
-            "run",
-            "--scenario",
-            scenario,
-            "--method",
-            method,
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ];
-        if let Some(c) = config {
-            args.extend(["--config", c.to_str().unwrap()]);
-        }
-        let o = gracht(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        json(&out.join("summary.json"))["outcome"].clone()
-    };
-    let cvm = sail("ia-mppi-cvm", None);
+    let sail = |method: &str, narrow: bool| sail_arch(dir.path(), "astern.toml", method, narrow).0;
+    let cvm = &sail("ia-mppi-cvm", false)["outcome"];
     assert_eq!(cvm["outcome"], "collision", "{cvm}");
     assert_eq!(cvm["contact"]["other"], 1, "{cvm}");
     let t = cvm["time_s"].as_f64().unwrap();
     assert!((60.0..70.0).contains(&t), "{cvm}");
-    let lbm = sail("ia-mppi-lbm", None);
+    let lbm = &sail("ia-mppi-lbm", false)["outcome"];
     assert_eq!(lbm["outcome"], "success", "{lbm}");
     // Backing through the arch at `reversing_narrow = 2` (off by default), CVM arrives too.
-    let narrow = dir.path().join("narrow.toml");
-    std::fs::write(&narrow, "[cost]\nreversing_narrow = 2.0\n").unwrap();
-    let cvm = sail("ia-mppi-cvm", Some(&narrow));
+    let cvm = &sail("ia-mppi-cvm", true)["outcome"];
     assert_eq!(cvm["outcome"], "success", "{cvm}");
 }
 
@@ -633,38 +640,13 @@ fn the_arch_scenario_sails_as_recorded() {
 #[test]
 fn the_stern_first_arch_scenario_sails_as_recorded() {
     let dir = tempfile::tempdir().unwrap();
-    let narrow = dir.path().join("narrow.toml");
-    std::fs::write(&narrow, "[cost]\nreversing_narrow = 2.0\n").unwrap();
-    let sail = |config: Option<&Path>| {
-        let out = dir.path().join(format!("run-{}", config.is_some()));
-        let mut args = vec![
-            "run",
-            "--scenario",
-            concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../scenarios/arch/stern-first.toml"
-            ),
-            "--method",
-            "ia-mppi-lbm",
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ];
-        if let Some(c) = config {
-            args.extend(["--config", c.to_str().unwrap()]);
-        }
-        let o = gracht(&args);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let log = gracht_world::log::read_csv(&out.join("trajectory.csv")).unwrap();
-        (json(&out.join("summary.json")), log)
-    };
-    let (s, log) = sail(None);
+    let (s, log) = sail_arch(dir.path(), "stern-first.toml", "ia-mppi-lbm", false);
     assert_eq!(s["outcome"]["outcome"], "deadlock", "{s}");
     // Through the arch stern first: at the end the hull points south while the way is north.
     let last = log.last().unwrap();
     assert!(last.y > 52.0 && last.heading.sin() < -0.5, "{last:?}");
     // Astern where it cannot turn at `reversing_narrow = 2` (off by default), it backs through
     // and arrives.
-    let (s, _) = sail(Some(&narrow));
+    let (s, _) = sail_arch(dir.path(), "stern-first.toml", "ia-mppi-lbm", true);
     assert_eq!(s["outcome"]["outcome"], "success", "{s}");
 }

@@ -371,18 +371,13 @@ fn mixed_planning_is_joint_with_the_free_vessels_and_decoupled_from_the_fixed() 
     );
 }
 
-/// A planner with the default 10 s horizon (500 samples, one thread) counting a fixed give-way
-/// vessel `react_s` ahead when it stands on.
-fn standing_on(map: &Map, react_s: f64) -> Planner {
+/// A planner with the default 10 s horizon (500 samples, one thread) and `cost`.
+fn planner_with(map: &Map, cost: CostConfig) -> Planner {
     let cfg = PlannerConfig {
         n_samples: 500,
         n_steps: 100,
         n_threads: 1,
         seed: 42,
-        ..Default::default()
-    };
-    let cost = CostConfig {
-        stand_on_react_s: react_s,
         ..Default::default()
     };
     Planner::for_map(
@@ -392,6 +387,17 @@ fn standing_on(map: &Map, react_s: f64) -> Planner {
         map,
     )
     .unwrap()
+}
+
+/// [`planner_with`] counting a fixed give-way vessel `react_s` ahead when it stands on.
+fn standing_on(map: &Map, react_s: f64) -> Planner {
+    planner_with(
+        map,
+        CostConfig {
+            stand_on_react_s: react_s,
+            ..Default::default()
+        },
+    )
 }
 
 #[test]
@@ -489,19 +495,11 @@ fn a_vessel_astern_where_it_cannot_turn_backs_through_at_its_own_weight() {
     };
     ego.goal = gracht_world::Vec2::new(40.709, 60.291);
     let sail = |narrow: Option<f64>, ego: &PlanAgent| {
-        let cfg = PlannerConfig {
-            n_samples: 500,
-            n_steps: 100,
-            n_threads: 1,
-            seed: 42,
-            ..Default::default()
-        };
         let cost = CostConfig {
             reversing_narrow: narrow,
             ..Default::default()
         };
-        let params = VesselParams::preset("roboat-full").unwrap();
-        let mut p = Planner::for_map(cfg, cost, &params, &map).unwrap();
+        let mut p = planner_with(&map, cost);
         let mut plan = Plan::default();
         for _ in 0..11 {
             plan = p.plan_among(ego, &[]);
