@@ -262,8 +262,8 @@ pub struct CostConfig {
     /// balances tracking: about 0.08 m/s over a 10 s horizon with its local goal 9 m out, to the
     /// timeout (Table II's PG-019, the dense suite's PG crossroads, mixed seed 2's BG-002:
     /// `scenarios/arch/`). With 2 it backs through at 0.3–0.5 m/s and those arrive, but over
-    /// the mixed suite's second seed set it loses BG-008 to a stubborn vessel (RESULTS.md,
-    /// "Why a crawl is that slow"), so it is off by default.
+    /// the mixed suite's second seed set it loses BG-008 to a stubborn vessel and Table II is
+    /// 198 / 2 / 0 either way (RESULTS.md, "Why a crawl is that slow"), so it is off by default.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reversing_narrow: Option<f64>,
     /// Weight of the squared sway speed, per (m/s)² (default: 2).
