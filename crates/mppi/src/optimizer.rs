@@ -483,17 +483,17 @@ impl Planner {
         }
     }
 
-    /// The weight of sailing backwards of `a` in state `q`: `reversing_narrow` when it is moving
-    /// astern (by more than 0.05 m/s) where its clearance is less than its footprint's reach
-    /// plus the static margin, so that it cannot turn; `reversing` otherwise.
-    fn reversing_of(&self, q: &VesselState, a: &PlanAgent) -> f32 {
+    /// The weight of sailing backwards of a vessel with `footprint` in state `q`:
+    /// `reversing_narrow` when it is moving astern (by more than 0.05 m/s) where its clearance is
+    /// less than its footprint's reach plus the static margin, so that it cannot turn;
+    /// `reversing` otherwise.
+    fn reversing_of(&self, q: &VesselState, footprint: &Footprint) -> f32 {
         let c = &self.cost_config;
         let Some(narrow) = c.reversing_narrow else {
             return c.reversing as f32;
         };
         let surge = q.vx * q.heading.cos() + q.vy * q.heading.sin();
-        let room =
-            Footprint::of_hull(a.class.length_m, a.class.beam_m).reach() + c.static_margin_m as f32;
+        let room = footprint.reach() + c.static_margin_m as f32;
         if surge < -0.05 && self.field.at(q.x as f32, q.y as f32) < room {
             narrow as f32
         } else {
@@ -508,6 +508,9 @@ impl Planner {
             let q = a.state;
             let goal = [a.goal.x as f32, a.goal.y as f32];
             let start = [q.x as f32, q.y as f32];
+            // Each vessel with its own hull: the collision and static terms, and whether it has
+            // room to turn.
+            let footprint = Footprint::of_hull(a.class.length_m, a.class.beam_m);
             AgentInfo {
                 id: a.id,
                 goal,
@@ -524,13 +527,13 @@ impl Planner {
                 priority: a.class.priority(),
                 half_length: 0.5 * a.class.length_m as f32,
                 half_beam: 0.5 * a.class.beam_m as f32,
-                footprint: Footprint::of_hull(a.class.length_m, a.class.beam_m),
+                footprint,
                 passing: a.passing,
                 fairway: self
                     .inland
                     .as_ref()
                     .and_then(|f| f.fairway(start[0], start[1])),
-                reversing: self.reversing_of(&q, a),
+                reversing: self.reversing_of(&q, &footprint),
             }
         }));
         let n = agents.len();
